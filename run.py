@@ -1,0 +1,51 @@
+#!/usr/bin/env python3
+"""One-command set-up and run: ``python3 run.py report`` or ``python3 run.py test``.
+
+Creates ``.venv`` beside this file if there is none, installs the package into it (with the
+test extra for ``test``), then runs the job. Needs only Python >= 3.11 and pip.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+VENV = ROOT / ".venv"
+BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
+PY = BIN / ("python.exe" if os.name == "nt" else "python")
+
+
+def ensure_env(extra: str | None) -> None:
+    if sys.version_info < (3, 11):
+        sys.exit(f"thrustvec_opt needs Python >= 3.11, this is {sys.version.split()[0]}")
+    if not PY.exists():
+        print(f"creating virtual environment {VENV}", flush=True)
+        venv.EnvBuilder(with_pip=True).create(VENV)
+    target = f"{ROOT}[{extra}]" if extra else str(ROOT)
+    stamp = VENV / f".installed-{extra or 'base'}"
+    # pip is slow even when nothing changes: reinstall only when the project metadata changed.
+    if not stamp.exists() or stamp.stat().st_mtime < (ROOT / "pyproject.toml").stat().st_mtime:
+        subprocess.run([str(PY), "-m", "pip", "install", "-q", "--disable-pip-version-check",
+                        "-e", target], check=True)
+        stamp.touch()
+
+
+def main(argv: list[str]) -> int:
+    if not argv or argv[0] not in {"report", "test"}:
+        print(__doc__)
+        return 2
+    job, rest = argv[0], argv[1:]
+    if job == "report":
+        ensure_env(None)
+        cmd = [str(BIN / "thrustvec"), "report", *(rest or ["--out", "results"])]
+    else:
+        ensure_env("test")
+        cmd = [str(PY), "-m", "pytest", *rest]
+    return subprocess.call(cmd, cwd=ROOT)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,368 @@
+"""Inverse and forward kinematics of the RS+2PRS mechanism (SI units: metres, radians).
+
+:class:`Mechanism` wraps the CasADi functions of :mod:`thrustvec_opt.symbolic` for one
+:class:`~thrustvec_opt.geometry.Geometry`: numpy in, numpy out, vectorised with broadcasting,
+and every unreachable input rejected with :class:`~thrustvec_opt.errors.WorkspaceError`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import attitude
+from .errors import ConvergenceError, WorkspaceError, fmt_attitude
+from .geometry import Geometry
+from .symbolic import BRANCHES, POSE_OUTPUTS, build_functions
+
+__all__ = ["Mechanism", "Pose", "ForwardResult"]
+
+#: Largest nutation accepted by the Euler-angle entry points [rad]; the axis chart ends at 90 deg.
+BETA_LIMIT = np.pi / 2
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Pose of the platform at a batch of attitudes (leading dimensions = the input's shape).
+
+    Attributes
+    ----------
+    alpha, beta, gamma : ndarray
+        Precession, nutation and spin [rad]; gamma = -alpha (zero twist). At beta = 0,
+        alpha = gamma = 0 by convention.
+    axis : ndarray [..., 3]
+        Propeller (thrust) axis n = T e_z.
+    rotation : ndarray [..., 3, 3]
+        Rotation T from platform frame M to bulkhead frame S.
+    origin : ndarray [..., 3]
+        Platform origin (x_o, y_o, z_o) [m].
+    spherical_joints : ndarray [..., 3, 3]
+        Row i is S_{i+1} in frame S [m].
+    bulkhead_joints : ndarray [..., 3, 3]
+        Row 0 is R1 (fixed), rows 1, 2 the slider revolute joints R2, R3 [m].
+    strokes : ndarray [..., 2]
+        (d2, d3) [m], zero at home, positive towards -z (the paper's sign).
+    margins : ndarray [..., 3]
+        Closure margins l_i^2 - offset_i^2 [m^2] of the three bars (> 0 when reachable).
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    axis: np.ndarray
+    rotation: np.ndarray
+    origin: np.ndarray
+    spherical_joints: np.ndarray
+    bulkhead_joints: np.ndarray
+    strokes: np.ndarray
+    margins: np.ndarray
+
+
+@dataclass(frozen=True)
+class ForwardResult:
+    """Result of :meth:`Mechanism.forward`.
+
+    ``alpha``, ``beta`` [rad] and ``chart`` (u = (n_x, n_y)) have the stroke input's leading
+    shape; ``iterations`` is the Newton iteration count of the slowest point; ``residual`` the
+    largest final stroke residual [m]; ``pose`` is filled when requested.
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    chart: np.ndarray
+    iterations: int
+    residual: float
+    pose: Pose | None = None
+
+
+def _as_float(name: str, x) -> np.ndarray:
+    arr = np.asarray(x, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        idx = int(np.flatnonzero(~np.isfinite(arr))[0])
+        raise WorkspaceError(f"{name} must be finite, got {arr.flat[idx]!r} at index {idx}", index=idx)
+    return arr
+
+
+def _unstack(m: np.ndarray, n: int, rows: int, cols: int) -> np.ndarray:
+    """CasADi returns N stacked (rows x cols) outputs as rows x (cols*N); give N x rows x cols."""
+    return np.asarray(m).reshape(rows, n, cols).transpose(1, 0, 2)
+
+
+class Mechanism:
+    """Kinematics of one geometry. Build once, call many times (the Functions are cached).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The constant geometry; defaults to :meth:`Geometry.paper`.
+    """
+
+    def __init__(self, geometry: Geometry | None = None):
+        self.geometry = geometry if geometry is not None else Geometry.paper()
+        if not isinstance(self.geometry, Geometry):
+            raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+        self.functions = build_functions(self.geometry.parameters)
+
+    def __repr__(self) -> str:
+        return f"Mechanism({self.geometry!r})"
+
+    # ------------------------------------------------------------------ input checks
+    def _euler_inputs(self, alpha, beta):
+        a = _as_float("alpha", alpha)
+        b = _as_float("beta", beta)
+        a, b = np.broadcast_arrays(a, b)
+        shape = a.shape
+        a = np.ascontiguousarray(a).ravel()
+        b = np.ascontiguousarray(b).ravel()
+        bad = np.flatnonzero(np.abs(b) >= BETA_LIMIT)
+        if bad.size:
+            i = int(bad[0])
+            raise WorkspaceError(
+                f"attitude {fmt_attitude(a[i], b[i])} is outside the mechanism's hemisphere: "
+                f"|beta| must be < 90 deg", attitude=(float(a[i]), float(b[i])), branch="hemisphere", index=i)
+        return a, b, shape
+
+    def _chart_inputs(self, u):
+        u = _as_float("chart point u", u)
+        if u.shape[-1:] != (2,):
+            raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
+        shape = u.shape[:-1]
+        flat = np.ascontiguousarray(u).reshape(-1, 2)
+        rho = np.hypot(flat[:, 0], flat[:, 1])
+        bad = np.flatnonzero(rho >= 1.0)
+        if bad.size:
+            i = int(bad[0])
+            raise WorkspaceError(f"chart point u={flat[i].tolist()} has |u| >= 1 (beta >= 90 deg)",
+                                 branch="hemisphere", index=i)
+        return flat, shape
+
+    @staticmethod
+    def _check_margins(margins: np.ndarray, describe) -> None:
+        """Raise WorkspaceError at the first sample with a negative closure margin."""
+        neg = margins < 0.0
+        if np.any(neg):
+            i = int(np.flatnonzero(np.any(neg, axis=0))[0])
+            k = int(np.flatnonzero(neg[:, i])[0])
+            where, att = describe(i)
+            raise WorkspaceError(
+                f"{where} is not reachable: {BRANCHES[k]} cannot close "
+                f"(l^2 - offset^2 = {margins[k, i]:.6g} m^2 < 0)", attitude=att, branch=BRANCHES[k], index=i)
+
+    def _describe_euler(self, a, b):
+        return lambda i: (f"attitude {fmt_attitude(a[i], b[i])}", (float(a[i]), float(b[i])))
+
+    def _describe_chart(self, flat):
+        def describe(i):
+            al, be = attitude.chart_to_euler(flat[i])
+            return f"chart point u={flat[i].tolist()} {fmt_attitude(float(al), float(be))}", (float(al), float(be))
+        return describe
+
+    # ------------------------------------------------------------------ inverse kinematics
+    def inverse(self, alpha, beta) -> np.ndarray:
+        """Strokes (d2, d3) [m], shape ``broadcast(alpha, beta).shape + (2,)``.
+
+        ``alpha`` (precession) and ``beta`` (nutation) are in radians. Raises
+        :class:`WorkspaceError` when a bar cannot close at some attitude or the input is not
+        finite, naming the first such attitude and the branch.
+        """
+        a, b, shape = self._euler_inputs(alpha, beta)
+        d, m = self.functions.ik_euler(a[None, :], b[None, :])
+        m = np.asarray(m)
+        self._check_margins(m, self._describe_euler(a, b))
+        return np.asarray(d).T.reshape(*shape, 2)
+
+    def jacobian(self, alpha, beta) -> np.ndarray:
+        """Exact d(d2, d3)/d(alpha, beta) [m/rad], shape ``[..., 2, 2]`` (row = stroke).
+
+        The column d/d alpha vanishes at beta = 0: the Euler description is singular there,
+        not the mechanism; use :meth:`jacobian_chart` near the home pose.
+        """
+        a, b, shape = self._euler_inputs(alpha, beta)
+        _, m = self.functions.ik_euler(a[None, :], b[None, :])
+        self._check_margins(np.asarray(m), self._describe_euler(a, b))
+        J = self.functions.jac_euler(a[None, :], b[None, :])
+        return _unstack(J, a.size, 2, 2).reshape(*shape, 2, 2)
+
+    def inverse_chart(self, u) -> np.ndarray:
+        """Strokes (d2, d3) [m] of chart points u = (n_x, n_y) [..., 2] (non-singular chart)."""
+        flat, shape = self._chart_inputs(u)
+        d, m = self.functions.ik_chart(flat.T)
+        self._check_margins(np.asarray(m), self._describe_chart(flat))
+        return np.asarray(d).T.reshape(*shape, 2)
+
+    def jacobian_chart(self, u) -> np.ndarray:
+        """Exact d(d2, d3)/d(n_x, n_y) [m per unit axis component], shape ``[..., 2, 2]``."""
+        flat, shape = self._chart_inputs(u)
+        _, m = self.functions.ik_chart(flat.T)
+        self._check_margins(np.asarray(m), self._describe_chart(flat))
+        J = self.functions.jac_chart(flat.T)
+        return _unstack(J, flat.shape[0], 2, 2).reshape(*shape, 2, 2)
+
+    def margins(self, alpha, beta) -> np.ndarray:
+        """Closure margins l_i^2 - offset_i^2 [m^2], shape ``[..., 3]``; never raises on reach."""
+        a, b, shape = self._euler_inputs(alpha, beta)
+        _, m = self.functions.ik_euler(a[None, :], b[None, :])
+        return np.asarray(m).T.reshape(*shape, 3)
+
+    def is_reachable(self, alpha, beta) -> np.ndarray:
+        """Boolean array: can every bar close at (alpha, beta) [rad]?"""
+        return np.all(self.margins(alpha, beta) >= 0.0, axis=-1)
+
+    # ------------------------------------------------------------------ pose
+    def _pose_from(self, outs, n, shape, alpha, beta) -> Pose:
+        vals = dict(zip(POSE_OUTPUTS, outs))
+        rot = _unstack(vals["rotation"], n, 3, 3)
+        S = _unstack(vals["S"], n, 3, 3).transpose(0, 2, 1)
+        Rj = _unstack(vals["Rj"], n, 3, 3).transpose(0, 2, 1)
+
+        def vec(key, k):
+            return np.asarray(vals[key]).T.reshape(*shape, k)
+
+        alpha = np.asarray(alpha).reshape(shape)
+        beta = np.asarray(beta).reshape(shape)
+        return Pose(
+            alpha=alpha, beta=beta, gamma=-alpha, axis=vec("axis", 3),
+            rotation=rot.reshape(*shape, 3, 3), origin=vec("origin", 3),
+            spherical_joints=S.reshape(*shape, 3, 3), bulkhead_joints=Rj.reshape(*shape, 3, 3),
+            strokes=vec("strokes", 2), margins=vec("margins", 3),
+        )
+
+    def pose(self, alpha, beta) -> Pose:
+        """Full :class:`Pose` at attitudes (alpha, beta) [rad]; raises WorkspaceError if unreachable."""
+        a, b, shape = self._euler_inputs(alpha, beta)
+        outs = self.functions.pose_euler(a[None, :], b[None, :])
+        self._check_margins(np.asarray(outs[POSE_OUTPUTS.index("margins")]), self._describe_euler(a, b))
+        return self._pose_from(outs, a.size, shape, a, b)
+
+    def pose_chart(self, u) -> Pose:
+        """Full :class:`Pose` at chart points u = (n_x, n_y) [..., 2]."""
+        flat, shape = self._chart_inputs(u)
+        outs = self.functions.pose_chart(flat.T)
+        self._check_margins(np.asarray(outs[POSE_OUTPUTS.index("margins")]), self._describe_chart(flat))
+        al, be = attitude.chart_to_euler(flat)
+        return self._pose_from(outs, flat.shape[0], shape, al, be)
+
+    # ------------------------------------------------------------------ forward kinematics
+    def forward(self, d2, d3=None, guess=None, *, pose: bool = False, tol: float = 1e-13,
+                max_iter: int = 60) -> ForwardResult:
+        """Attitude of given strokes by Newton's method on the exact Jacobian in the axis chart.
+
+        Parameters
+        ----------
+        d2, d3 : array_like
+            Strokes [m]. Either two broadcastable arrays, or one array ``[..., 2]`` as ``d2``.
+        guess : array_like, optional
+            Warm start, chart points u = (n_x, n_y) ``[..., 2]`` (for example the previous
+            solution when streaming encoder readings); default: the home pose.
+        pose : bool
+            Also compute the full :class:`Pose` of the solution.
+        tol : float
+            Convergence tolerance on the stroke residual [m].
+        max_iter : int
+            Iteration budget.
+
+        Returns
+        -------
+        ForwardResult
+            The solution on the working assembly mode (S1 below R1, each slider joint on the
+            bulkhead side of its S_i, zero twist) nearest to the start in the Newton sense;
+            see ``docs/kinematics.md`` for the assembly modes.
+
+        Raises
+        ------
+        WorkspaceError
+            If strokes are non-finite, outside [stroke_min, stroke_max], or not reachable
+            (the solve ends on the workspace boundary with a non-zero residual).
+        ConvergenceError
+            If the iteration budget is exhausted; carries the residual [m].
+        """
+        g = self.geometry
+        if d3 is None:
+            d = _as_float("strokes", d2)
+            if d.shape[-1:] != (2,):
+                raise ValueError(f"strokes must have a last dimension of 2, got shape {d.shape}")
+        else:
+            s2, s3 = np.broadcast_arrays(_as_float("d2", d2), _as_float("d3", d3))
+            d = np.stack([s2, s3], axis=-1)
+        shape = d.shape[:-1]
+        target = np.ascontiguousarray(d).reshape(-1, 2)
+        n = target.shape[0]
+        for k, lo, hi in ((0, g.stroke_min, g.stroke_max), (1, g.stroke_min, g.stroke_max)):
+            bad = np.flatnonzero((target[:, k] < lo) | (target[:, k] > hi))
+            if bad.size:
+                i = int(bad[0])
+                raise WorkspaceError(
+                    f"stroke d{k + 2}={target[i, k]:.6g} m at index {i} is outside the stroke range "
+                    f"[{lo:.6g}, {hi:.6g}] m", branch=f"stroke range d{k + 2}", index=i, strokes=tuple(target[i]))
+        if guess is None:
+            u = np.zeros((n, 2))
+        else:
+            u = np.array(np.broadcast_to(_as_float("guess", guess), (*shape, 2)), dtype=float).reshape(-1, 2)
+            self._chart_inputs(u)
+        u, iters, resid, converged = self._newton(u, target, tol, max_iter)
+        if not np.all(converged):
+            i = int(np.flatnonzero(~converged)[0])
+            if resid[i] > 1e-7:
+                raise WorkspaceError(
+                    f"strokes (d2={target[i, 0]:.6g} m, d3={target[i, 1]:.6g} m) at index {i} are not "
+                    f"reachable: the closest reachable strokes differ by {resid[i]:.3g} m",
+                    strokes=tuple(target[i]), index=i, branch="reachable set")
+            raise ConvergenceError(
+                f"forward kinematics did not converge within {max_iter} iterations for strokes "
+                f"(d2={target[i, 0]:.6g} m, d3={target[i, 1]:.6g} m) at index {i}: residual {resid[i]:.3g} m",
+                residual=float(resid[i]), index=i)
+        al, be = attitude.chart_to_euler(u)
+        result_pose = self.pose_chart(u.reshape(*shape, 2)) if pose else None
+        return ForwardResult(alpha=al.reshape(shape), beta=be.reshape(shape), chart=u.reshape(*shape, 2),
+                             iterations=iters, residual=float(resid.max(initial=0.0)), pose=result_pose)
+
+    def _newton(self, u, target, tol, max_iter):
+        """Damped Newton on d(u) = target, all points at once; the step is halved until the
+        trial point stays reachable and the residual decreases (the set is not convex)."""
+        fn = self.functions
+        n = u.shape[0]
+
+        def evaluate(pts, tgt):
+            d, m = fn.ik_chart(pts.T)
+            d = np.asarray(d).T
+            m = np.asarray(m).T
+            ok = np.all(m > 0.0, axis=1) & (np.hypot(pts[:, 0], pts[:, 1]) < 1.0)
+            r = np.where(ok, np.max(np.abs(d - tgt), axis=1), np.inf)
+            return d, r
+
+        d, resid = evaluate(u, target)
+        if np.any(~np.isfinite(resid)):
+            i = int(np.flatnonzero(~np.isfinite(resid))[0])
+            raise WorkspaceError(f"the guess u={u[i].tolist()} at index {i} is not reachable", index=i,
+                                 branch="guess")
+        converged = resid <= tol
+        stalled = np.zeros(n, dtype=bool)
+        iters = 0
+        active = ~converged
+        while np.any(active) and iters < max_iter:
+            iters += 1
+            idx = np.flatnonzero(active)
+            J = _unstack(fn.jac_chart(u[idx].T), idx.size, 2, 2)
+            rhs = (target[idx] - d[idx])[..., None]
+            det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
+            singular = np.abs(det) < 1e-300
+            Jsafe = np.where(singular[:, None, None], np.eye(2), J)
+            step = np.linalg.solve(Jsafe, rhs)[..., 0]
+            step[singular] = 0.0
+            lam = np.ones(idx.size)
+            accepted = np.zeros(idx.size, dtype=bool)
+            for _ in range(40):
+                trial = u[idx] + lam[:, None] * step
+                td, tr = evaluate(trial, target[idx])
+                good = (tr < resid[idx]) & ~accepted
+                u[idx[good]] = trial[good]
+                d[idx[good]] = td[good]
+                resid[idx[good]] = tr[good]
+                accepted |= good
+                if np.all(accepted):
+                    break
+                lam = np.where(accepted, lam, lam * 0.5)
+            stalled[idx[~accepted]] = True
+            converged = resid <= tol
+            active = ~converged & ~stalled
+        return u, iters, resid, converged
