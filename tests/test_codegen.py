@@ -264,7 +264,12 @@ def test_forward_flags_unreachable_and_bad_strokes(paper):
     # A budget of one iteration cannot reach 1e-13 from home for a large tilt.
     d = mech.inverse(1.0, np.radians(30))
     rc, res = lib.fk(d[0], d[1], max_iter=1)
-    assert rc in (ERR_NOT_CONVERGED, ERR_UNREACHABLE) and res.converged == 0 and res.iterations == 1
+    assert rc == ERR_NOT_CONVERGED and res.converged == 0 and res.iterations == 1
+    # Unlike Mechanism.forward, which calls any non-converged residual > 1e-7 m unreachable,
+    # the C code says unreachable only when Newton stalled: a short budget is not a verdict.
+    assert res.residual > 1e-7
+    rc, res = lib.fk(d[0], d[1], max_iter=6)
+    assert rc == OK and res.iterations <= 6
 
 
 def test_files_header_and_no_mutable_globals(paper, tmp_path):

@@ -113,7 +113,7 @@ extern "C" {
 #define ${PU}_ERR_INPUT 1         /* non-finite input, |beta| >= pi/2, |u| >= 1, bad tol/budget */
 #define ${PU}_ERR_UNREACHABLE 2   /* a bar cannot close / the strokes are not reachable */
 #define ${PU}_ERR_STROKE_RANGE 3  /* a stroke lies outside [${PU}_STROKE_MIN, ${PU}_STROKE_MAX] */
-#define ${PU}_ERR_NOT_CONVERGED 4 /* iteration budget exhausted with a small residual */
+#define ${PU}_ERR_NOT_CONVERGED 4 /* iteration budget exhausted (see ${P}_fk) */
 #define ${PU}_ERR_GUESS 5         /* the forward-kinematics warm start is not reachable */
 
 /* Geometry this file was generated for [m] */
@@ -158,9 +158,11 @@ typedef struct {
  * starting at guess (a chart point; 0 = the home pose), at most max_iter iterations, until
  * the stroke residual is <= tol [m]. A step is halved (up to 40 times) until the trial point
  * keeps every bar closed and lowers the residual; if none does, the solve stops.
- * Returns ${PU}_OK (converged), ${PU}_ERR_UNREACHABLE (not converged and residual >
- * ${PU}_FK_UNREACHABLE_RESIDUAL), ${PU}_ERR_NOT_CONVERGED, ${PU}_ERR_STROKE_RANGE,
- * ${PU}_ERR_GUESS or ${PU}_ERR_INPUT. *out is written for every code but ${PU}_ERR_INPUT. */
+ * Returns ${PU}_OK (converged), ${PU}_ERR_UNREACHABLE (Newton stalled -- no halved step
+ * lowers the residual -- with a residual > ${PU}_FK_UNREACHABLE_RESIDUAL: the strokes are not
+ * reachable), ${PU}_ERR_NOT_CONVERGED (budget exhausted, or stalled within
+ * ${PU}_FK_UNREACHABLE_RESIDUAL of the target), ${PU}_ERR_STROKE_RANGE, ${PU}_ERR_GUESS or
+ * ${PU}_ERR_INPUT. *out is written for every code but ${PU}_ERR_INPUT. */
 int ${P}_fk(double d2, double d3, const double guess[2], double tol, int max_iter,
             ${P}_fk_result *out);
 
@@ -298,7 +300,7 @@ int ${P}_fk(double d2, double d3, const double guess[2], double tol, int max_ite
             ${P}_fk_result *out)
 {
     double target[2], u[2], d[2], J[4], step[2], trial[2], td[2], resid, tr, det, lam;
-    int k, accepted;
+    int k, accepted, stalled = 0;
     if (!out || !isfinite(d2) || !isfinite(d3) || !(tol >= 0.0) || max_iter < 0) return ${PU}_ERR_INPUT;
     if (guess && !(isfinite(guess[0]) && isfinite(guess[1]))) return ${PU}_ERR_INPUT;
     target[0] = d2;
@@ -321,7 +323,7 @@ int ${P}_fk(double d2, double d3, const double guess[2], double tol, int max_ite
         ${P}_call(${P}_cg_jac_chart, u, 0, J, 0);
         /* J column-major: J[0] = dd2/du0, J[1] = dd3/du0, J[2] = dd2/du1, J[3] = dd3/du1 */
         det = J[0] * J[3] - J[2] * J[1];
-        if (fabs(det) < 1e-300) break;
+        if (fabs(det) < 1e-300) { stalled = 1; break; }
         step[0] = ((target[0] - d[0]) * J[3] - J[2] * (target[1] - d[1])) / det;
         step[1] = (J[0] * (target[1] - d[1]) - J[1] * (target[0] - d[0])) / det;
         lam = 1.0;
@@ -339,7 +341,7 @@ int ${P}_fk(double d2, double d3, const double guess[2], double tol, int max_ite
             }
             lam *= 0.5;
         }
-        if (!accepted) break; /* stalled: no descent along the Newton direction */
+        if (!accepted) { stalled = 1; break; } /* no descent along the Newton direction */
     }
     out->u[0] = u[0];
     out->u[1] = u[1];
@@ -349,7 +351,9 @@ int ${P}_fk(double d2, double d3, const double guess[2], double tol, int max_ite
         out->converged = 1;
         return ${PU}_OK;
     }
-    return resid > ${PU}_FK_UNREACHABLE_RESIDUAL ? ${PU}_ERR_UNREACHABLE : ${PU}_ERR_NOT_CONVERGED;
+    /* Stalled far from the target: the strokes are not reachable (the iterate is the closest
+     * point Newton found). Budget exhausted while still descending: not converged. */
+    return stalled && resid > ${PU}_FK_UNREACHABLE_RESIDUAL ? ${PU}_ERR_UNREACHABLE : ${PU}_ERR_NOT_CONVERGED;
 }
 """)
 

@@ -1,0 +1,441 @@
+"""Fast batch kinematics: the CasADi-generated C, compiled once per geometry and cached on disk.
+
+The CasADi virtual machine costs about 2 us per attitude in :meth:`Mechanism.inverse`; the
+same closed form as generated C (:mod:`thrustvec_opt.codegen`) looped over N points in C costs
+tens of nanoseconds. :class:`CompiledKinematics` builds that loop into a shared library with
+the system C compiler, caches it in a per-user directory and calls it through ctypes on numpy
+buffers (no copies for contiguous float64 input; the output is written in place).
+
+* Cache directory: ``$THRUSTVEC_CACHE_DIR``, else ``$XDG_CACHE_HOME/thrustvec_opt``, else
+  ``~/.cache/thrustvec_opt``. A library is keyed by a SHA-256 of its C source (which embeds the
+  geometry), the compiler and its version, the flags, the CasADi and package versions and the
+  platform, and is published with an atomic rename, so concurrent processes never see a
+  half-written file (at worst both compile, and one rename wins).
+* Compiler: ``$THRUSTVEC_CC`` (set it to ``none`` to disable compilation), else ``$CC``, else
+  ``cc``, ``gcc`` or ``clang`` on the PATH.
+* Fallback: without a working compiler every call goes to the CasADi VM through
+  :class:`~thrustvec_opt.kinematics.Mechanism`, with the same results, after one
+  :class:`CompiledFallbackWarning` per process.
+
+Unreachable attitudes raise :class:`~thrustvec_opt.errors.WorkspaceError` with the same text,
+``attitude``, ``branch`` and ``index`` as :meth:`Mechanism.inverse`.
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import warnings
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from . import attitude
+from .codegen import FK_UNREACHABLE_RESIDUAL, c_sources
+from .errors import ConvergenceError, WorkspaceError
+from .geometry import Geometry
+from .kinematics import BETA_LIMIT, ForwardResult, Mechanism
+
+__all__ = ["CompiledKinematics", "compiled_inverse", "CompiledFallbackWarning", "find_compiler",
+           "cache_directory", "CFLAGS"]
+
+#: Flags of the cached library. -fno-math-errno lets sqrt compile to one instruction; it does
+#: not change any result (IEEE sqrt is correctly rounded either way), only errno.
+CFLAGS = ("-std=c99", "-O3", "-fno-math-errno", "-fPIC", "-shared")
+
+_PREFIX = "tvc"
+_FK_CODES = {0: "ok", 1: "input", 2: "unreachable", 3: "stroke range", 4: "not converged", 5: "guess"}
+
+_BATCH_C = r"""/* Batch loops over the generated kernels, for thrustvec_opt.compiled (ctypes). */
+#include <stdint.h>
+#include "tvc.h"
+#include "tvc_kin.h"
+
+#define TVC_BATCH(NAME, KERNEL, SETARG)                                              \
+int64_t NAME(const double *x0, const double *x1, int64_t n, double *d, double *mbad)      \
+{                                                                                         \
+    const double *arg[KERNEL##_SZ_ARG + 2];                                               \
+    double *res[KERNEL##_SZ_RES + 2];                                                     \
+    int iw[KERNEL##_SZ_IW + 1];                                                           \
+    double w[KERNEL##_SZ_W + 1];                                                          \
+    double m[3];                                                                          \
+    int64_t i;                                                                            \
+    (void)x1;                                                                             \
+    res[1] = m;                                                                           \
+    for (i = 0; i < n; ++i) {                                                             \
+        SETARG;                                                                           \
+        res[0] = d + 2 * i;                                                               \
+        KERNEL(arg, res, iw, w, 0);                                                       \
+        /* written as !(m >= 0) so that a NaN margin also stops the loop */               \
+        if (!(m[0] >= 0.0) || !(m[1] >= 0.0) || !(m[2] >= 0.0)) {                         \
+            mbad[0] = m[0]; mbad[1] = m[1]; mbad[2] = m[2];                               \
+            return i;                                                                     \
+        }                                                                                 \
+    }                                                                                     \
+    return -1;                                                                            \
+}
+
+/* Strokes d[2i], d[2i+1] of (alpha[i], beta[i]); -1, or the first index with an open bar. */
+TVC_BATCH(tvc_batch_ik_euler, tvc_cg_ik_euler, (arg[0] = x0 + i, arg[1] = x1 + i))
+/* Strokes of chart points u[2i], u[2i+1]. */
+TVC_BATCH(tvc_batch_ik_chart, tvc_cg_ik_chart, (arg[0] = x0 + 2 * i))
+
+/* Forward kinematics of n stroke pairs d[2i], d[2i+1]; guess (n x 2) may be 0 (home).
+ * Returns the number of points whose code is not TVC_OK. */
+int64_t tvc_batch_fk(const double *d, const double *guess, int64_t n, double tol, int max_iter,
+                     double *u, double *resid, int *iters, int *codes)
+{
+    int64_t i, failures = 0;
+    tvc_fk_result r;
+    for (i = 0; i < n; ++i) {
+        codes[i] = tvc_fk(d[2 * i], d[2 * i + 1], guess ? guess + 2 * i : 0, tol, max_iter, &r);
+        u[2 * i] = r.u[0];
+        u[2 * i + 1] = r.u[1];
+        resid[i] = r.residual;
+        iters[i] = r.iterations;
+        failures += codes[i] != TVC_OK;
+    }
+    return failures;
+}
+"""
+
+
+class CompiledFallbackWarning(RuntimeWarning):
+    """Issued once per process when the compiled path is unavailable and the VM is used."""
+
+
+_warned = False
+_warn_lock = threading.Lock()
+
+
+def _warn_fallback(reason: str) -> None:
+    global _warned
+    with _warn_lock:
+        if _warned:
+            return
+        _warned = True
+    warnings.warn(f"thrustvec_opt.compiled: {reason}; using the CasADi virtual machine instead "
+                  "(same results, roughly 30-50x slower for large batches). Install a C compiler "
+                  "(cc/gcc/clang) or set THRUSTVEC_CC to enable the compiled path.",
+                  CompiledFallbackWarning, stacklevel=3)
+
+
+def find_compiler() -> str | None:
+    """Path of the C compiler to use, or None (``THRUSTVEC_CC=none`` disables compilation)."""
+    explicit = os.environ.get("THRUSTVEC_CC")
+    if explicit is not None:
+        if explicit.strip().lower() in ("", "none", "0", "off"):
+            return None
+        return shutil.which(explicit) or (explicit if os.path.isfile(explicit) else None)
+    for cand in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if cand:
+            path = shutil.which(cand)
+            if path:
+                return path
+    return None
+
+
+def cache_directory() -> Path:
+    """Per-user cache directory of compiled libraries (see the module docstring)."""
+    env = os.environ.get("THRUSTVEC_CACHE_DIR")
+    if env:
+        base = Path(env)
+    else:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        base = (Path(xdg) if xdg else Path.home() / ".cache") / "thrustvec_opt"
+    return base / "compiled"
+
+
+@functools.lru_cache(maxsize=8)
+def _compiler_version(compiler: str) -> str:
+    try:
+        out = subprocess.run([compiler, "--version"], capture_output=True, text=True, timeout=30)
+        return out.stdout.strip() or out.stderr.strip()
+    except (OSError, subprocess.SubprocessError) as exc:
+        return f"unknown ({exc})"
+
+
+def _library_key(sources: dict[str, str], compiler: str, geometry: Geometry) -> str:
+    from . import __version__
+
+    h = hashlib.sha256()
+    for part in (repr(geometry.parameters), repr((geometry.stroke_min, geometry.stroke_max)),
+                 ca.__version__, __version__, compiler, _compiler_version(compiler), repr(CFLAGS),
+                 platform.machine(), sys.platform):
+        h.update(part.encode())
+        h.update(b"\0")
+    for name in sorted(sources):
+        h.update(name.encode())
+        h.update(b"\0")
+        h.update(sources[name].encode())
+        h.update(b"\0")
+    return h.hexdigest()[:32]
+
+
+def _build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
+    """Compile ``sources`` into ``target`` atomically (build in a private dir, then rename)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=target.parent))
+    try:
+        for name, text in sources.items():
+            (tmp / name).write_text(text)
+        out = tmp / target.name
+        cfiles = [str(tmp / n) for n in sources if n.endswith(".c")]
+        proc = subprocess.run([compiler, *CFLAGS, "-I", str(tmp), "-o", str(out), *cfiles, "-lm"],
+                              capture_output=True, text=True, timeout=300)
+        if proc.returncode != 0:
+            raise OSError(f"C compiler {compiler} failed (exit {proc.returncode}): "
+                          f"{(proc.stderr or proc.stdout).strip()[:2000]}")
+        os.replace(out, target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+_loaded: dict[str, ctypes.CDLL] = {}
+_load_lock = threading.Lock()
+
+
+def _load(sources, compiler, geometry, cache_dir: Path) -> tuple[ctypes.CDLL, Path]:
+    key = _library_key(sources, compiler, geometry)
+    path = cache_dir / f"thrustvec_{key}{'.dll' if os.name == 'nt' else '.so'}"
+    with _load_lock:
+        if str(path) in _loaded:
+            return _loaded[str(path)], path
+        if not path.exists():
+            _build_library(sources, compiler, path)
+        try:
+            lib = ctypes.CDLL(str(path))
+        except OSError:
+            # A library from a foreign machine sharing the home directory, say: rebuild it.
+            _build_library(sources, compiler, path)
+            lib = ctypes.CDLL(str(path))
+        _declare(lib)
+        _loaded[str(path)] = lib
+        return lib, path
+
+
+def _declare(lib: ctypes.CDLL) -> None:
+    vp, i64 = ctypes.c_void_p, ctypes.c_int64
+    for name in ("tvc_batch_ik_euler", "tvc_batch_ik_chart"):
+        fn = getattr(lib, name)
+        fn.argtypes = [vp, vp, i64, vp, vp]
+        fn.restype = i64
+    lib.tvc_batch_fk.argtypes = [vp, vp, i64, ctypes.c_double, ctypes.c_int, vp, vp, vp, vp]
+    lib.tvc_batch_fk.restype = i64
+
+
+def _f64(x) -> np.ndarray:
+    """C-contiguous float64 view of x (no copy when it already is one)."""
+    return np.ascontiguousarray(x, dtype=np.float64)
+
+
+class CompiledKinematics:
+    """Inverse and forward kinematics of one geometry through the cached compiled library.
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The geometry (baked into the compiled code).
+    cache_dir : path, optional
+        Where compiled libraries live; default :func:`cache_directory`.
+    compiler : str or None, optional
+        C compiler command; default :func:`find_compiler`. ``None`` forces the VM fallback.
+
+    Attributes
+    ----------
+    backend : str
+        ``"c"`` when the compiled library is in use, ``"casadi"`` for the VM fallback.
+    library_path : Path or None
+        The cached shared library.
+    mechanism : Mechanism
+        The reference implementation (used for the fallback and for error messages).
+    """
+
+    _AUTO = object()
+
+    def __init__(self, geometry: Geometry | None = None, *, cache_dir=None, compiler=_AUTO,
+                 mechanism: Mechanism | None = None):
+        self.geometry = geometry if geometry is not None else Geometry.paper()
+        if not isinstance(self.geometry, Geometry):
+            raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+        self.mechanism = mechanism if mechanism is not None else Mechanism(self.geometry)
+        if self.mechanism.geometry != self.geometry:
+            raise ValueError("mechanism and geometry disagree")
+        self.cache_dir = Path(cache_dir) if cache_dir is not None else cache_directory()
+        self.compiler = find_compiler() if compiler is CompiledKinematics._AUTO else compiler
+        self.library_path: Path | None = None
+        self._lib = None
+        self.backend = "casadi"
+        if self.compiler is None:
+            _warn_fallback("no C compiler found")
+            return
+        sources = c_sources(self.geometry, prefix=_PREFIX, functions=self.mechanism.functions)
+        sources["tvc_batch.c"] = _BATCH_C
+        try:
+            self._lib, self.library_path = _load(sources, self.compiler, self.geometry, self.cache_dir)
+            self.backend = "c"
+        except OSError as exc:
+            _warn_fallback(f"could not build the compiled library ({exc})")
+
+    def __repr__(self) -> str:
+        return f"CompiledKinematics({self.geometry!r}, backend={self.backend!r})"
+
+    # ------------------------------------------------------------------ inverse kinematics
+    def _raise_at(self, call, i: int):
+        """Re-raise the reference implementation's error for sample i, with the batch index."""
+        try:
+            call()
+        except WorkspaceError as exc:
+            raise WorkspaceError(str(exc), attitude=exc.attitude, branch=exc.branch, index=i) from None
+        raise AssertionError(f"compiled and reference kinematics disagree on sample {i}")  # pragma: no cover
+
+    def inverse(self, alpha, beta, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Strokes (d2, d3) [m] of attitudes (alpha, beta) [rad], shape ``broadcast + (2,)``.
+
+        Same contract as :meth:`Mechanism.inverse` (WorkspaceError on non-finite input,
+        |beta| >= 90 deg or a bar that cannot close). ``out``, if given, must be a C-contiguous
+        float64 array of the result's shape and is filled in place.
+        """
+        a = np.asarray(alpha, dtype=np.float64)
+        b = np.asarray(beta, dtype=np.float64)
+        if self._lib is None:
+            return self._copy_out(self.mechanism.inverse(a, b), out)
+        if a.shape != b.shape:
+            a, b = np.broadcast_arrays(a, b)
+        shape = a.shape
+        af, bf = _f64(a).reshape(-1), _f64(b).reshape(-1)
+        n = af.size
+        if not (np.isfinite(af).all() and np.isfinite(bf).all() and (np.abs(bf) < BETA_LIMIT).all()):
+            self.mechanism.inverse(alpha, beta)  # raises the reference input error
+        d = self._out(out, (*shape, 2))
+        mbad = np.empty(3)
+        bad = self._lib.tvc_batch_ik_euler(af.ctypes.data, bf.ctypes.data, n, d.ctypes.data, mbad.ctypes.data)
+        if bad >= 0:
+            self._raise_at(lambda: self.mechanism.inverse(af[bad], bf[bad]), int(bad))
+        return d
+
+    def inverse_chart(self, u, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Strokes (d2, d3) [m] of chart points u = (n_x, n_y) ``[..., 2]``, as
+        :meth:`Mechanism.inverse_chart`."""
+        u = np.asarray(u, dtype=np.float64)
+        if self._lib is None:
+            return self._copy_out(self.mechanism.inverse_chart(u), out)
+        if u.shape[-1:] != (2,):
+            raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
+        flat = _f64(u).reshape(-1, 2)
+        if not (np.isfinite(flat).all() and (np.einsum("ij,ij->i", flat, flat) < 1.0).all()):
+            self.mechanism.inverse_chart(u)
+        d = self._out(out, (*u.shape[:-1], 2))
+        mbad = np.empty(3)
+        bad = self._lib.tvc_batch_ik_chart(flat.ctypes.data, None, flat.shape[0], d.ctypes.data, mbad.ctypes.data)
+        if bad >= 0:
+            self._raise_at(lambda: self.mechanism.inverse_chart(flat[bad]), int(bad))
+        return d
+
+    __call__ = inverse
+
+    @staticmethod
+    def _out(out, shape):
+        if out is None:
+            return np.empty(shape)
+        if out.shape != shape or out.dtype != np.float64 or not out.flags.c_contiguous or not out.flags.writeable:
+            raise ValueError(f"out must be a writeable C-contiguous float64 array of shape {shape}, "
+                             f"got {out.dtype} {out.shape}")
+        return out
+
+    @classmethod
+    def _copy_out(cls, d, out):
+        if out is None:
+            return d
+        cls._out(out, d.shape)[...] = d
+        return out
+
+    # ------------------------------------------------------------------ forward kinematics
+    def newton_chart(self, u0, target, tol: float = 1e-13, max_iter: int = 60):
+        """Damped Newton in the chart for every row: ``(u, iterations, residual, converged)``.
+
+        The drop-in equivalent of the private Newton loop of :meth:`Mechanism.forward`: ``u0``
+        and ``target`` are ``[n, 2]`` arrays (chart points, strokes [m]); returns the final
+        chart points ``[n, 2]``, the largest iteration count, the per-point max-norm stroke
+        residuals [m] and the per-point convergence flags. A start at which a bar cannot
+        close raises WorkspaceError (branch ``"guess"``).
+        """
+        if self._lib is None:
+            raise RuntimeError("newton_chart needs the compiled backend; use Mechanism.forward")
+        u0 = _f64(u0).reshape(-1, 2)
+        target = _f64(target).reshape(-1, 2)
+        n = target.shape[0]
+        u = np.empty((n, 2))
+        resid = np.empty(n)
+        iters = np.empty(n, dtype=np.intc)
+        codes = np.empty(n, dtype=np.intc)
+        self._lib.tvc_batch_fk(target.ctypes.data, u0.ctypes.data, n, float(tol), int(max_iter),
+                               u.ctypes.data, resid.ctypes.data, iters.ctypes.data, codes.ctypes.data)
+        if np.any(codes == 1) or np.any(codes == 3):
+            i = int(np.flatnonzero((codes == 1) | (codes == 3))[0])
+            raise ValueError(f"compiled forward kinematics rejected input {i}: {_FK_CODES[int(codes[i])]}")
+        guess_bad = np.flatnonzero(codes == 5)
+        if guess_bad.size:
+            i = int(guess_bad[0])
+            raise WorkspaceError(f"the guess u={u0[i].tolist()} at index {i} is not reachable", index=i,
+                                 branch="guess")
+        return u, int(iters.max(initial=0)), resid, codes == 0
+
+    def forward(self, d2, d3=None, guess=None, *, tol: float = 1e-13, max_iter: int = 60) -> ForwardResult:
+        """Attitudes of stroke pairs, as :meth:`Mechanism.forward` (without ``pose``).
+
+        ``d2, d3`` [m] broadcastable (or one ``[..., 2]`` array as ``d2``); ``guess`` chart
+        points ``[..., 2]`` (default: the home pose). Raises WorkspaceError for strokes outside
+        the stroke range or not reachable, ConvergenceError when the budget runs out.
+        """
+        if self._lib is None:
+            return self.mechanism.forward(d2, d3, guess, tol=tol, max_iter=max_iter)
+        g = self.geometry
+        d = np.asarray(d2, dtype=np.float64) if d3 is None else np.stack(
+            np.broadcast_arrays(np.asarray(d2, dtype=np.float64), np.asarray(d3, dtype=np.float64)), axis=-1)
+        if d.shape[-1:] != (2,) or not np.isfinite(d).all() or (d < g.stroke_min).any() or (d > g.stroke_max).any():
+            return self.mechanism.forward(d2, d3, guess, tol=tol, max_iter=max_iter)  # raises its error
+        shape = d.shape[:-1]
+        target = _f64(d).reshape(-1, 2)
+        if guess is None:
+            u0 = np.zeros_like(target)
+        else:
+            u0 = np.array(np.broadcast_to(np.asarray(guess, dtype=np.float64), (*shape, 2))).reshape(-1, 2)
+            if not (np.isfinite(u0).all() and (np.einsum("ij,ij->i", u0, u0) < 1.0).all()):
+                return self.mechanism.forward(d2, d3, guess, tol=tol, max_iter=max_iter)
+        u, iters, resid, converged = self.newton_chart(u0, target, tol, max_iter)
+        if not np.all(converged):
+            i = int(np.flatnonzero(~converged)[0])
+            if resid[i] > FK_UNREACHABLE_RESIDUAL:
+                raise WorkspaceError(
+                    f"strokes (d2={target[i, 0]:.6g} m, d3={target[i, 1]:.6g} m) at index {i} are not "
+                    f"reachable: the closest reachable strokes differ by {resid[i]:.3g} m",
+                    strokes=tuple(target[i]), index=i, branch="reachable set")
+            raise ConvergenceError(
+                f"forward kinematics did not converge within {max_iter} iterations for strokes "
+                f"(d2={target[i, 0]:.6g} m, d3={target[i, 1]:.6g} m) at index {i}: residual {resid[i]:.3g} m",
+                residual=float(resid[i]), index=i)
+        al, be = attitude.chart_to_euler(u)
+        return ForwardResult(alpha=al.reshape(shape), beta=be.reshape(shape), chart=u.reshape(*shape, 2),
+                             iterations=iters, residual=float(resid.max(initial=0.0)), pose=None)
+
+
+@functools.lru_cache(maxsize=16)
+def _cached(geometry: Geometry) -> CompiledKinematics:
+    return CompiledKinematics(geometry)
+
+
+def compiled_inverse(geometry: Geometry | None = None):
+    """A callable ``(alpha, beta) -> strokes [..., 2]`` [rad -> m] on the compiled path.
+
+    The instance is cached per geometry within the process (and its library on disk).
+    """
+    return _cached(geometry if geometry is not None else Geometry.paper()).inverse
