@@ -206,32 +206,11 @@ def stroke_extremes(mech: Mechanism, betas, n_alpha: int = 3600):
 def max_stroke(mech: Mechanism, beta: float, slider: int = 2, tol: float = 1e-12):
     """Maximum stroke of ``slider`` (2 or 3) over alpha at nutation ``beta`` [rad].
 
-    A 0.1-deg scan brackets the maximum, which is then refined by golden-section search to
-    ``tol`` rad. Returns (D [m], alpha [rad]).
+    Returns (D [m], alpha [rad]); see :func:`thrustvec_opt.design.stroke_extreme_on_cone`.
     """
-    col = {2: 0, 3: 1}[slider]
-    alpha = np.radians(np.arange(0.0, 360.0, 0.1))
-    d = mech.inverse(alpha, beta)[:, col]
-    k = int(np.argmax(d))
-    lo, hi = alpha[k] - math.radians(0.1), alpha[k] + math.radians(0.1)
-    g = (math.sqrt(5) - 1) / 2
+    from .design import stroke_extreme_on_cone
 
-    def f(x):
-        return float(mech.inverse(x, beta)[col])
-
-    c, e = hi - g * (hi - lo), lo + g * (hi - lo)
-    fc, fe = f(c), f(e)
-    while hi - lo > tol:
-        if fc > fe:
-            hi, e, fe = e, c, fc
-            c = hi - g * (hi - lo)
-            fc = f(c)
-        else:
-            lo, c, fc = c, e, fe
-            e = lo + g * (hi - lo)
-            fe = f(e)
-    a_best = 0.5 * (lo + hi)
-    return f(a_best), float(np.mod(a_best, 2 * np.pi))
+    return stroke_extreme_on_cone(mech, beta, slider, "max", tol=tol)
 
 
 def origin_drift(mech: Mechanism, betas, n_alpha: int = 3600):
