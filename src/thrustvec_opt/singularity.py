@@ -48,19 +48,28 @@ With Phi(x, d) = 0, A = dPhi/dx (6x6), B = dPhi/dd (6x2):
 from __future__ import annotations
 
 import functools
+import math
+import os
+import tempfile
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from . import attitude
+from . import attitude, loop_closure
 from .errors import WorkspaceError
 from .geometry import Geometry
-from .symbolic import axis_expressions, chart_axis
+from .symbolic import axis_expressions, chart_axis, euler_axis
 
 __all__ = [
     "measure_expression", "tangent_frame_expression", "MeasureFunctions", "measure_functions",
-    "singularity_measure", "tangent_jacobian", "inverse_condition_number",
+    "singularity_measure", "tangent_jacobian", "inverse_condition_number", "Classification",
+    "classify", "MeasureMap", "measure_map", "MinimumResult", "minimum_in_disc", "plot_measure_map",
+    "PAPER_BETA_MAX", "NearestSingularity", "nearest_singularity",
 ]
+
+#: The paper's stated largest nutation (Section 6.1) [rad].
+PAPER_BETA_MAX = math.radians(36.6)
 
 _DIRS = ((1.0, 0.0), (-0.5, 3.0**0.5 / 2.0), (-0.5, -(3.0**0.5) / 2.0))
 
@@ -207,3 +216,308 @@ def inverse_condition_number(mechanism, u) -> np.ndarray:
     Jt = tangent_jacobian(mechanism, u)
     sv = np.linalg.svd(Jt, compute_uv=False)
     return sv[..., -1] / sv[..., 0]
+
+
+# ---------------------------------------------------------------------------- classification
+@dataclass(frozen=True)
+class Classification:
+    """Singularity classification at a batch of chart points (leading dims = the input's).
+
+    Attributes
+    ----------
+    margins : ndarray [..., 3]
+        Closure margins m_i = l_i^2 - offset_i^2 [m^2].
+    det_A : ndarray [...]
+        det dPhi/dx of the six-DOF model at the closed-form pose, divided by its value at the
+        home pose (dimensionless; changes sign across a type-2 singularity).
+    B_rank_margin : ndarray [...]
+        Smallest column norm of dPhi/dd (dimensionless; = sqrt(m_i)/l_i of bars 2, 3).
+    mu : ndarray [...]
+        The singularity measure.
+    inverse, bar1_fold, direct : ndarray of bool [...]
+        Type 1 (m_2 or m_3 <= tol l_i^2), bar 1 horizontal (m_1 <= tol l_1^2),
+        type 2 (|det_A| <= tol).
+    """
+
+    margins: np.ndarray
+    det_A: np.ndarray
+    B_rank_margin: np.ndarray
+    mu: np.ndarray
+    inverse: np.ndarray
+    bar1_fold: np.ndarray
+    direct: np.ndarray
+
+    @property
+    def singular(self) -> np.ndarray:
+        """True where any of the three kinds applies."""
+        return self.inverse | self.bar1_fold | self.direct
+
+
+def _det_A(geom: Geometry, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """det dPhi/dx and min column norm of dPhi/dd at the closed-form poses of chart points."""
+    from .kinematics import Mechanism  # local import: kinematics is the public pose provider
+
+    lcf = loop_closure.loop_closure_functions(geom)
+    pose = Mechanism(geom).pose_chart(flat)
+    x = loop_closure.pose_vector(pose.origin, pose.rotation)
+    n = flat.shape[0]
+    A = np.asarray(lcf.jac_x(x.T, pose.strokes.T)).reshape(6, n, 6).transpose(1, 0, 2)
+    B = np.asarray(lcf.jac_d(x.T, pose.strokes.T)).reshape(6, n, 2).transpose(1, 0, 2)
+    return np.linalg.det(A), np.min(np.linalg.norm(B, axis=1), axis=-1)
+
+
+@functools.lru_cache(maxsize=16)
+def _det_A_home(geom: Geometry) -> float:
+    return float(_det_A(geom, np.zeros((1, 2)))[0][0])
+
+
+def classify(mechanism, u, *, tol: float = 1e-9) -> Classification:
+    """Gosselin-Angeles classification at reachable chart points u [..., 2] (see module doc).
+
+    ``tol`` is relative: margins are compared with tol * l_i^2, det A with tol * det A(home).
+    Raises :class:`WorkspaceError` at unreachable points.
+    """
+    geom = _geometry_of(mechanism)
+    fns = measure_functions(geom)
+    flat, shape = _chart_points(u)
+    _check_reachable(fns, flat)
+    m = np.asarray(fns.margins(flat.T)).T
+    detA, bmin = _det_A(geom, flat)
+    detA = detA / _det_A_home(geom)
+    mu = np.asarray(fns.measure(flat.T)).ravel()
+    l2 = np.array([geom.l1, geom.l2, geom.l3]) ** 2
+    rel = m / l2
+    return Classification(
+        margins=m.reshape(*shape, 3), det_A=detA.reshape(shape), B_rank_margin=bmin.reshape(shape),
+        mu=mu.reshape(shape), inverse=(np.min(rel[:, 1:], axis=1) <= tol).reshape(shape),
+        bar1_fold=(rel[:, 0] <= tol).reshape(shape), direct=(np.abs(detA) <= tol).reshape(shape))
+
+
+# ---------------------------------------------------------------------------- maps
+@dataclass(frozen=True)
+class MeasureMap:
+    """The measure sampled on a square grid of the tilt vector q = beta (cos a, sin a).
+
+    Attributes
+    ----------
+    q : ndarray [n]
+        Grid coordinates of both q_x and q_y [rad] (q_x varies along axis 1).
+    mu : numpy.ma.MaskedArray [n, n]
+        Measure, masked where the attitude is not reachable (a bar cannot close) or beta >= 89.5 deg.
+    det_sign : ndarray [n, n]
+        Sign of det J_t relative to home (+1 on home's side of every type-2 curve), 0 where masked.
+    strokes : numpy.ma.MaskedArray [n, n, 2]
+        (d2, d3) [m], masked like ``mu``.
+    geometry : Geometry
+    """
+
+    q: np.ndarray
+    mu: np.ma.MaskedArray
+    det_sign: np.ndarray
+    strokes: np.ma.MaskedArray
+    geometry: Geometry
+
+    @property
+    def beta(self) -> np.ndarray:
+        """Nutation [rad] of every grid node [n, n]."""
+        qx, qy = np.meshgrid(self.q, self.q)
+        return np.hypot(qx, qy)
+
+
+def measure_map(mechanism, *, extent: float = math.radians(85.0), n: int = 241) -> MeasureMap:
+    """Sample the measure over tilt vectors |q_x|, |q_y| <= ``extent`` [rad] on an n x n grid.
+
+    Vectorised: one call of each compiled function for the whole grid.
+    """
+    geom = _geometry_of(mechanism)
+    if not 0.0 < extent < math.pi / 2:
+        raise ValueError(f"extent must lie in (0, 90) deg, got {math.degrees(extent)!r} deg")
+    if int(n) < 3:
+        raise ValueError(f"n must be >= 3 grid nodes, got {n!r}")
+    fns = measure_functions(geom)
+    from .kinematics import Mechanism
+
+    q = np.linspace(-extent, extent, int(n))
+    qx, qy = np.meshgrid(q, q)
+    alpha, beta = attitude.tilt_to_euler(np.stack([qx, qy], axis=-1))
+    inside = beta < math.radians(89.5)
+    u = attitude.euler_to_chart(alpha, np.where(inside, beta, 0.0)).reshape(-1, 2)
+    m = np.asarray(fns.margins(u.T)).T.reshape(*qx.shape, 3)
+    ok = inside & np.all(m >= 0.0, axis=-1)
+    mu = np.asarray(fns.measure(u.T)).reshape(qx.shape)
+    d, _ = Mechanism(geom).functions.ik_chart(u.T)
+    d = np.asarray(d).T.reshape(*qx.shape, 2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        Jt = np.asarray(fns.tangent_jacobian(u.T)).reshape(2, -1, 2).transpose(1, 0, 2)
+        det = np.linalg.det(Jt).reshape(qx.shape)
+    home = float(np.linalg.det(tangent_jacobian(geom, np.zeros(2))))
+    sign = np.where(ok & np.isfinite(det), np.sign(det) * np.sign(home), 0.0)
+    return MeasureMap(q=q, mu=np.ma.masked_where(~ok, mu), det_sign=sign,
+                      strokes=np.ma.masked_where(np.repeat(~ok[..., None], 2, axis=-1), d), geometry=geom)
+
+
+@dataclass(frozen=True)
+class MinimumResult:
+    """Smallest measure over the disc beta <= beta_max: ``mu``, where (``alpha``, ``beta``
+    [rad], chart ``u``), and ``grid_mu``, the best grid sample that seeded the refinement."""
+
+    mu: float
+    alpha: float
+    beta: float
+    u: np.ndarray
+    grid_mu: float
+
+
+def minimum_in_disc(mechanism, beta_max: float = PAPER_BETA_MAX, *, n_alpha: int = 721,
+                    n_beta: int = 121) -> MinimumResult:
+    """Smallest mu over attitudes with beta <= ``beta_max`` [rad] (polar grid + Ipopt polish).
+
+    Raises :class:`WorkspaceError` if part of the disc is not reachable (the measure of an
+    unreachable attitude is meaningless), naming the first such attitude.
+    """
+    geom = _geometry_of(mechanism)
+    if not 0.0 < beta_max < math.pi / 2:
+        raise ValueError(f"beta_max must lie in (0, 90) deg, got {math.degrees(beta_max)!r} deg")
+    fns = measure_functions(geom)
+    a = np.linspace(0.0, 2 * np.pi, int(n_alpha), endpoint=False)
+    b = np.linspace(0.0, beta_max, int(n_beta))
+    A, Bt = np.meshgrid(a, b)
+    u = attitude.euler_to_chart(A, Bt).reshape(-1, 2)
+    _check_reachable(fns, u)
+    mu = np.asarray(fns.measure(u.T)).ravel()
+    k = int(np.argmin(mu))
+    # Polish in polar coordinates: the disc is then a simple bound on beta, which Ipopt honours
+    # exactly with bound_relax_factor = 0 (the minimum usually sits on the rim).
+    p = ca.SX.sym("p", 2)
+    n_ax = euler_axis(p[0], p[1])
+    solver = ca.nlpsol("mu_min", "ipopt", {"x": p, "f": fns.measure(ca.vertcat(n_ax[0], n_ax[1]))},
+                       {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
+                        "ipopt.tol": 1e-14, "ipopt.bound_relax_factor": 0.0})
+    sol = solver(x0=[A.ravel()[k], Bt.ravel()[k]], lbx=[-np.inf, 0.0], ubx=[np.inf, beta_max])
+    pa, pb = np.asarray(sol["x"]).ravel()
+    best = attitude.euler_to_chart(pa, min(max(pb, 0.0), beta_max))
+    if not np.isfinite(best).all() or float(fns.measure(best)) > mu[k]:
+        best = u[k]  # the polish failed; keep the grid sample rather than report a worse point
+    _check_reachable(fns, best[None, :])
+    al, be = attitude.chart_to_euler(best)
+    return MinimumResult(mu=float(fns.measure(best)), alpha=float(al), beta=float(be), u=best,
+                         grid_mu=float(mu[k]))
+
+
+@dataclass(frozen=True)
+class NearestSingularity:
+    """First singular attitude met along rays from home, per precession angle.
+
+    ``alpha`` [n] [rad]; ``beta`` [n] [rad] of the first singularity on each ray;
+    ``kind`` [n] of str: ``"direct"`` (det J_t changes sign), ``"inverse"`` (bar 2 or 3
+    margin reaches 0) or ``"bar1_fold"`` (bar 1 margin reaches 0).
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    kind: np.ndarray
+
+    def closest(self) -> tuple[float, float, str]:
+        """(alpha, beta [rad], kind) of the singularity closest to home over all rays."""
+        i = int(np.argmin(self.beta))
+        return float(self.alpha[i]), float(self.beta[i]), str(self.kind[i])
+
+
+def nearest_singularity(mechanism, *, n_alpha: int = 720, n_beta: int = 400) -> NearestSingularity:
+    """For each of ``n_alpha`` precession angles, the smallest beta [rad] where the ray from
+    home meets the singular set (grid of ``n_beta`` steps up to 89 deg, then 60 bisections)."""
+    geom = _geometry_of(mechanism)
+    fns = measure_functions(geom)
+    a = np.linspace(0.0, 2 * np.pi, int(n_alpha), endpoint=False)
+    home = float(np.sign(np.linalg.det(tangent_jacobian(geom, np.zeros(2)))))
+
+    def state(al, be):
+        """Per point: 0 regular, 1 direct, 2 inverse, 3 bar1 (the first failing test wins)."""
+        u = attitude.euler_to_chart(al, be).reshape(-1, 2)
+        m = np.asarray(fns.margins(u.T)).T
+        with np.errstate(invalid="ignore", divide="ignore"):
+            Jt = np.asarray(fns.tangent_jacobian(u.T)).reshape(2, -1, 2).transpose(1, 0, 2)
+            det = np.linalg.det(Jt)
+        code = np.zeros(u.shape[0], dtype=int)
+        code[np.sign(det) * home <= 0] = 1
+        code[np.min(m[:, 1:], axis=1) <= 0] = 2
+        code[m[:, 0] <= 0] = 3
+        return code.reshape(np.shape(al))
+
+    b = np.linspace(0.0, math.radians(89.0), int(n_beta))
+    A, Bt = np.meshgrid(a, b, indexing="ij")
+    codes = state(A, Bt)
+    hit = np.argmax(codes != 0, axis=1)
+    if np.any(hit == 0):
+        raise ValueError("nearest_singularity: some ray meets no singularity below 89 deg")
+    lo, hi = b[hit - 1].copy(), b[hit].copy()
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        bad = state(a, mid) != 0
+        hi = np.where(bad, mid, hi)
+        lo = np.where(bad, lo, mid)
+    names = np.array(["regular", "direct", "inverse", "bar1_fold"])
+    return NearestSingularity(alpha=a, beta=hi, kind=names[state(a, hi)])
+
+
+def plot_measure_map(mmap: MeasureMap, path=None, *, beta_max: float = PAPER_BETA_MAX,
+                     minimum: MinimumResult | None = None, stroke_limit: float | None = None, ax=None):
+    """Plot a :class:`MeasureMap` over the tilt disc, axes q_x, q_y in degrees.
+
+    Colour = mu (unreachable region masked, white); red lines: type-2 singular curves
+    (det J = 0); the mask edge is the type-1 / bar-1-fold boundary; dashed circle: beta_max;
+    optional cyan contour |d_i| = ``stroke_limit`` [m] and a marker at ``minimum``.
+    Writes a PNG atomically to ``path`` when given; returns the matplotlib Figure.
+    """
+    import matplotlib
+    if ax is None:
+        matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(6.4, 5.6), constrained_layout=True)
+    else:
+        fig = ax.figure
+    deg = np.degrees(mmap.q)
+    im = ax.pcolormesh(deg, deg, mmap.mu, vmin=0.0, vmax=1.0, cmap="viridis", shading="nearest")
+    fig.colorbar(im, ax=ax, label=r"singularity measure $\mu = 2|\det J_t| / \|J_t\|_F^2$")
+    reach = ~np.ma.getmaskarray(mmap.mu)
+    if np.any(mmap.det_sign < 0):
+        # The signed measure is continuous, so its zero line is drawn smoothly (unlike the sign).
+        signed = np.where(reach, mmap.det_sign * np.ma.filled(mmap.mu, 0.0), np.nan)
+        ax.contour(deg, deg, signed, [0.0], colors="red", linewidths=1.5)
+        ax.plot([], [], color="red", label="type 2 (det J = 0)")
+    ax.contour(deg, deg, reach.astype(float), [0.5], colors="black", linewidths=1.0)
+    ax.plot([], [], color="black", label="closure boundary (type 1 / bar-1 fold)")
+    if stroke_limit is not None:
+        big = np.ma.filled(np.max(np.abs(mmap.strokes), axis=-1), np.nan)
+        ax.contour(deg, deg, big, [stroke_limit], colors="cyan", linewidths=1.0, linestyles=":")
+        ax.plot([], [], color="cyan", ls=":", label=f"|d| = {stroke_limit * 1e3:g} mm")
+    t = np.linspace(0.0, 2 * np.pi, 361)
+    bm = math.degrees(beta_max)
+    ax.plot(bm * np.cos(t), bm * np.sin(t), "w--", lw=1.2, label=rf"$\beta$ = {bm:g} deg")
+    if minimum is not None:
+        q = np.degrees(minimum.beta) * np.array([np.cos(minimum.alpha), np.sin(minimum.alpha)])
+        ax.plot(*q, "r*", ms=12, label=rf"min $\mu$ = {minimum.mu:.3f}")
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$q_x = \beta\cos\alpha$ [deg]")
+    ax.set_ylabel(r"$q_y = \beta\sin\alpha$ [deg]")
+    ax.set_title(f"singularity map, geometry {mmap.geometry.name}")
+    ax.legend(loc="lower right", fontsize=7, framealpha=0.8)
+    if path is not None:
+        path = os.fspath(path)
+        folder = os.path.dirname(os.path.abspath(path))
+        os.makedirs(folder, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(suffix=".png", dir=folder)
+        os.close(fd)
+        try:
+            fig.savefig(tmp, dpi=130, format="png")
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+    if own:
+        plt.close(fig)
+    return fig

@@ -1,0 +1,53 @@
+"""``thrustvec singularity``: singularity map PNG and the smallest measure inside beta <= 36.6 deg."""
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from . import add_geometry_options, geometry_from_args, print_json
+from .. import singularity as sg
+
+NAME = "singularity"
+HELP = "singularity map over the thrust-direction disc and the smallest measure inside the paper's workspace"
+
+
+def configure(parser):
+    add_geometry_options(parser)
+    parser.add_argument("--out", default=".", metavar="DIR",
+                        help="folder for singularity_<geometry>.png (default: current folder)")
+    parser.add_argument("--beta-max", type=float, default=math.degrees(sg.PAPER_BETA_MAX), metavar="DEG",
+                        help="workspace disc radius [deg] (default: the paper's 36.6)")
+    parser.add_argument("--stroke-limit", type=float, default=None, metavar="MM",
+                        help="also draw the contour |d_i| = this stroke [mm]")
+    parser.add_argument("--grid", type=int, default=241, metavar="N", help="map resolution (N x N)")
+
+
+def run(args) -> int:
+    geom = geometry_from_args(args)
+    if not 0.0 < args.beta_max < 90.0:
+        raise ValueError(f"--beta-max must lie in (0, 90) deg, got {args.beta_max!r}")
+    if args.stroke_limit is not None and not args.stroke_limit > 0.0:
+        raise ValueError(f"--stroke-limit must be > 0 mm, got {args.stroke_limit!r}")
+    beta_max = math.radians(args.beta_max)
+    mmap = sg.measure_map(geom, n=args.grid)
+    mn = sg.minimum_in_disc(geom, beta_max)
+    near = sg.nearest_singularity(geom)
+    na, nb, nk = near.closest()
+    path = os.path.join(args.out, f"singularity_{geom.name}.png")
+    sg.plot_measure_map(mmap, path, beta_max=beta_max, minimum=mn,
+                        stroke_limit=None if args.stroke_limit is None else args.stroke_limit / 1000.0)
+    out = {"geometry": geom.name, "beta_max_deg": args.beta_max, "min_measure": mn.mu,
+           "min_alpha_deg": math.degrees(mn.alpha), "min_beta_deg": math.degrees(mn.beta),
+           "nearest_singularity": {"alpha_deg": math.degrees(na), "beta_deg": math.degrees(nb), "kind": nk},
+           "home_measure": float(sg.singularity_measure(geom, np.zeros(2))), "figure": path}
+    if args.json:
+        print_json(out)
+    else:
+        print(f"geometry {geom.name}: smallest measure inside beta <= {args.beta_max:g} deg is "
+              f"{mn.mu:.6f} at alpha = {out['min_alpha_deg']:.3f} deg, beta = {out['min_beta_deg']:.3f} deg")
+        print(f"nearest singularity to home: {nk} at alpha = {out['nearest_singularity']['alpha_deg']:.3f} deg, "
+              f"beta = {out['nearest_singularity']['beta_deg']:.3f} deg; measure at home {out['home_measure']:.6f}")
+        print(f"map written to {path}")
+    return 0
