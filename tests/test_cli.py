@@ -1,0 +1,59 @@
+"""The CLI as a whole: every sub-command has --help and --json, bad input is one line."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from thrustvec_opt.cli import COMMANDS, build_parser, main
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_has_help_and_json(command, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "--json" in out
+    assert "mm" in out or "deg" in out or command in ("report", "codegen")
+
+
+def test_top_level_help_lists_every_command(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    for command in COMMANDS:
+        assert command in out
+    assert "mm" in out and "degrees" in out
+
+
+def test_console_script_bad_input_no_traceback():
+    proc = subprocess.run([sys.executable, "-m", "thrustvec_opt.cli", "ik", "0", "89"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert "beta=89 deg" in proc.stderr
+
+
+def test_sweep_cli_units_and_table(tmp_path, capsys):
+    out = tmp_path / "s.csv"
+    assert main(["sweep", "--vary", "r=70,75", "--vary", "cone_limit=45", "--json", "--out", str(out),
+                 "--workers", "1"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["r_mm"] for r in rows] == [70.0, 75.0]
+    assert rows[0]["cone_limit_deg"] == pytest.approx(45.0)
+    assert all(0 < r["inscribed_cone_deg"] < 90 for r in rows)
+    header = out.read_text().splitlines()[0]
+    assert header.startswith("r [m],cone_limit [rad],inscribed_cone [rad]")
+
+
+@pytest.mark.parametrize("spec,message", [("r=65:x", "bad values for r"), ("bogus=1", "cannot sweep 'bogus'"),
+                                          ("r", "NAME=VALUES"), ("r=80:60:5", "bad values")])
+def test_sweep_cli_bad_values(spec, message, capsys):
+    assert main(["sweep", "--vary", spec]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_parser_builds_with_all_commands():
+    assert set(build_parser()._subparsers._group_actions[0].choices) == set(COMMANDS)
