@@ -1,0 +1,480 @@
+"""Named workspace constraints g(u) >= 0 of the real device, as exact CasADi expressions.
+
+Every constraint is a smooth (or piecewise-smooth, see below) CasADi SX expression of the
+non-singular axis chart u = (n_x, n_y) (:mod:`thrustvec_opt.symbolic`), built from
+:func:`thrustvec_opt.symbolic.axis_expressions`, so exact derivatives come from CasADi's AD and
+the expressions can be embedded into other NLPs (the planner, design optimisation).
+
+Units of g (chosen so that one unit of every constraint is a comparable physical distance
+to the limit; ``margin`` takes the minimum over these mixed units, so compare signs, not sizes,
+across groups):
+
+=====================  ==========================================================  ========
+group / names          g                                                           unit
+=====================  ==========================================================  ========
+``assembly_bar{i}``    (l_i^2 - h_i^2) / (2 l_i) - assembly_margin; h_i the bar's   m
+                       horizontal offset. Equals l_i - h_i to first order at the
+                       closure limit h_i = l_i, and is polynomial (smooth) in u.
+``stroke_min_d{i}``    d_i - stroke_min                                            m
+``stroke_max_d{i}``    stroke_max - d_i                                            m
+``cone_S{i}``          (cos theta_i - cos L) / sin L, theta_i the angle between     rad
+                       bar i and its joint housing's axis, L = cone_limit. Equals
+                       L - theta_i to first order at the limit; smooth through
+                       theta_i = 0 (an angle itself has a kink there).
+``clearance_*``        dist(segment a, segment b) - (radius_a + radius_b +          m
+                       clearance): bar i vs each platform body (capsules) and
+                       bar vs bar.
+``singularity``        mu(u) - singularity_margin, mu the normalised measure of     1
+                       :func:`thrustvec_opt.singularity.measure_expression`
+``paper_s5``           the paper's Section-5 criterion with z = bulkhead normal     rad
+                       e_z: (n_z - c_1) / sqrt(1 - c_1^2), c_1 = (S1R1 . e_z) / l1.
+                       Zero exactly where (S1R1 . e_z)/l1 = cos beta; equals
+                       theta_1 - beta to first order (theta_1 = angle of bar 1
+                       from e_z).
+``paper_s5_spindle``   the same with z = the spindle axis n (the platform normal):  rad
+                       (n_z - c_n) / sqrt(1 - c_n^2), c_n = (S1R1 . n) / l1.
+=====================  ==========================================================  ========
+
+Smoothness. The segment-segment distance is computed with the exact clamped closest-point
+construction (Ericson, *Real-Time Collision Detection*, 5.1.9). The squared distance is the
+minimum of a smooth function over [0, 1]^2, hence C1 wherever the minimiser is unique
+(Danskin's theorem), i.e. everywhere except when the two segments are parallel with
+overlapping projections (there the value is still exact and Lipschitz, but the derivative may
+jump). ``paper_s5`` is non-smooth only where bar 1 is vertical, ``paper_s5_spindle`` only where
+bar 1 is parallel to the spindle, and ``singularity`` where mu = 0 (|det| kink); none of these
+points is feasible for the constraint in question.
+
+Beyond the closure limit of a bar the kinematics (square roots) are undefined: there the
+``assembly_*`` constraints stay finite and negative, while the others evaluate to NaN in the
+raw expressions; :meth:`ConstraintSet.evaluate_chart` returns ``-inf`` (violated) for them.
+
+Joint housing axes (cone limit). Default: the direction of each bar at the home pose,
+expressed in the platform frame M (so the housing turns with the platform), i.e. each ball
+joint is mounted centred on its bar at home. This is the usual design choice because it
+gives the largest symmetric swing range about the home pose; a housing along the platform
+normal would start ~32 deg off-centre for the paper's geometry and waste most of a typical
+ball joint's range. Other axes can be given per joint in ``DeviceLimits.joint_axes``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from . import attitude
+from .errors import GeometryError
+from .geometry import Geometry
+from .kinematics import Mechanism
+from .symbolic import axis_expressions, chart_axis
+
+__all__ = [
+    "Capsule", "DeviceLimits", "ConstraintSet", "default_constraints", "constraint_names",
+    "LimitsError", "HomeInfeasibleError", "GROUPS", "DEFAULT_BODIES",
+]
+
+#: Constraint groups; a group name in ``DeviceLimits.disabled`` disables all its members.
+GROUPS = ("assembly", "stroke", "cone", "clearance", "singularity", "paper_s5", "paper_s5_spindle")
+
+
+class LimitsError(GeometryError):
+    """A :class:`DeviceLimits` parameter is non-physical (names the parameter and value)."""
+
+
+class HomeInfeasibleError(GeometryError):
+    """The home pose (beta = 0) already violates an enabled constraint.
+
+    Attributes: ``constraint`` (its name) and ``value`` (g at home, in the constraint's unit).
+    """
+
+    def __init__(self, message: str, *, constraint: str, value: float):
+        super().__init__(message)
+        self.constraint = constraint
+        self.value = value
+
+
+def _real(owner: str, name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise LimitsError(f"{owner}.{name} must be a real number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise LimitsError(f"{owner}.{name} must be finite, got {value!r}")
+    return value
+
+
+def _vec3(owner: str, name: str, value) -> tuple[float, float, float]:
+    try:
+        items = tuple(value)
+    except TypeError:
+        raise LimitsError(f"{owner}.{name} must be a 3-vector, got {value!r}") from None
+    if len(items) != 3:
+        raise LimitsError(f"{owner}.{name} must be a 3-vector, got {value!r}")
+    return tuple(_real(owner, f"{name}[{k}]", v) for k, v in enumerate(items))
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A body fixed to the platform: the set of points within ``radius`` of a segment.
+
+    Parameters
+    ----------
+    name : str
+        Used in constraint names (``clearance_bar1_<name>``); letters, digits and ``_``.
+    start, end : 3-tuple of float
+        Segment end points in the platform frame M [m] (z_M = platform normal = spindle axis,
+        positive towards the bulkhead).
+    radius : float
+        Capsule radius [m], >= 0.
+    """
+
+    name: str
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+    radius: float
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name or not self.name.replace("_", "").isalnum():
+            raise LimitsError(f"Capsule.name must be a non-empty identifier, got {self.name!r}")
+        owner = f"Capsule({self.name})"
+        object.__setattr__(self, "start", _vec3(owner, "start", self.start))
+        object.__setattr__(self, "end", _vec3(owner, "end", self.end))
+        radius = _real(owner, "radius", self.radius)
+        if radius < 0.0:
+            raise LimitsError(f"{owner}.radius must be >= 0 m, got {radius!r} m")
+        object.__setattr__(self, "radius", radius)
+        if math.dist(self.start, self.end) <= 1e-9:
+            raise LimitsError(f"{owner}: start and end must differ (length > 0), got {self.start} and {self.end}")
+
+
+#: Default platform bodies (assumed: the paper gives no dimensions). The propeller motor and
+#: its spindle sit on the bulkhead side of the platform, between the bars (Section 5: bar 1
+#: "first interferes with the motor spindle"); the propeller hub is on the far side, where no
+#: bar can reach it (kept so that the constraint set is complete for other layouts).
+DEFAULT_BODIES = (
+    Capsule("spindle", (0.0, 0.0, 0.0), (0.0, 0.0, 0.080), 0.006),
+    Capsule("motor", (0.0, 0.0, 0.010), (0.0, 0.0, 0.050), 0.018),
+    Capsule("hub", (0.0, 0.0, -0.060), (0.0, 0.0, -0.010), 0.025),
+)
+
+
+@dataclass(frozen=True)
+class DeviceLimits:
+    """Constraint parameters of the device, beside :class:`~thrustvec_opt.Geometry` (SI).
+
+    The stroke range [stroke_min, stroke_max] is ``Geometry``'s. Defaults are assumptions
+    typical of a small 3D-printed prototype (the paper states none of them).
+
+    Parameters
+    ----------
+    assembly_margin : float
+        Required closure margin of every bar, l_i - h_i >= margin to first order [m], >= 0.
+    cone_limit : float
+        Maximum angle between a bar and its spherical joint's housing axis [rad], in (0, pi).
+        Default 40 deg (a common ball-joint/rod-end swing range).
+    joint_axes : tuple of three 3-vectors or None
+        Housing axes of S1, S2, S3 in the platform frame M (normalised here); ``None`` = each
+        bar's direction at the home pose (see the module docstring for why).
+    bar_radius : float
+        Radius of the bars, modelled as capsules around R_i-S_i [m], >= 0.
+    clearance : float
+        Minimum gap between any two bodies (bar-bar and bar-platform body) [m], >= 0.
+    bodies : tuple of Capsule
+        Bodies fixed to the platform (spindle, motor, hub, ...).
+    singularity_margin : float
+        Lower bound of the normalised singularity measure mu, in [0, 1).
+    disabled : tuple of str
+        Constraint names or group names (:data:`GROUPS`) to leave out. The paper's criteria
+        are disabled by default: they are a proxy of the interference constraints, kept for
+        comparison with the paper. ``assembly`` cannot be disabled (the kinematics do not
+        exist beyond it), but ``assembly_margin`` may be 0.
+    """
+
+    assembly_margin: float = 0.002
+    cone_limit: float = math.radians(50.0)
+    joint_axes: tuple | None = None
+    bar_radius: float = 0.004
+    clearance: float = 0.001
+    bodies: tuple = DEFAULT_BODIES
+    singularity_margin: float = 0.05
+    disabled: tuple = ("paper_s5", "paper_s5_spindle")
+
+    def __post_init__(self) -> None:
+        owner = "DeviceLimits"
+        for name in ("assembly_margin", "bar_radius", "clearance"):
+            value = _real(owner, name, getattr(self, name))
+            if value < 0.0:
+                raise LimitsError(f"{owner}.{name} must be >= 0 m, got {value!r} m")
+            object.__setattr__(self, name, value)
+        cone = _real(owner, "cone_limit", self.cone_limit)
+        if not 0.0 < cone < math.pi:
+            raise LimitsError(f"{owner}.cone_limit must be in (0, pi) rad, got {cone!r} rad")
+        object.__setattr__(self, "cone_limit", cone)
+        sing = _real(owner, "singularity_margin", self.singularity_margin)
+        if not 0.0 <= sing < 1.0:
+            raise LimitsError(f"{owner}.singularity_margin must be in [0, 1) (mu is in [0, 1]), got {sing!r}")
+        object.__setattr__(self, "singularity_margin", sing)
+        if self.joint_axes is not None:
+            axes = tuple(self.joint_axes)
+            if len(axes) != 3:
+                raise LimitsError(f"{owner}.joint_axes must hold three 3-vectors (S1, S2, S3), got {self.joint_axes!r}")
+            normed = []
+            for k, a in enumerate(axes):
+                v = _vec3(owner, f"joint_axes[{k}]", a)
+                n = math.hypot(*v)
+                if n == 0.0:
+                    raise LimitsError(f"{owner}.joint_axes[{k}] must be a non-zero vector, got {v}")
+                normed.append(tuple(c / n for c in v))
+            object.__setattr__(self, "joint_axes", tuple(normed))
+        bodies = tuple(self.bodies)
+        for b in bodies:
+            if not isinstance(b, Capsule):
+                raise LimitsError(f"{owner}.bodies must be Capsule objects, got {b!r}")
+        names = [b.name for b in bodies]
+        if len(set(names)) != len(names):
+            raise LimitsError(f"{owner}.bodies have duplicate names: {names}")
+        object.__setattr__(self, "bodies", bodies)
+        if isinstance(self.disabled, str):
+            raise LimitsError(f"{owner}.disabled must be a sequence of names, got the string {self.disabled!r}")
+        disabled = tuple(self.disabled)
+        known = set(GROUPS) | set(constraint_names(self, include_disabled=True))
+        for name in disabled:
+            if name not in known:
+                raise LimitsError(f"{owner}.disabled: unknown constraint or group {name!r}; known: "
+                                  f"{sorted(known)}")
+            if name == "assembly" or name.startswith("assembly_"):
+                raise LimitsError(f"{owner}.disabled: {name!r} cannot be disabled (the kinematics end at "
+                                  "closure); set assembly_margin=0 instead")
+        object.__setattr__(self, "disabled", disabled)
+
+    def replace(self, **changes) -> "DeviceLimits":
+        """A copy with some fields changed (validated like a new object)."""
+        return dataclasses.replace(self, **changes)
+
+    def enabling(self, *names: str) -> "DeviceLimits":
+        """A copy with the given constraint or group names removed from ``disabled``."""
+        return self.replace(disabled=tuple(d for d in self.disabled if d not in names))
+
+    def only(self, *groups: str) -> "DeviceLimits":
+        """A copy with every group disabled except ``assembly`` and the given ones."""
+        for g in groups:
+            if g not in GROUPS:
+                raise LimitsError(f"unknown constraint group {g!r}; known: {list(GROUPS)}")
+        return self.replace(disabled=tuple(g for g in GROUPS if g != "assembly" and g not in groups))
+
+
+def _group_of(name: str) -> str:
+    for g in sorted(GROUPS, key=len, reverse=True):
+        if name == g or name.startswith(g + "_"):
+            return g
+    raise KeyError(name)
+
+
+def constraint_names(limits: DeviceLimits | None = None, *, include_disabled: bool = False) -> tuple[str, ...]:
+    """Names of the constraints of ``limits`` (default :class:`DeviceLimits`), in order."""
+    bodies = limits.bodies if limits is not None else DEFAULT_BODIES
+    names = [f"assembly_bar{i}" for i in (1, 2, 3)]
+    names += ["stroke_min_d2", "stroke_max_d2", "stroke_min_d3", "stroke_max_d3"]
+    names += [f"cone_S{i}" for i in (1, 2, 3)]
+    names += [f"clearance_bar{i}_{b.name}" for i in (1, 2, 3) for b in bodies]
+    names += ["clearance_bar1_bar2", "clearance_bar1_bar3", "clearance_bar2_bar3"]
+    names += ["singularity", "paper_s5", "paper_s5_spindle"]
+    if include_disabled or limits is None:
+        return tuple(names)
+    off = set(limits.disabled)
+    return tuple(n for n in names if n not in off and _group_of(n) not in off)
+
+
+def _segment_distance(p1, q1, p2, q2):
+    """Exact distance [m] between segments p1-q1 and p2-q2 (CasADi SX 3-vectors).
+
+    Ericson's clamped closest-point construction; C1 except for parallel overlapping segments.
+    """
+    d1 = q1 - p1
+    d2 = q2 - p2
+    rr = p1 - p2
+    a = ca.dot(d1, d1)
+    e = ca.dot(d2, d2)
+    f = ca.dot(d2, rr)
+    b = ca.dot(d1, d2)
+    c = ca.dot(d1, rr)
+    denom = a * e - b * b
+    # For (nearly) parallel segments any s is a valid start; the relative floor keeps the
+    # division finite (and its derivative) without changing non-parallel results.
+    s = ca.fmin(ca.fmax((b * f - c * e) / ca.fmax(denom, 1e-12 * a * e), 0), 1)
+    t = (b * s + f) / e
+    s_lo = ca.fmin(ca.fmax(-c / a, 0), 1)
+    s_hi = ca.fmin(ca.fmax((b - c) / a, 0), 1)
+    s = ca.if_else(t < 0, s_lo, ca.if_else(t > 1, s_hi, s))
+    t = ca.fmin(ca.fmax(t, 0), 1)
+    diff = (p1 + s * d1) - (p2 + t * d2)
+    return ca.sqrt(ca.dot(diff, diff))
+
+
+def _build_expressions(u, geometry: Geometry, limits: DeviceLimits, home_dirs) -> dict:
+    """All constraint expressions (enabled or not) by name, as SX scalars of the chart u."""
+    from .singularity import measure_expression  # another developer's module
+
+    params = geometry.parameters
+    lengths = params[:3]
+    nx, ny, nz = chart_axis(u)
+    ex = axis_expressions(nx, ny, nz, params)
+    T, S, Rj, d, m = ex["rotation"], ex["S"], ex["Rj"], ex["strokes"], ex["margins"]
+    origin = ex["origin"]
+    n = ex["axis"]
+    g = {}
+    for i in range(3):
+        g[f"assembly_bar{i + 1}"] = m[i] / (2 * lengths[i]) - limits.assembly_margin
+    for k, di in ((0, "d2"), (1, "d3")):
+        g[f"stroke_min_{di}"] = d[k] - geometry.stroke_min
+        g[f"stroke_max_{di}"] = geometry.stroke_max - d[k]
+    axes = limits.joint_axes if limits.joint_axes is not None else home_dirs
+    cL, sL = math.cos(limits.cone_limit), math.sin(limits.cone_limit)
+    bars = []
+    for i in range(3):
+        bar = Rj[:, i] - S[:, i]  # S_i -> R_i, length l_i exactly
+        bars.append((S[:, i], Rj[:, i]))
+        housing = ca.mtimes(T, ca.DM(axes[i]))
+        cos_theta = ca.dot(bar, housing) / lengths[i]
+        g[f"cone_S{i + 1}"] = (cos_theta - cL) / sL
+    for i in range(3):
+        for body in limits.bodies:
+            p = ca.mtimes(T, ca.DM(body.start)) + origin
+            q = ca.mtimes(T, ca.DM(body.end)) + origin
+            dist = _segment_distance(bars[i][0], bars[i][1], p, q)
+            g[f"clearance_bar{i + 1}_{body.name}"] = dist - (limits.bar_radius + body.radius + limits.clearance)
+    for i, j in ((0, 1), (0, 2), (1, 2)):
+        dist = _segment_distance(bars[i][0], bars[i][1], bars[j][0], bars[j][1])
+        g[f"clearance_bar{i + 1}_bar{j + 1}"] = dist - (2 * limits.bar_radius + limits.clearance)
+    g["singularity"] = measure_expression(u, params) - limits.singularity_margin
+    bar1 = Rj[:, 0] - S[:, 0]
+    c1 = bar1[2] / lengths[0]
+    g["paper_s5"] = (nz - c1) / ca.sqrt(1 - c1**2)
+    cn = ca.dot(bar1, n) / lengths[0]
+    g["paper_s5_spindle"] = (nz - cn) / ca.sqrt(1 - cn**2)
+    return g
+
+
+def _home_bar_directions(geometry: Geometry):
+    """Unit directions S_i -> R_i at home in the platform frame (T = I at home)."""
+    pose = Mechanism(geometry).pose_chart(np.zeros(2))
+    bars = pose.bulkhead_joints - pose.spherical_joints
+    bars /= np.linalg.norm(bars, axis=-1, keepdims=True)
+    return tuple(tuple(float(c) for c in row) for row in bars)
+
+
+class ConstraintSet:
+    """The enabled constraints g(u) >= 0 of one (geometry, limits) pair, compiled once.
+
+    Attributes
+    ----------
+    geometry : Geometry
+    limits : DeviceLimits
+    names : tuple[str, ...]
+        Names of the enabled constraints, the order of every k-vector below.
+    function_chart : casadi.Function
+        ``g(u)``: u (2x1) -> g (k x 1), units per name (see the module docstring).
+    jacobian_chart : casadi.Function
+        ``dg/du``: u (2x1) -> (k x 2).
+    """
+
+    def __init__(self, geometry: Geometry, limits: DeviceLimits | None = None):
+        if not isinstance(geometry, Geometry):
+            raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+        limits = limits if limits is not None else DeviceLimits()
+        if not isinstance(limits, DeviceLimits):
+            raise TypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
+        self.geometry = geometry
+        self.limits = limits
+        self.names = constraint_names(limits)
+        self._home_dirs = _home_bar_directions(geometry)
+        u = ca.SX.sym("u", 2)
+        allg = _build_expressions(u, geometry, limits, self._home_dirs)
+        g = ca.vertcat(*[allg[n] for n in self.names])
+        self._u_sym, self._g_sym = u, g
+        self.function_chart = ca.Function("constraints_chart", [u], [g], ["u"], ["g"])
+        self.jacobian_chart = ca.Function("constraints_jac_chart", [u], [ca.jacobian(g, u)], ["u"], ["dg_du"])
+
+    def __repr__(self) -> str:
+        return f"ConstraintSet({self.geometry.name}, {len(self.names)} constraints)"
+
+    def expressions(self, u_sym) -> ca.SX:
+        """The k-vector of enabled constraints as CasADi SX of a 2x1 SX chart point ``u_sym``.
+
+        For embedding into other NLPs (``g >= 0`` there). ``u_sym`` may be any SX expression
+        (for example u of another decision variable); units per name: module docstring.
+        """
+        if not isinstance(u_sym, ca.SX) or u_sym.shape != (2, 1):
+            raise ValueError(f"u_sym must be a 2x1 casadi.SX, got {type(u_sym).__name__} {getattr(u_sym, 'shape', '')}")
+        return ca.substitute(self._g_sym, self._u_sym, u_sym)
+
+    # ------------------------------------------------------------------ numeric evaluation
+    def evaluate_chart(self, u) -> np.ndarray:
+        """g at chart points u = (n_x, n_y) [..., 2] -> [..., k] (units per name).
+
+        Where a bar cannot close, constraints whose kinematics are undefined there are
+        returned as ``-inf`` (violated); the ``assembly_*`` entries stay finite.
+        """
+        u = np.asarray(u, dtype=float)
+        if u.shape[-1:] != (2,):
+            raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
+        attitude.chart_to_axis(u)  # rejects non-finite points and |u| >= 1
+        flat = np.ascontiguousarray(u).reshape(-1, 2)
+        g = np.asarray(self.function_chart(flat.T)).T
+        g = np.where(np.isnan(g), -np.inf, g)
+        return g.reshape(*u.shape[:-1], len(self.names))
+
+    def evaluate(self, alpha, beta) -> np.ndarray:
+        """g at attitudes (alpha, beta) [rad] (broadcast) -> [..., k]; |beta| < 90 deg."""
+        return self.evaluate_chart(attitude.euler_to_chart(alpha, beta))
+
+    def margin(self, alpha, beta) -> np.ndarray:
+        """min_k g_k at (alpha, beta) [rad] -> [...] (mixed units: m, rad, 1; sign is meaningful)."""
+        return np.min(self.evaluate(alpha, beta), axis=-1)
+
+    def active(self, alpha, beta) -> np.ndarray:
+        """Name of the binding (smallest) constraint at (alpha, beta) [rad] -> str array [...]."""
+        idx = np.argmin(self.evaluate(alpha, beta), axis=-1)
+        return np.asarray(self.names, dtype=object)[idx]
+
+    def margin_chart(self, u) -> np.ndarray:
+        """min_k g_k at chart points u [..., 2] -> [...]."""
+        return np.min(self.evaluate_chart(u), axis=-1)
+
+    def active_chart(self, u) -> np.ndarray:
+        """Name of the binding constraint at chart points u [..., 2] -> str array [...]."""
+        idx = np.argmin(self.evaluate_chart(u), axis=-1)
+        return np.asarray(self.names, dtype=object)[idx]
+
+    def check_home(self) -> None:
+        """Raise :class:`HomeInfeasibleError` if the home pose violates an enabled constraint."""
+        g = self.evaluate_chart(np.zeros(2))
+        bad = np.flatnonzero(~(g >= 0.0))
+        if bad.size:
+            k = int(bad[np.argmin(g[bad])])
+            raise HomeInfeasibleError(
+                f"the home pose (beta = 0) of geometry {self.geometry.name!r} violates constraint "
+                f"{self.names[k]!r}: g = {g[k]:.6g} < 0 (see thrustvec_opt.constraints for its unit)",
+                constraint=self.names[k], value=float(g[k]))
+
+
+@functools.lru_cache(maxsize=32)
+def _cached(geometry: Geometry, limits: DeviceLimits) -> ConstraintSet:
+    return ConstraintSet(geometry, limits)
+
+
+def default_constraints(geometry: Geometry, limits: DeviceLimits | None = None, *,
+                        check_home: bool = True) -> ConstraintSet:
+    """The (cached) :class:`ConstraintSet` of ``geometry`` and ``limits`` (default limits).
+
+    With ``check_home`` (default) raises :class:`HomeInfeasibleError` naming the first
+    enabled constraint that the home pose violates.
+    """
+    if not isinstance(geometry, Geometry):
+        raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+    cs = _cached(geometry, limits if limits is not None else DeviceLimits())
+    if check_home:
+        cs.check_home()
+    return cs
