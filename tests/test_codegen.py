@@ -321,3 +321,15 @@ def test_bad_prefix_and_geometry_rejected(tmp_path):
         generate_c(Geometry.paper(), tmp_path, prefix="1bad-name")
     with pytest.raises(TypeError):
         generate_c({"l1": 0.14}, tmp_path)
+
+
+def test_cli_codegen(tmp_path, capsys):
+    from thrustvec_opt.cli import main
+
+    assert main(["codegen", "--out", str(tmp_path / "c"), "--geometry", "table1", "--stroke-max", "80",
+                 "--prefix", "tv1"]) == 0
+    header = (tmp_path / "c" / "tv1.h").read_text()
+    assert "#define TV1_STROKE_MAX 0.08" in header and "#define TV1_R_PLATFORM 0.06841" in header
+    capsys.readouterr()
+    assert main(["codegen", "--out", str(tmp_path / "d"), "--prefix", "9x"]) == 2
+    assert "prefix" in capsys.readouterr().err

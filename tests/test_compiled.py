@@ -131,6 +131,12 @@ def test_forward_matches_mechanism(ck):
     prev = ck.forward(d_path[:-1]).chart
     warm = ck.forward(d_path[1:], guess=prev)
     np.testing.assert_allclose(warm.chart, mech.forward(d_path[1:], guess=prev).chart, rtol=0, atol=1e-11)
+    # The one-point streaming path gives the same solutions and the same errors.
+    for i in range(1, 200, 20):
+        one = ck.forward_one(d_path[i, 0], d_path[i, 1], guess=prev[i - 1])
+        np.testing.assert_allclose(one.chart, warm.chart[i - 1], rtol=0, atol=1e-11)
+        assert float(one.beta) == pytest.approx(np.radians(30) * t[i], abs=1e-10)
+    _same_error(lambda: ck.forward_one(0.09, -0.09), lambda: mech.forward(0.09, -0.09))
 
 
 @needs_cc

@@ -53,9 +53,10 @@ def _check_prefix(prefix: str) -> str:
 
 
 def _renamed(fn: ca.Function, name: str) -> ca.Function:
-    """The same SX function under another C symbol name."""
+    """The same SX function under another C symbol name, with common subexpressions merged
+    (CasADi repeats e.g. sin(beta) otherwise; merging identical operations changes no value)."""
     args = fn.sx_in()
-    return ca.Function(name, args, fn.call(args), fn.name_in(), fn.name_out())
+    return ca.Function(name, args, fn.call(args), fn.name_in(), fn.name_out(), {"cse": True})
 
 
 def casadi_c_source(functions: dict[str, ca.Function], module: str) -> tuple[str, str]:

@@ -55,12 +55,15 @@ _PREFIX = "tvc"
 _FK_CODES = {0: "ok", 1: "input", 2: "unreachable", 3: "stroke range", 4: "not converged", 5: "guess"}
 
 _BATCH_C = r"""/* Batch loops over the generated kernels, for thrustvec_opt.compiled (ctypes). */
+#include <math.h>
 #include <stdint.h>
 #include "tvc.h"
 #include "tvc_kin.h"
 
-#define TVC_BATCH(NAME, KERNEL, SETARG)                                              \
-int64_t NAME(const double *x0, const double *x1, int64_t n, double *d, double *mbad)      \
+/* Each loop returns -1 when every point is valid and closes; else the first index i at which
+ * the input is invalid (*kind = 1) or a bar cannot close (*kind = 2, margins in mbad). */
+#define TVC_BATCH(NAME, KERNEL, SETARG, VALID)                                             \
+int64_t NAME(const double *x0, const double *x1, int64_t n, double *d, double *mbad, int *kind) \
 {                                                                                         \
     const double *arg[KERNEL##_SZ_ARG + 2];                                               \
     double *res[KERNEL##_SZ_RES + 2];                                                     \
@@ -71,22 +74,26 @@ int64_t NAME(const double *x0, const double *x1, int64_t n, double *d, double *m
     (void)x1;                                                                             \
     res[1] = m;                                                                           \
     for (i = 0; i < n; ++i) {                                                             \
+        if (!(VALID)) { *kind = 1; return i; }                                            \
         SETARG;                                                                           \
         res[0] = d + 2 * i;                                                               \
         KERNEL(arg, res, iw, w, 0);                                                       \
         /* written as !(m >= 0) so that a NaN margin also stops the loop */               \
         if (!(m[0] >= 0.0) || !(m[1] >= 0.0) || !(m[2] >= 0.0)) {                         \
             mbad[0] = m[0]; mbad[1] = m[1]; mbad[2] = m[2];                               \
+            *kind = 2;                                                                    \
             return i;                                                                     \
         }                                                                                 \
     }                                                                                     \
     return -1;                                                                            \
 }
 
-/* Strokes d[2i], d[2i+1] of (alpha[i], beta[i]); -1, or the first index with an open bar. */
-TVC_BATCH(tvc_batch_ik_euler, tvc_cg_ik_euler, (arg[0] = x0 + i, arg[1] = x1 + i))
+/* Strokes d[2i], d[2i+1] of (alpha[i], beta[i]). */
+TVC_BATCH(tvc_batch_ik_euler, tvc_cg_ik_euler, (arg[0] = x0 + i, arg[1] = x1 + i),
+          isfinite(x0[i]) && fabs(x1[i]) < 1.5707963267948966)
 /* Strokes of chart points u[2i], u[2i+1]. */
-TVC_BATCH(tvc_batch_ik_chart, tvc_cg_ik_chart, (arg[0] = x0 + 2 * i))
+TVC_BATCH(tvc_batch_ik_chart, tvc_cg_ik_chart, (arg[0] = x0 + 2 * i),
+          isfinite(x0[2 * i]) && isfinite(x0[2 * i + 1]) && x0[2 * i] * x0[2 * i] + x0[2 * i + 1] * x0[2 * i + 1] < 1.0)
 
 /* Forward kinematics of n stroke pairs d[2i], d[2i+1]; guess (n x 2) may be 0 (home).
  * Returns the number of points whose code is not TVC_OK. */
@@ -226,10 +233,12 @@ def _declare(lib: ctypes.CDLL) -> None:
     vp, i64 = ctypes.c_void_p, ctypes.c_int64
     for name in ("tvc_batch_ik_euler", "tvc_batch_ik_chart"):
         fn = getattr(lib, name)
-        fn.argtypes = [vp, vp, i64, vp, vp]
+        fn.argtypes = [vp, vp, i64, vp, vp, vp]
         fn.restype = i64
     lib.tvc_batch_fk.argtypes = [vp, vp, i64, ctypes.c_double, ctypes.c_int, vp, vp, vp, vp]
     lib.tvc_batch_fk.restype = i64
+    lib.tvc_fk.argtypes = [ctypes.c_double, ctypes.c_double, vp, ctypes.c_double, ctypes.c_int, vp]
+    lib.tvc_fk.restype = ctypes.c_int
 
 
 def _f64(x) -> np.ndarray:
@@ -289,12 +298,22 @@ class CompiledKinematics:
         return f"CompiledKinematics({self.geometry!r}, backend={self.backend!r})"
 
     # ------------------------------------------------------------------ inverse kinematics
-    def _raise_at(self, call, i: int):
-        """Re-raise the reference implementation's error for sample i, with the batch index."""
-        try:
-            call()
-        except WorkspaceError as exc:
-            raise WorkspaceError(str(exc), attitude=exc.attitude, branch=exc.branch, index=i) from None
+    @staticmethod
+    def _raise_like_reference(kind: int, i: int, whole, single, inputs_valid):
+        """Raise the reference implementation's error for a batch the C loop stopped on.
+
+        The reference checks every input before any closure, so an invalid input anywhere
+        wins over an open bar at ``i``; its input checks raise before it evaluates anything,
+        so delegating the whole batch costs nothing then. An open bar is re-raised from the
+        single sample with the batch index attached.
+        """
+        if kind == 1 or not inputs_valid():
+            whole()
+        else:
+            try:
+                single()
+            except WorkspaceError as exc:
+                raise WorkspaceError(str(exc), attitude=exc.attitude, branch=exc.branch, index=i) from None
         raise AssertionError(f"compiled and reference kinematics disagree on sample {i}")  # pragma: no cover
 
     def inverse(self, alpha, beta, *, out: np.ndarray | None = None) -> np.ndarray:
@@ -312,14 +331,16 @@ class CompiledKinematics:
             a, b = np.broadcast_arrays(a, b)
         shape = a.shape
         af, bf = _f64(a).reshape(-1), _f64(b).reshape(-1)
-        n = af.size
-        if not (np.isfinite(af).all() and np.isfinite(bf).all() and (np.abs(bf) < BETA_LIMIT).all()):
-            self.mechanism.inverse(alpha, beta)  # raises the reference input error
         d = self._out(out, (*shape, 2))
         mbad = np.empty(3)
-        bad = self._lib.tvc_batch_ik_euler(af.ctypes.data, bf.ctypes.data, n, d.ctypes.data, mbad.ctypes.data)
+        kind = ctypes.c_int(0)
+        bad = self._lib.tvc_batch_ik_euler(af.ctypes.data, bf.ctypes.data, af.size, d.ctypes.data,
+                                           mbad.ctypes.data, ctypes.byref(kind))
         if bad >= 0:
-            self._raise_at(lambda: self.mechanism.inverse(af[bad], bf[bad]), int(bad))
+            self._raise_like_reference(kind.value, int(bad), lambda: self.mechanism.inverse(alpha, beta),
+                                       lambda: self.mechanism.inverse(af[bad], bf[bad]),
+                                       lambda: (np.isfinite(af).all() and np.isfinite(bf).all()
+                                                and (np.abs(bf) < BETA_LIMIT).all()))
         return d
 
     def inverse_chart(self, u, *, out: np.ndarray | None = None) -> np.ndarray:
@@ -331,13 +352,16 @@ class CompiledKinematics:
         if u.shape[-1:] != (2,):
             raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
         flat = _f64(u).reshape(-1, 2)
-        if not (np.isfinite(flat).all() and (np.einsum("ij,ij->i", flat, flat) < 1.0).all()):
-            self.mechanism.inverse_chart(u)
         d = self._out(out, (*u.shape[:-1], 2))
         mbad = np.empty(3)
-        bad = self._lib.tvc_batch_ik_chart(flat.ctypes.data, None, flat.shape[0], d.ctypes.data, mbad.ctypes.data)
+        kind = ctypes.c_int(0)
+        bad = self._lib.tvc_batch_ik_chart(flat.ctypes.data, None, flat.shape[0], d.ctypes.data,
+                                           mbad.ctypes.data, ctypes.byref(kind))
         if bad >= 0:
-            self._raise_at(lambda: self.mechanism.inverse_chart(flat[bad]), int(bad))
+            self._raise_like_reference(kind.value, int(bad), lambda: self.mechanism.inverse_chart(u),
+                                       lambda: self.mechanism.inverse_chart(flat[bad]),
+                                       lambda: (np.isfinite(flat).all()
+                                                and (np.einsum("ij,ij->i", flat, flat) < 1.0).all()))
         return d
 
     __call__ = inverse
@@ -426,6 +450,29 @@ class CompiledKinematics:
         al, be = attitude.chart_to_euler(u)
         return ForwardResult(alpha=al.reshape(shape), beta=be.reshape(shape), chart=u.reshape(*shape, 2),
                              iterations=iters, residual=float(resid.max(initial=0.0)), pose=None)
+
+
+    def forward_one(self, d2: float, d3: float, guess=None, *, tol: float = 1e-13,
+                    max_iter: int = 60) -> ForwardResult:
+        """One stroke pair [m] -> attitude, with minimal Python overhead (streaming use).
+
+        ``guess`` is a chart point (for example the previous solution's ``chart``). Results and
+        errors are those of :meth:`forward`; the fields of the result are 0-d arrays.
+        """
+        if self._lib is None:
+            return self.mechanism.forward(d2, d3, guess, tol=tol, max_iter=max_iter)
+        res = _FkResult()
+        g = None if guess is None else (ctypes.c_double * 2)(*np.asarray(guess, dtype=float).reshape(2))
+        code = self._lib.tvc_fk(float(d2), float(d3), g, float(tol), int(max_iter), ctypes.byref(res))
+        if code != 0:
+            return self.forward(d2, d3, guess, tol=tol, max_iter=max_iter)  # raises the reference error
+        return ForwardResult(alpha=np.array(res.alpha), beta=np.array(res.beta), chart=np.array(res.u[:]),
+                             iterations=res.iterations, residual=res.residual, pose=None)
+
+
+class _FkResult(ctypes.Structure):
+    _fields_ = [("u", ctypes.c_double * 2), ("alpha", ctypes.c_double), ("beta", ctypes.c_double),
+                ("residual", ctypes.c_double), ("iterations", ctypes.c_int), ("converged", ctypes.c_int)]
 
 
 @functools.lru_cache(maxsize=16)

@@ -1,0 +1,108 @@
+#!/usr/bin/env python3
+"""Run the benchmarks, print the table and write it to ``benchmarks/results.md``.
+
+    .venv/bin/python benchmarks/run.py                # full size (the issue's sizes)
+    .venv/bin/python benchmarks/run.py --size tiny    # seconds; what the smoke test runs
+    .venv/bin/python benchmarks/run.py --only ik fk   # a subset
+
+Benchmarks are the modules ``benchmarks/bench_*.py`` (interface in ``benchmarks/common.py``).
+Every row times the project and a baseline in this one process and reports the speedup
+(baseline time / project time). Timings are wall-clock minima over repeats on a shared machine:
+compare ratios, not absolute times, and rerun when the load average is high.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import importlib
+import sys
+import time
+import traceback
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+
+from common import SIZES, Row, atomic_write, fmt_time, machine_info  # noqa: E402
+
+
+def discover() -> list:
+    """The benchmark modules, in file-name order."""
+    mods = []
+    for path in sorted(HERE.glob("bench_*.py")):
+        mods.append(importlib.import_module(path.stem))
+    return mods
+
+
+def table(rows: list[Row]) -> str:
+    head = "| benchmark | case | project | per item | baseline | per item | speedup | goal | met | note |"
+    lines = [head, "|" + "---|" * 10]
+    for r in rows:
+        goal = f">= {r.goal:g}x" if r.goal is not None else ""
+        lines.append(f"| {r.benchmark} | {r.case} | {r.project} | {fmt_time(r.project_s)} | {r.baseline} | "
+                     f"{fmt_time(r.baseline_s)} | {r.speedup:.3g}x | {goal} | {r.met} | {r.note} |")
+    return "\n".join(lines)
+
+
+def render(rows: list[Row], size: str, info: dict, elapsed: float, failures: list[str]) -> str:
+    when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    parts = [
+        "# Benchmark results",
+        "",
+        f"Command: `python benchmarks/run.py --size {size}` ({when}, {elapsed:.0f} s).",
+        "Speedup = baseline time / project time, both measured in the same process on the same inputs;",
+        "per-item times are wall-clock minima over repeats (shared machine: compare ratios).",
+        "",
+        "## Machine",
+        "",
+        *[f"- {k}: {v}" for k, v in info.items()],
+        "",
+        "## Results",
+        "",
+        table(rows),
+        "",
+    ]
+    if failures:
+        parts += ["## Failed benchmarks", "", *[f"- {f}" for f in failures], ""]
+    return "\n".join(parts)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--size", choices=SIZES, default="full")
+    parser.add_argument("--only", nargs="*", metavar="NAME", help="run only these benchmarks (by NAME)")
+    parser.add_argument("--out", type=Path, default=HERE / "results.md", help="results file (default: %(default)s)")
+    parser.add_argument("--no-write", action="store_true", help="print only")
+    args = parser.parse_args(argv)
+    mods = discover()
+    if args.only:
+        unknown = set(args.only) - {m.NAME for m in mods}
+        if unknown:
+            parser.error(f"unknown benchmark(s) {sorted(unknown)}; known: {[m.NAME for m in mods]}")
+        mods = [m for m in mods if m.NAME in args.only]
+    info = machine_info()
+    rows: list[Row] = []
+    failures: list[str] = []
+    t0 = time.perf_counter()
+    for mod in mods:
+        print(f"[{mod.NAME}] {mod.DESCRIPTION} ...", flush=True)
+        try:
+            new = mod.run(args.size)
+        except Exception as exc:  # one broken benchmark must not hide the others
+            traceback.print_exc()
+            failures.append(f"{mod.NAME}: {type(exc).__name__}: {exc}")
+            continue
+        rows.extend(new)
+        print(table(new), flush=True)
+    text = render(rows, args.size, info, time.perf_counter() - t0, failures)
+    print()
+    print(text)
+    if not args.no_write:
+        atomic_write(args.out, text)
+        print(f"written to {args.out}")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
