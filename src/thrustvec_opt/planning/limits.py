@@ -1,0 +1,111 @@
+"""Actuator limits of the two sliders and the planner's error type (SI units).
+
+:class:`ActuatorLimits` is plain validated data (ruckig's style: inputs checked up front, then
+passed around unchanged). The stroke range is not here: it belongs to the
+:class:`~thrustvec_opt.geometry.Geometry` (``stroke_min``, ``stroke_max``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import ThrustvecError
+
+__all__ = ["ActuatorLimits", "LimitError", "PlanningError", "AXES"]
+
+#: Names of the two actuated axes, in stroke order.
+AXES = ("d2", "d3")
+
+
+class LimitError(ThrustvecError, ValueError):
+    """An actuator limit is non-physical (names the field and the value)."""
+
+
+class PlanningError(ThrustvecError, ValueError):
+    """A planning request is infeasible.
+
+    Attributes
+    ----------
+    constraint : str | None
+        The violated constraint (for example ``"v_max[d2]"`` or ``"bar 2 (P2-R2-S2)"``).
+    waypoint : int | None
+        Index of the offending waypoint, when the request is a waypoint list.
+    s : float | None
+        Path parameter of the offending path point [rad of thrust-direction travel].
+    attitude : tuple[float, float] | None
+        (alpha, beta) [rad] of the offending point.
+    """
+
+    def __init__(self, message: str, *, constraint=None, waypoint=None, s=None, attitude=None):
+        super().__init__(message)
+        self.constraint = constraint
+        self.waypoint = waypoint
+        self.s = s
+        self.attitude = attitude
+
+
+def _pair(name: str, value) -> tuple[float, float]:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        vals = (value, value)
+    else:
+        try:
+            vals = tuple(value)
+        except TypeError:
+            raise LimitError(f"ActuatorLimits.{name} must be a number or a pair (d2, d3), got {value!r}") from None
+        if len(vals) != 2:
+            raise LimitError(f"ActuatorLimits.{name} must have one value per axis (d2, d3), got {value!r}")
+    out = []
+    for axis, v in zip(AXES, vals):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0.0:
+            raise LimitError(f"ActuatorLimits.{name}[{axis}] must be a finite number > 0, got {v!r}")
+        out.append(float(v))
+    return (out[0], out[1])
+
+
+@dataclass(frozen=True)
+class ActuatorLimits:
+    """Per-axis kinematic limits of the sliders (d2, d3).
+
+    Each field accepts one number (both axes) or a pair (d2, d3) and is stored as a pair.
+
+    Parameters
+    ----------
+    v_max : float or (float, float)
+        Maximum |stroke velocity| [m/s].
+    a_max : float or (float, float)
+        Maximum |stroke acceleration| [m/s^2].
+    j_max : float or (float, float)
+        Maximum |stroke jerk| [m/s^3].
+
+    Raises
+    ------
+    LimitError
+        A value <= 0 or non-finite, naming the field and axis.
+    """
+
+    v_max: tuple[float, float]
+    a_max: tuple[float, float]
+    j_max: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        for name in ("v_max", "a_max", "j_max"):
+            object.__setattr__(self, name, _pair(name, getattr(self, name)))
+
+    @classmethod
+    def from_mm(cls, v_max, a_max, j_max) -> "ActuatorLimits":
+        """Build from mm/s, mm/s^2, mm/s^3 (the CLI's units)."""
+        def conv(x):
+            if isinstance(x, (int, float)) and not isinstance(x, bool):
+                return x / 1000.0
+            return tuple(v / 1000.0 for v in x)
+        return cls(conv(v_max), conv(a_max), conv(j_max))
+
+    def as_dict(self) -> dict:
+        """The limits as a JSON-serialisable dict (SI)."""
+        return {"v_max": list(self.v_max), "a_max": list(self.a_max), "j_max": list(self.j_max)}
+
+    def field(self, name: str) -> tuple[float, float]:
+        """The pair of one field by name (``"v_max"``, ``"a_max"`` or ``"j_max"``)."""
+        if name not in ("v_max", "a_max", "j_max"):
+            raise KeyError(name)
+        return getattr(self, name)

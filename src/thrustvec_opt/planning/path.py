@@ -1,0 +1,253 @@
+"""Geometric attitude paths in the non-singular axis chart u = (n_x, n_y).
+
+A path is a CasADi expression u(s) of one scalar path parameter s in [0, length]; s is
+measured in radians of thrust-direction travel (exactly for great circles and coning circles,
+as chord angles between waypoints for splines). Because the chart is smooth through the home
+pose (beta = 0), so are paths that pass through it.
+
+:meth:`ChartPath.bind` composes u(s) with the mechanism's closed-form inverse kinematics
+(``Mechanism.functions.ik_chart``, called on the symbolic u(s)) and lets CasADi's algorithmic
+differentiation produce the exact stroke derivatives dd/ds, d2d/ds2 and d3d/ds3 that the
+time-optimal parameterisation needs.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .. import attitude
+from ..errors import fmt_attitude
+from .limits import PlanningError
+
+__all__ = ["ChartPath", "WaypointPath", "GreatCirclePath", "ConingPath", "BoundPath", "PathSamples"]
+
+
+@dataclass(frozen=True)
+class PathSamples:
+    """A path sampled at parameters ``s`` [N] (rad); every other field is [N, 2].
+
+    ``u``, ``du``, ``ddu``: chart point and its s-derivatives; ``d``, ``dd``, ``ddd``, ``dddd``:
+    strokes [m] and their first three s-derivatives [m/rad^k].
+    """
+
+    s: np.ndarray
+    u: np.ndarray
+    du: np.ndarray
+    ddu: np.ndarray
+    d: np.ndarray
+    dd: np.ndarray
+    ddd: np.ndarray
+    dddd: np.ndarray
+
+
+class ChartPath:
+    """A path u(s), s in [0, length] [rad], given as a CasADi expression builder.
+
+    Parameters
+    ----------
+    expression : callable
+        ``expression(s: casadi.SX) -> casadi.SX (2x1)``: the chart point at path parameter s.
+    length : float
+        End value of the path parameter [rad] (> 0).
+    name : str
+        Label for reports and errors.
+    """
+
+    def __init__(self, expression, length: float, name: str = "path"):
+        length = float(length)
+        if not np.isfinite(length) or length <= 0.0:
+            raise PlanningError(f"path {name!r}: length must be finite and > 0 rad, got {length!r}",
+                                constraint="path length")
+        self.length = length
+        self.name = name
+        s = ca.SX.sym("s")
+        u = ca.vec(expression(s))
+        if u.numel() != 2:
+            raise ValueError(f"path {name!r}: expression must return 2 components, got {u.numel()}")
+        self._s = s
+        fname = _fn_name(name)
+        self._u = u
+        du = ca.jacobian(u, s)
+        ddu = ca.jacobian(du, s)
+        self._chart_fn = ca.Function(f"{fname}_chart", [s], [u, du, ddu])
+
+    def chart(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(u, du/ds, d2u/ds2), each [N, 2], at path parameters s [N] [rad]."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        u, du, ddu = self._chart_fn(s[None, :])
+        return np.asarray(u).T, np.asarray(du).T, np.asarray(ddu).T
+
+    def attitude(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """(alpha, beta) [rad] at path parameters s [rad]."""
+        return attitude.chart_to_euler(self.chart(s)[0])
+
+    def describe(self, s: float) -> str:
+        """Human-readable path point: 's=... rad (alpha=..., beta=...)'."""
+        a, b = self.attitude([s])
+        return f"path {self.name!r} at s={s:.6g} rad {fmt_attitude(float(a[0]), float(b[0]))}"
+
+    def bind(self, mechanism) -> "BoundPath":
+        """Compose with the inverse kinematics of ``mechanism`` (exact stroke derivatives)."""
+        return BoundPath(self, mechanism)
+
+
+class BoundPath:
+    """A :class:`ChartPath` composed with one mechanism's inverse kinematics.
+
+    ``function``: the casadi.Function s -> (u, du, ddu, d, dd, ddd, dddd) (SI, per rad^k),
+    usable on symbolic s (the jerk-limited NLP calls it that way).
+    """
+
+    def __init__(self, path: ChartPath, mechanism):
+        self.path = path
+        self.mechanism = mechanism
+        s, u = path._s, path._u
+        d = mechanism.functions.ik_chart(u)[0]
+        d1 = ca.jacobian(d, s)
+        d2 = ca.jacobian(d1, s)
+        d3 = ca.jacobian(d2, s)
+        du = ca.jacobian(u, s)
+        ddu = ca.jacobian(du, s)
+        self.function = ca.Function(f"{_fn_name(path.name)}_strokes", [s], [u, du, ddu, d, d1, d2, d3])
+
+    def sample(self, s) -> PathSamples:
+        """Evaluate the path and its stroke derivatives at parameters s [N] [rad].
+
+        Unreachable points give NaN strokes here; the planner checks the workspace first.
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        outs = [np.asarray(o).T for o in self.function(s[None, :])]
+        return PathSamples(s, *outs)
+
+
+def _fn_name(label: str) -> str:
+    """A CasADi-valid function name derived from a free-text label."""
+    import re
+    clean = re.sub(r"[^A-Za-z0-9]+", "_", label).strip("_")
+    return "p_" + (clean or "path")
+
+
+# ---------------------------------------------------------------------- concrete paths
+def _check_attitudes(attitudes, what: str) -> np.ndarray:
+    arr = np.asarray(attitudes, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ValueError(f"{what} must be a sequence of (alpha, beta) pairs [rad], got shape {arr.shape}")
+    for i, (a, b) in enumerate(arr):
+        if not (np.isfinite(a) and np.isfinite(b)):
+            raise PlanningError(f"{what} {i} ({a!r}, {b!r}) is not finite", waypoint=i, constraint="finite")
+        if not 0.0 <= b < np.pi / 2:
+            raise PlanningError(f"{what} {i} {fmt_attitude(a, b)}: beta must be in [0, 90) deg",
+                                waypoint=i, constraint="hemisphere", attitude=(a, b))
+    return arr
+
+
+def _natural_cubic(knots: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Second derivatives M [n, dim] of the natural cubic spline through (knots, values)."""
+    n = knots.size
+    M = np.zeros_like(values)
+    if n < 3:
+        return M
+    h = np.diff(knots)
+    A = np.zeros((n - 2, n - 2))
+    rhs = np.zeros((n - 2, values.shape[1]))
+    for i in range(1, n - 1):
+        A[i - 1, i - 1] = 2.0 * (h[i - 1] + h[i])
+        if i > 1:
+            A[i - 1, i - 2] = h[i - 1]
+        if i < n - 2:
+            A[i - 1, i] = h[i]
+        rhs[i - 1] = 6.0 * ((values[i + 1] - values[i]) / h[i] - (values[i] - values[i - 1]) / h[i - 1])
+    M[1:-1] = np.linalg.solve(A, rhs)
+    return M
+
+
+class WaypointPath(ChartPath):
+    """Attitude waypoints joined by a natural cubic spline (C2) in the chart u.
+
+    Parameters
+    ----------
+    attitudes : sequence of (alpha, beta)
+        Waypoints [rad], at least two; consecutive waypoints must differ.
+    name : str
+        Label.
+
+    The knots are the cumulative angles between consecutive waypoint axes, so s is close to
+    the thrust direction's travel in radians.
+    """
+
+    def __init__(self, attitudes, name: str = "waypoints"):
+        arr = _check_attitudes(attitudes, "waypoint")
+        if arr.shape[0] < 2:
+            raise ValueError("a waypoint path needs at least two waypoints")
+        self.waypoints = arr
+        axes = attitude.euler_to_axis(arr[:, 0], arr[:, 1])
+        steps = attitude.angle_between(axes[:-1], axes[1:])
+        for i, st in enumerate(steps):
+            if st < 1e-9:
+                raise PlanningError(f"waypoint {i + 1} {fmt_attitude(*arr[i + 1])} repeats waypoint {i}: "
+                                    "consecutive waypoints must differ", waypoint=i + 1,
+                                    constraint="distinct waypoints", attitude=tuple(arr[i + 1]))
+        knots = np.concatenate([[0.0], np.cumsum(steps)])
+        values = axes[:, :2]
+        M = _natural_cubic(knots, values)
+        self.knots = knots
+
+        def expression(s):
+            # piecewise cubic, selected with if_else so CasADi differentiates each piece exactly
+            out = None
+            for k in range(knots.size - 2, -1, -1):
+                h = knots[k + 1] - knots[k]
+                t = s - knots[k]
+                y0, y1, m0, m1 = values[k], values[k + 1], M[k], M[k + 1]
+                c1 = (y1 - y0) / h - h * (2.0 * m0 + m1) / 6.0
+                piece = ca.vertcat(*[y0[j] + c1[j] * t + m0[j] / 2.0 * t**2 + (m1[j] - m0[j]) / (6.0 * h) * t**3
+                                     for j in range(2)])
+                out = piece if out is None else ca.if_else(s < knots[k + 1], piece, out)
+            return out
+
+        super().__init__(expression, float(knots[-1]), name)
+
+
+class GreatCirclePath(ChartPath):
+    """A great-circle slew of the thrust direction from ``start`` to ``goal`` (alpha, beta) [rad].
+
+    A slew between (a, b) and (a + pi, b) passes through the home pose; the chart is smooth
+    there. s is the angle travelled [rad].
+    """
+
+    def __init__(self, start, goal, name: str = "great circle"):
+        arr = _check_attitudes([start, goal], "waypoint")
+        n0, n1 = attitude.euler_to_axis(arr[:, 0], arr[:, 1])
+        theta = float(attitude.angle_between(n0, n1))
+        if theta < 1e-9:
+            raise PlanningError(f"great circle: start and goal {fmt_attitude(*arr[0])} coincide",
+                                waypoint=1, constraint="distinct waypoints")
+        t = n1 - np.dot(n0, n1) * n0
+        t = t / np.linalg.norm(t)
+        self.start, self.goal = tuple(arr[0]), tuple(arr[1])
+        self.waypoints = arr
+        super().__init__(lambda s: ca.vertcat(*[n0[j] * ca.cos(s) + t[j] * ca.sin(s) for j in range(2)]),
+                         theta, name)
+
+
+class ConingPath(ChartPath):
+    """A coning circle: constant nutation ``beta`` [rad], precession from ``alpha0`` over ``sweep`` [rad].
+
+    s = sin(beta) (alpha - alpha0) is the arc length travelled by the thrust direction [rad];
+    a negative ``sweep`` cones clockwise.
+    """
+
+    def __init__(self, beta: float, alpha0: float = 0.0, sweep: float = 2 * np.pi, name: str = "coning"):
+        _check_attitudes([(alpha0, beta)], "coning attitude")
+        if beta <= 0.0:
+            raise PlanningError(f"coning circle needs beta > 0, got {beta!r} rad", constraint="beta > 0")
+        if not np.isfinite(sweep) or sweep == 0.0:
+            raise PlanningError(f"coning sweep must be finite and non-zero, got {sweep!r} rad", constraint="sweep")
+        sb = float(np.sin(beta))
+        sign = 1.0 if sweep > 0 else -1.0
+        self.beta, self.alpha0, self.sweep = float(beta), float(alpha0), float(sweep)
+        self.waypoints = np.array([[alpha0, beta], [alpha0 + sweep, beta]])
+        super().__init__(lambda s: ca.vertcat(sb * ca.cos(alpha0 + sign * s / sb), sb * ca.sin(alpha0 + sign * s / sb)),
+                         abs(sweep) * sb, name)

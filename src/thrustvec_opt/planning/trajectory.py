@@ -1,0 +1,201 @@
+"""The planner's result: a sampled stroke trajectory with its attitude and a verification report."""
+from __future__ import annotations
+
+import csv
+import io
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import attitude
+from ..errors import WorkspaceError
+from .limits import AXES, ActuatorLimits, PlanningError
+
+__all__ = ["Trajectory", "Verification", "verify_samples", "forward_attitudes"]
+
+
+@dataclass(frozen=True)
+class Verification:
+    """Limits checked on a dense re-sampling of a trajectory.
+
+    Attributes
+    ----------
+    ratios : dict[str, float]
+        max |quantity| / limit per limit name (``"v_max[d2]"``, ``"a_max[d3]"``, ``"j_max[d2]"``...);
+        <= 1 means the limit holds. Stroke range as ``"stroke[d2]"``: max of d/stroke_max,
+        d/stroke_min.
+    min_margin : float
+        Smallest workspace margin over the dense samples (>= 0 feasible; the constraint's units).
+    min_margin_constraint : str
+        The constraint where it occurs.
+    min_margin_time : float
+        Time of that sample [s].
+    samples : int
+        Number of dense samples checked.
+    """
+
+    ratios: dict
+    min_margin: float
+    min_margin_constraint: str
+    min_margin_time: float
+    samples: int
+
+    @property
+    def max_ratio(self) -> float:
+        """The largest limit ratio of any quantity."""
+        return max(self.ratios.values())
+
+    def ok(self, rtol: float = 1e-6) -> bool:
+        """True when every ratio <= 1 + rtol and the workspace margin >= 0."""
+        return self.max_ratio <= 1.0 + rtol and self.min_margin >= 0.0
+
+    def as_dict(self) -> dict:
+        """JSON-serialisable summary."""
+        return {"ratios": dict(self.ratios), "min_margin": self.min_margin,
+                "min_margin_constraint": self.min_margin_constraint, "min_margin_time": self.min_margin_time,
+                "samples": self.samples}
+
+
+def forward_attitudes(mechanism, strokes, guess, times=None):
+    """Chart points u [N, 2] of strokes [N, 2] by warm-started forward kinematics.
+
+    Raises PlanningError naming the first unreachable sample (and its time when given).
+    """
+    try:
+        return mechanism.forward(strokes, guess=guess).chart
+    except WorkspaceError as exc:
+        i = exc.index if exc.index is not None else 0
+        when = f" at t={times[i]:.6g} s" if times is not None else f" at sample {i}"
+        raise PlanningError(f"the stroke trajectory leaves the reachable set{when}: {exc}",
+                            constraint=exc.branch or "reachable set") from None
+
+
+def verify_samples(time, velocity, acceleration, jerk, strokes, u, limits: ActuatorLimits, geometry,
+                   workspace) -> Verification:
+    """Ratios of |v|, |a|, |j| to their limits and the workspace margins over given samples (SI)."""
+    ratios = {}
+    for name, q in (("v_max", velocity), ("a_max", acceleration), ("j_max", jerk)):
+        if q is None:
+            continue
+        lim = np.asarray(limits.field(name))
+        m = np.max(np.abs(np.asarray(q)), axis=0) / lim
+        for k, ax in enumerate(AXES):
+            ratios[f"{name}[{ax}]"] = float(m[k])
+    strokes = np.asarray(strokes)
+    for k, ax in enumerate(AXES):
+        ratios[f"stroke[{ax}]"] = float(max(np.max(strokes[:, k]) / geometry.stroke_max,
+                                            np.max(strokes[:, k] / geometry.stroke_min)))
+    val, name, i = workspace.minimum(u)
+    return Verification(ratios, val, name, float(time[i]), int(len(time)))
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A planned manoeuvre sampled at the control rate (SI units; angles in radians).
+
+    Attributes
+    ----------
+    time : ndarray [N]
+        Sample times [s], step 1 / rate.
+    strokes, velocity, acceleration, jerk : ndarray [N, 2]
+        (d2, d3) [m], [m/s], [m/s^2], [m/s^3] as emitted by the ruckig pass.
+    alpha, beta : ndarray [N]
+        Attitude [rad] (forward kinematics of the emitted strokes; alpha = 0 at home).
+    axis : ndarray [N, 3]
+        Thrust direction.
+    chart : ndarray [N, 2]
+        Chart point u = (n_x, n_y).
+    duration : float
+        ``time[-1]`` [s].
+    planned_duration : float
+        Duration of the plan before the ruckig pass [s].
+    verification : Verification
+        Limits and workspace margins on ruckig's profile re-sampled ``dense`` times per tick.
+    planned_verification : Verification | None
+        The same for the plan before the ruckig pass, on a denser path grid.
+    path_deviation_deg : float
+        Largest angle between an emitted attitude and the planned geometric path [deg].
+    tracking_deviation_deg : float
+        Largest angle between the emitted and the planned attitude at the same time [deg].
+    route : str
+        How the manoeuvre was planned (``"ruckig direct"``, ``"path"``, ``"detour: ..."``).
+    notes : tuple[str, ...]
+        Human-readable remarks (detours, lag, ...).
+    solve_time : float
+        Planner wall time in the optimisation(s) [s].
+    """
+
+    time: np.ndarray
+    strokes: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    axis: np.ndarray
+    chart: np.ndarray
+    limits: ActuatorLimits
+    rate: float
+    planned_duration: float
+    verification: Verification
+    planned_verification: Verification | None
+    path_deviation_deg: float
+    tracking_deviation_deg: float
+    route: str
+    notes: tuple = field(default_factory=tuple)
+    solve_time: float = 0.0
+
+    @property
+    def duration(self) -> float:
+        """Duration of the emitted trajectory [s]."""
+        return float(self.time[-1])
+
+    def summary(self) -> dict:
+        """JSON-serialisable summary (SI and degrees)."""
+        return {
+            "route": self.route, "notes": list(self.notes), "duration_s": self.duration,
+            "planned_duration_s": self.planned_duration, "samples": int(self.time.size), "rate_hz": self.rate,
+            "solve_time_s": self.solve_time, "path_deviation_deg": self.path_deviation_deg,
+            "tracking_deviation_deg": self.tracking_deviation_deg,
+            "verification": self.verification.as_dict(),
+            "planned_verification": self.planned_verification.as_dict() if self.planned_verification else None,
+            "limits": self.limits.as_dict(),
+        }
+
+    def write_csv(self, path) -> None:
+        """Write the samples as CSV in mm, mm/s, mm/s^2, mm/s^3 and degrees (atomic write)."""
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(["t_s", "d2_mm", "d3_mm", "v2_mm_s", "v3_mm_s", "a2_mm_s2", "a3_mm_s2", "j2_mm_s3", "j3_mm_s3",
+                    "alpha_deg", "beta_deg", "nx", "ny", "nz"])
+        al = np.degrees(self.alpha)
+        be = np.degrees(self.beta)
+        for i in range(self.time.size):
+            w.writerow([f"{self.time[i]:.6f}",
+                        *(f"{x * 1000:.9g}" for x in (*self.strokes[i], *self.velocity[i], *self.acceleration[i],
+                                                     *self.jerk[i])),
+                        f"{al[i]:.9g}", f"{be[i]:.9g}", *(f"{x:.12g}" for x in self.axis[i])])
+        _atomic_write_text(path, buf.getvalue())
+
+
+def _atomic_write_text(path, text: str) -> None:
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def axes_and_euler(u):
+    """(axis [N, 3], alpha [N], beta [N]) of chart points u [N, 2]."""
+    n = attitude.chart_to_axis(u)
+    a, b = attitude.axis_to_euler(n)
+    return n, a, b

@@ -1,0 +1,107 @@
+"""The workspace as seen by the planner: named margins g(u) >= 0 in the axis chart.
+
+A thin adapter so that the planner depends on one small interface, ``names`` plus
+``evaluate(u[..., 2]) -> g[..., k]``. It wraps
+
+* a :class:`thrustvec_opt.constraints.ConstraintSet` (the workspace issue's named constraints)
+  when one is given, or :func:`thrustvec_opt.constraints.default_constraints` when that module
+  is installed, plus the slider stroke range of the geometry; or
+* when the constraints module is not available, the closure margins of the three bars
+  (``Mechanism.margins``) and the stroke range.
+
+Margins keep the units of their constraint (m^2 for closure, m for the stroke range, the
+ConstraintSet's own otherwise); only their sign and the argmin are compared across names.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..symbolic import BRANCHES
+
+__all__ = ["WorkspaceModel"]
+
+
+def _load_default_constraints(geometry):
+    try:
+        from ..constraints import default_constraints  # noqa: PLC0415 - optional sibling module
+    except ImportError:
+        return None
+    return default_constraints(geometry)
+
+
+class WorkspaceModel:
+    """Named workspace margins of one mechanism, evaluated at chart points.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+        Supplies the geometry (stroke range) and the compiled closed form.
+    constraints : object, optional
+        A ``ConstraintSet``-like object with ``names`` and ``evaluate_chart(u) -> g[..., k]``
+        (g >= 0 feasible). ``None``: the default constraints of the workspace module when it
+        exists, else closure margins only. ``False``: closure margins only.
+    """
+
+    def __init__(self, mechanism, constraints=None):
+        self.mechanism = mechanism
+        g = mechanism.geometry
+        if constraints is None:
+            constraints = _load_default_constraints(g)
+        elif constraints is False:
+            constraints = None
+        self.constraints = constraints
+        self._extra = tuple(constraints.names) if constraints is not None else ()
+        self.names = (*BRANCHES, "stroke_min[d2]", "stroke_max[d2]", "stroke_min[d3]", "stroke_max[d3]",
+                      *self._extra)
+
+    @property
+    def source(self) -> str:
+        """Where the constraints come from (for reports)."""
+        return "ConstraintSet" if self.constraints is not None else "closure margins + stroke range"
+
+    def evaluate(self, u) -> np.ndarray:
+        """Margins [..., k] at chart points u [..., 2] (order of :attr:`names`); never raises on reach.
+
+        Points outside the hemisphere or where a bar cannot close get negative margins
+        (the stroke-range margins there are -inf, since the strokes are undefined).
+        """
+        u = np.asarray(u, dtype=float)
+        shape = u.shape[:-1]
+        flat = u.reshape(-1, 2)
+        rho2 = np.sum(flat * flat, axis=1)
+        inside = rho2 < 1.0
+        safe = np.where(inside[:, None], flat, 0.0)
+        d, m = self.mechanism.functions.ik_chart(safe.T)
+        d = np.asarray(d).T
+        m = np.asarray(m).T.copy()
+        m[~inside] = -np.inf
+        g = self.mechanism.geometry
+        closes = np.all(m >= 0.0, axis=1)
+        with np.errstate(invalid="ignore"):
+            stroke = np.stack([d[:, 0] - g.stroke_min, g.stroke_max - d[:, 0],
+                               d[:, 1] - g.stroke_min, g.stroke_max - d[:, 1]], axis=1)
+        stroke[~closes] = -np.inf
+        parts = [m, stroke]
+        if self.constraints is not None:
+            extra = np.asarray(self.constraints.evaluate_chart(safe), dtype=float).reshape(-1, len(self._extra))
+            extra = np.where(inside[:, None], extra, -np.inf)
+            parts.append(extra)
+        return np.concatenate(parts, axis=1).reshape(*shape, len(self.names))
+
+    def first_violation(self, u, tol: float = 0.0):
+        """(index, name, value) of the first point with a margin < -tol, or ``None``."""
+        g = self.evaluate(u).reshape(-1, len(self.names))
+        bad = np.flatnonzero(np.any(~(g >= -tol), axis=1))
+        if not bad.size:
+            return None
+        i = int(bad[0])
+        k = int(np.argmin(np.where(np.isnan(g[i]), -np.inf, g[i])))
+        return i, self.names[k], float(g[i, k])
+
+    def minimum(self, u):
+        """(smallest margin, its constraint name, its flat index) over the points u [..., 2]."""
+        g = self.evaluate(u).reshape(-1, len(self.names))
+        g = np.where(np.isnan(g), -np.inf, g)
+        flat = int(np.argmin(g))
+        i, k = divmod(flat, len(self.names))
+        return float(g[i, k]), self.names[k], i
