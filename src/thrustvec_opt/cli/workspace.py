@@ -1,0 +1,55 @@
+"""``thrustvec workspace``: boundary beta_max(alpha) [deg] under the named constraints.
+
+Writes ``workspace_<geometry>.png`` (polar plot coloured by the active constraint) and
+``workspace_<geometry>.csv`` into ``--out``; ``--json`` prints the inscribed cone and the
+boundary (degrees, steradians).
+"""
+from __future__ import annotations
+
+import math
+import os
+
+from . import add_geometry_options, geometry_from_args, print_json
+from ..constraints import GROUPS, DeviceLimits
+from ..workspace import workspace_boundary
+
+NAME = "workspace"
+HELP = "workspace boundary beta_max(alpha) [deg], inscribed cone and reachable solid angle"
+
+
+def configure(parser):
+    add_geometry_options(parser)
+    parser.add_argument("--out", default=".", metavar="DIR", help="output folder for the PNG and CSV (default: .)")
+    parser.add_argument("--disable", nargs="+", default=[], metavar="NAME",
+                        help=f"constraint names or groups to disable ({', '.join(g for g in GROUPS if g != 'assembly')})")
+    parser.add_argument("--enable", nargs="+", default=[], metavar="NAME",
+                        help="constraints disabled by default to enable (e.g. paper_s5 paper_s5_spindle)")
+    parser.add_argument("--resolution", type=float, default=0.1, metavar="DEG",
+                        help="alpha step [deg] (default 0.1)")
+
+
+def run(args) -> int:
+    geom = geometry_from_args(args)
+    limits = DeviceLimits()
+    if args.enable:
+        limits = limits.enabling(*args.enable)
+    if args.disable:
+        limits = limits.replace(disabled=tuple(dict.fromkeys((*limits.disabled, *args.disable))))
+    if not 0.0 < args.resolution <= 10.0:
+        raise ValueError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
+    wb = workspace_boundary(geom, limits, resolution=math.radians(args.resolution))
+    os.makedirs(args.out, exist_ok=True)
+    stem = os.path.join(args.out, f"workspace_{geom.name.replace('+', '_')}")
+    wb.to_csv(stem + ".csv")
+    wb.plot(stem + ".png")
+    if args.json:
+        out = wb.to_dict()
+        out["files"] = {"csv": stem + ".csv", "png": stem + ".png"}
+        print_json(out)
+    else:
+        s = wb.summary()
+        print(f"geometry {geom.name}: inscribed cone {s['inscribed_cone_deg']:.4f} deg at alpha = "
+              f"{s['inscribed_alpha_deg']:.4f} deg ({s['inscribed_active']}); reachable solid angle "
+              f"{s['solid_angle_sr']:.5f} sr ({100 * s['solid_angle_fraction_of_hemisphere']:.2f} % of a hemisphere)")
+        print(f"wrote {stem}.csv and {stem}.png")
+    return 0
