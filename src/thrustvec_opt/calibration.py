@@ -554,12 +554,37 @@ def _main() -> None:  # pragma: no cover - demonstration printed in docs/beyond_
     print("Table 1 as measurements (kind=strokes, rounding sigma = 1e-4 mm / sqrt(12))")
     for free in (("r",), ("l1", "l2", "l3", "r", "R"), ("l1", "l2", "l3", "r", "R", "o2", "o3")):
         res = calibrate(d, ab, free=free, kind="strokes", sigma=1e-7 / math.sqrt(12), model=model)
-        vals = ", ".join(f"{f}={res.value(f) * 1e3:.4f}+-{res.uncertainty(f) * 1e3:.4f} mm" for f in free)
+        vals = ", ".join(f"{f}={res.value(f) * 1e3:.5f}+-{res.uncertainty(f) * 1e6:.3f}um" for f in free)
         print(f"  free={free}: {vals}; rms {res.rms * 1e3:.2e} mm, max {res.max_abs * 1e3:.2e} mm, "
               f"cond {res.condition_number:.3g}")
         for wd in res.weak_directions(1e-2):
             print("    weak direction:", {k: round(v, 3) for k, v in wd["combination"].items()},
                   f"s={wd['singular_value']:.3g}")
+    print("Synthetic prototype: paper geometry + random errors (+-0.4 mm, +-0.5 mm offsets, +-0.5 deg angles),"
+          " 37 attitudes, sensor noise 0.05 deg, all 14 parameters free")
+    A, B = np.meshgrid(np.radians(np.arange(0, 360, 30.0)), np.radians([10.0, 22.0, 36.6]))
+    atts = np.vstack([[0.0, 0.0], np.stack([A.ravel(), B.ravel()], axis=-1)])
+    chi2, k = 0.0, 0
+    for seed in range(5):
+        rng = np.random.default_rng(100 + seed)
+        p_true = nominal_parameters()
+        p_true[:5] += rng.uniform(-4e-4, 4e-4, 5)
+        p_true[5:7] += rng.uniform(-5e-4, 5e-4, 2)
+        p_true[7:14] += np.radians(rng.uniform(-0.5, 0.5, 7))
+        dm, meas = synthetic_measurements(p_true, atts, 0.05, seed, model=model)
+        res = calibrate(dm, meas, free=EXTENDED_PARAMETER_NAMES, sigma=math.radians(0.05), model=model)
+        e = res.parameters - p_true
+        c = float(e @ np.linalg.solve(res.covariance, e))
+        chi2 += c
+        k += e.size
+        print(f"  seed {seed}: chi2 = {c:.1f} (14 dof), residual rms {math.degrees(res.rms):.4f} deg, "
+              f"cond {res.condition_number:.0f}; std r {res.uncertainty('r') * 1e6:.1f} um, "
+              f"o2 {res.uncertainty('o2') * 1e6:.0f} um, l1 {res.uncertainty('l1') * 1e6:.0f} um, "
+              f"tilt_x {math.degrees(res.uncertainty('tilt_x')):.3f} deg")
+    print(f"  total chi2 = {chi2:.1f} for {k} dof")
+    for wd in res.weak_directions(1e-2):
+        print("    weak direction (last seed):", {k_: round(v, 2) for k_, v in wd["combination"].items()},
+              f"s/s_max={wd['singular_value'] / res.singular_values[0]:.2g}")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -255,7 +255,29 @@ def _solve_scaled(Gs: np.ndarray, err: np.ndarray, x_prev: np.ndarray, method: s
     return np.asarray(sol["x"]).ravel()[:k] - x_prev
 
 
-def _main() -> None:  # pragma: no cover - numbers quoted in docs/beyond_paper.md
+def _save(fig, path) -> None:
+    """Save a matplotlib figure atomically (temporary file + os.replace)."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _main(argv=None) -> None:  # pragma: no cover - numbers quoted in docs/beyond_paper.md
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m thrustvec_opt.sensitivity")
+    ap.add_argument("--figures", metavar="DIR", help="write beyond_error_budget.png and beyond_contributions.png")
+    args = ap.parse_args(argv)
     model = ExtendedModel()
     g = Geometry.paper()
     print("Prototype misses (paper geometry l=140, r=75, R=150 mm); tolerances:")
@@ -281,6 +303,45 @@ def _main() -> None:  # pragma: no cover - numbers quoted in docs/beyond_paper.m
           f"RMS max {eb.rms_angle.max():.3f} deg")
     for name, c in zip(EXTENDED_PARAMETER_NAMES, eb.contributions.reshape(-1, 14).max(axis=0)):
         print(f"   RMS contribution {name:8s} max {c:.4f} deg")
+    for label, (al, be) in zip(("miss 1", "miss 2"), [m[0] for m in PROTOTYPE_MISSES]):
+        e1 = error_budget(np.radians(al), np.radians(be), PLAUSIBLE_TOLERANCES, g, model=model)
+        n_c = attitude.euler_to_axis(*np.radians([al, be]))
+        mi = [m for m in PROTOTYPE_MISSES if m[0] == (al, be)][0][1]
+        miss = math.degrees(float(attitude.angle_between(n_c, attitude.euler_to_axis(*np.radians(mi)))))
+        print(f"{label} at ({al}, {be}) deg: measured miss {miss:.3f} deg; RMS budget {float(e1.rms_angle):.3f} deg, "
+              f"worst case {float(e1.worst_angle):.3f} deg")
+    if args.figures:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        a = np.radians(np.arange(0, 360.1, 3.0))
+        b = np.radians(np.linspace(0.0, 36.6, 25))
+        A, B = np.meshgrid(a, b)
+        eb = error_budget(A, B, PLAUSIBLE_TOLERANCES, g, model=model)
+        fig, axes = plt.subplots(1, 2, subplot_kw={"projection": "polar"}, figsize=(10, 4.6))
+        for ax, val, title in ((axes[0], eb.worst_angle, "worst-case attitude error [deg]"),
+                               (axes[1], eb.rms_angle, "RMS attitude error [deg]")):
+            pc = ax.pcolormesh(A, np.degrees(B), val, shading="auto", cmap="viridis")
+            ax.set_title(title, fontsize=10)
+            ax.set_rlabel_position(90)
+            fig.colorbar(pc, ax=ax, shrink=0.8)
+            for (cmd, _) in PROTOTYPE_MISSES:
+                ax.plot(np.radians(cmd[0]), cmd[1], "r+", ms=10)
+        fig.suptitle("Paper geometry, plausible 3D-printing tolerances (polar: alpha, radius: beta [deg])", fontsize=10)
+        _save(fig, f"{args.figures}/beyond_error_budget.png")
+        plt.close(fig)
+        fig, ax = plt.subplots(figsize=(8, 3.6))
+        c = eb.contributions.reshape(-1, len(EXTENDED_PARAMETER_NAMES))
+        ax.bar(np.arange(c.shape[1]) - 0.2, c.max(axis=0), 0.4, label="max over workspace")
+        ax.bar(np.arange(c.shape[1]) + 0.2, np.sqrt(np.mean(c**2, axis=0)), 0.4, label="RMS over workspace")
+        ax.set_xticks(np.arange(c.shape[1]), EXTENDED_PARAMETER_NAMES, rotation=45)
+        ax.set_ylabel("RMS attitude error contribution [deg]")
+        ax.legend()
+        fig.tight_layout()
+        _save(fig, f"{args.figures}/beyond_contributions.png")
+        plt.close(fig)
 
 
 if __name__ == "__main__":  # pragma: no cover

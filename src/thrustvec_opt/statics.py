@@ -156,15 +156,42 @@ def force_map(geometry: Geometry | None = None, *, beta_max: float = np.radians(
                     argmax=(float(A[i, j]), float(B[i, j]), int(s) + 2))
 
 
-def _main() -> None:  # pragma: no cover - numbers quoted in docs/beyond_paper.md
+def _main(argv=None) -> None:  # pragma: no cover - numbers quoted in docs/beyond_paper.md
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m thrustvec_opt.statics")
+    ap.add_argument("--figures", metavar="DIR", help="write beyond_forces.png")
+    args = ap.parse_args(argv)
     for g in (Geometry.paper(), Geometry.table1()):
-        for label, kw in (("thrust 50 N", {"thrust": 50.0}), ("thrust 50 N at 50 mm", {"thrust": 50.0, "offset": 0.05}),
-                          ("torque 1 N m", {"torque": 1.0, "thrust": 0.0})):
+        for label, kw in (("thrust 50 N", {"thrust": 50.0}), ("torque 1 N m", {"torque": 1.0, "thrust": 0.0}),
+                          ("thrust 50 N + torque 1 N m", {"thrust": 50.0, "torque": 1.0})):
             fm = force_map(g, n_alpha=361, n_beta=38, **kw)
             a, b, s = fm.argmax
             home = actuator_forces_chart(np.zeros(2), g, **kw)
             print(f"{g.name}: {label}: max |f| = {fm.max_abs:.2f} N (slider {s} at alpha={np.degrees(a):.1f} deg, "
                   f"beta={np.degrees(b):.1f} deg); at home f = {np.round(home, 3).tolist()} N")
+    if args.figures:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from .sensitivity import _save
+
+        fm = force_map(Geometry.paper(), thrust=50.0, n_alpha=121, n_beta=25)
+        fig, axes = plt.subplots(1, 2, subplot_kw={"projection": "polar"}, figsize=(10, 4.6))
+        lim = np.abs(fm.forces).max()
+        for k, ax in enumerate(axes):
+            A = np.concatenate([fm.alpha, fm.alpha[:, :1] + 2 * np.pi], axis=1)
+            B = np.concatenate([fm.beta, fm.beta[:, :1]], axis=1)
+            V = np.concatenate([fm.forces[..., k], fm.forces[:, :1, k]], axis=1)
+            pc = ax.pcolormesh(A, np.degrees(B), V, shading="auto", cmap="coolwarm", vmin=-lim, vmax=lim)
+            ax.set_title(f"slider {k + 2} force f{k + 2} [N]", fontsize=10)
+            ax.set_rlabel_position(90)
+            fig.colorbar(pc, ax=ax, shrink=0.8)
+        fig.suptitle("Paper geometry, thrust 50 N along the axis (f > 0: away from the bulkhead)", fontsize=10)
+        _save(fig, f"{args.figures}/beyond_forces.png")
+        plt.close(fig)
 
 
 if __name__ == "__main__":  # pragma: no cover
