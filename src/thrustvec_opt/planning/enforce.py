@@ -44,6 +44,14 @@ class EnforcedSamples:
     dense_acceleration: np.ndarray
 
 
+def _tick_jerk(acc: np.ndarray, dt: float) -> np.ndarray:
+    """Mean jerk over the tick ending at each sample (0 at the first): ruckig reports the jerk
+    *after* a profile ends, which is 0 when a target is reached within the tick."""
+    j = np.zeros_like(acc)
+    j[1:] = np.diff(acc, axis=0) / dt
+    return j
+
+
 def feasible_target(v, a, limits: ActuatorLimits):
     """Project target (velocity [m/s], acceleration [m/s^2]) pairs [..., 2] into ruckig's accepted set."""
     vmax = np.asarray(limits.v_max)
@@ -67,7 +75,7 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
     """Run planned samples (one per tick of ``dt`` [s], [N, 2] each, SI) through online ruckig.
 
     ``initial`` = (p, v, a) [2] each is the actuators' state at the first tick (default: the
-    first planned sample, projected into the limits); after the last sample, ruckig keeps the last
+    first planned sample, projected into the limits); after the last sample (taken as rest: v = a = 0), ruckig keeps the last
     sample as its target until it arrives (at rest if the plan ends at rest).
 
     Raises
@@ -99,6 +107,9 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
     inp.current_velocity = list(v0)
     inp.current_acceleration = list(a0)
     tv, ta = feasible_target(velocity, acceleration, limits)
+    # every plan ends at rest; a v/a-only plan ends at v = 0 with a = -a_max, which is not rest
+    tv[-1] = 0.0
+    ta[-1] = 0.0
     P = [p0.copy()]; V = [v0.copy()]; A = [a0.copy()]; J = [np.zeros(2)]
     dts, dps, dvs, das = [0.0], [p0.copy()], [v0.copy()], [a0.copy()]
     taus = np.arange(1, dense + 1) / dense * dt
@@ -131,7 +142,8 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
             raise PlanningError(f"ruckig did not reach the final target within {max_extra} x the planned "
                                 f"duration ({n * dt:.6g} s)", constraint="ruckig settling")
     time = np.arange(len(P)) * dt
-    return EnforcedSamples(time, np.array(P), np.array(V), np.array(A), np.array(J),
+    J = _tick_jerk(np.array(A), dt)
+    return EnforcedSamples(time, np.array(P), np.array(V), np.array(A), J,
                            np.array(dts), np.array(dps), np.array(dvs), np.array(das))
 
 
@@ -179,7 +191,8 @@ def ruckig_to_rest(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None
         if res == ruckig.Result.Finished or k > max_steps:
             break
     time = np.arange(len(P)) * dt
-    return EnforcedSamples(time, np.array(P), np.array(V), np.array(A), np.array(J),
+    J = _tick_jerk(np.array(A), dt)
+    return EnforcedSamples(time, np.array(P), np.array(V), np.array(A), J,
                            np.array(dts), np.array(dps), np.array(dvs), np.array(das))
 
 

@@ -306,7 +306,7 @@ class Planner:
                           chart=u, limits=self.limits, rate=self.rate, planned_duration=float(planned_duration),
                           verification=verification, planned_verification=planned_verification,
                           path_deviation_deg=path_dev, tracking_deviation_deg=track_dev, route=route,
-                          notes=tuple(notes), solve_time=float(solve_time))
+                          notes=tuple(notes), solve_time=float(solve_time), geometry=self.mechanism.geometry)
 
 
 def _guess_along(positions, u0, u1):

@@ -125,6 +125,8 @@ class Trajectory:
         Human-readable remarks (detours, lag, ...).
     solve_time : float
         Planner wall time in the optimisation(s) [s].
+    geometry : Geometry
+        The mechanism's geometry (for export metadata).
     """
 
     time: np.ndarray
@@ -146,6 +148,7 @@ class Trajectory:
     route: str
     notes: tuple = field(default_factory=tuple)
     solve_time: float = 0.0
+    geometry: object = None
 
     @property
     def duration(self) -> float:

@@ -95,7 +95,9 @@ class WorkspaceModel:
         if not bad.size:
             return None
         i = int(bad[0])
-        k = int(np.argmin(np.where(np.isnan(g[i]), -np.inf, g[i])))
+        # the first failing name in order: closure comes first, and where a bar cannot close
+        # the stroke margins are undefined (-inf) and would hide the cause
+        k = int(np.flatnonzero(~(g[i] >= -tol))[0])
         return i, self.names[k], float(g[i, k])
 
     def minimum(self, u):

@@ -1,0 +1,88 @@
+"""``thrustvec plan``: a time-optimal, jerk-limited manoeuvre (degrees and mm at the interface).
+
+Modes (one of them):
+  --to ALPHA BETA [--from ALPHA BETA]      point to point (ruckig; detour if needed)
+  --slew A0 B0 A1 B1                       great-circle slew of the thrust direction
+  --cone BETA [--alpha0 A] [--sweep DEG]   coning circle at constant nutation
+  --waypoints A,B A,B ...                  C2 spline through attitude waypoints
+
+Writes ``plan.png`` (strokes, rates, attitude over time) and ``plan.csv`` into ``--out``.
+"""
+from __future__ import annotations
+
+import math
+import os
+
+from . import add_geometry_options, geometry_from_args, print_json
+from ..fileio import atomic_savefig
+from ..kinematics import Mechanism
+from ..planning import ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath
+from ..planning.plot import trajectory_figure
+
+NAME = "plan"
+HELP = "time-optimal jerk-limited manoeuvre: writes plan.png and plan.csv (deg, mm, mm/s, mm/s^2, mm/s^3)"
+
+
+def _pair(text: str):
+    try:
+        a, b = (float(x) for x in text.split(","))
+    except ValueError:
+        raise ValueError(f"waypoint {text!r} must be ALPHA,BETA in degrees") from None
+    return a, b
+
+
+def configure(parser):
+    mode = parser.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--to", nargs=2, type=float, metavar=("ALPHA", "BETA"), help="goal attitude [deg]")
+    mode.add_argument("--slew", nargs=4, type=float, metavar=("A0", "B0", "A1", "B1"),
+                      help="great-circle slew between two attitudes [deg]")
+    mode.add_argument("--cone", type=float, metavar="BETA", help="coning circle at nutation BETA [deg]")
+    mode.add_argument("--waypoints", nargs="+", type=_pair, metavar="A,B", help="attitude waypoints [deg]")
+    parser.add_argument("--from", dest="start", nargs=2, type=float, default=(0.0, 0.0), metavar=("ALPHA", "BETA"),
+                        help="start attitude for --to [deg] (default: home)")
+    parser.add_argument("--alpha0", type=float, default=0.0, metavar="DEG", help="coning start precession [deg]")
+    parser.add_argument("--sweep", type=float, default=360.0, metavar="DEG", help="coning sweep [deg] (default 360)")
+    parser.add_argument("--v-max", type=float, default=50.0, metavar="MM_S", help="stroke speed limit [mm/s]")
+    parser.add_argument("--a-max", type=float, default=200.0, metavar="MM_S2", help="acceleration limit [mm/s^2]")
+    parser.add_argument("--j-max", type=float, default=2000.0, metavar="MM_S3", help="jerk limit [mm/s^3]")
+    parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="control rate [Hz] (default 1000)")
+    parser.add_argument("--no-jerk", action="store_true", help="path modes: v/a limits only before the ruckig pass")
+    parser.add_argument("--out", default=".", metavar="DIR", help="output folder (default: .)")
+    add_geometry_options(parser)
+
+
+def run(args) -> int:
+    mech = Mechanism(geometry_from_args(args))
+    limits = ActuatorLimits.from_mm(args.v_max, args.a_max, args.j_max)
+    planner = Planner(mech, limits, rate=args.rate)
+    rad = math.radians
+    if args.to is not None:
+        traj = planner.point_to_point((rad(args.start[0]), rad(args.start[1])), (rad(args.to[0]), rad(args.to[1])))
+    else:
+        if args.slew is not None:
+            a0, b0, a1, b1 = (rad(x) for x in args.slew)
+            path = GreatCirclePath((a0, b0), (a1, b1))
+        elif args.cone is not None:
+            path = ConingPath(rad(args.cone), rad(args.alpha0), rad(args.sweep))
+        else:
+            path = WaypointPath([(rad(a), rad(b)) for a, b in args.waypoints])
+        traj = planner.follow(path, jerk=not args.no_jerk)
+    os.makedirs(args.out, exist_ok=True)
+    png = os.path.join(args.out, "plan.png")
+    csv_path = os.path.join(args.out, "plan.csv")
+    atomic_savefig(trajectory_figure(traj), png, dpi=110)
+    traj.write_csv(csv_path)
+    summary = traj.summary()
+    summary["files"] = {"png": png, "csv": csv_path}
+    if args.json:
+        print_json(summary)
+    else:
+        v = traj.verification
+        print(f"{traj.route}: duration {traj.duration:.4f} s (plan {traj.planned_duration:.4f} s), "
+              f"{traj.time.size} samples at {traj.rate:g} Hz")
+        for note in traj.notes:
+            print(f"  note: {note}")
+        print(f"  max limit ratio {v.max_ratio:.6f}; min workspace margin {v.min_margin:.4g} ({v.min_margin_constraint}); "
+              f"path deviation {traj.path_deviation_deg:.3g} deg")
+        print(f"  wrote {png} and {csv_path}")
+    return 0

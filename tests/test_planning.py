@@ -1,0 +1,287 @@
+"""Tests of the planner: limits, paths, TOPP optimality, ruckig enforcement, errors, detours.
+
+Expected values come from independent sources: finite differences, a forward-backward
+integration of the maximum-velocity curve written here, the analytic rest-to-rest
+jerk-limited time of one axis, a quadrature of the pure velocity-limited time, and limits.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from thrustvec_opt import Geometry, Mechanism, attitude
+from thrustvec_opt.planning import (ActuatorLimits, ConingPath, GreatCirclePath, LimitError, Planner, PlanningError,
+                                    WaypointPath, solve_topp)
+
+LIM = ActuatorLimits(0.05, 0.2, 2.0)
+
+
+@pytest.fixture(scope="module")
+def mech():
+    return Mechanism(Geometry.paper())
+
+
+@pytest.fixture(scope="module")
+def planner(mech):
+    return Planner(mech, LIM)
+
+
+class KeepOut:
+    """A test-only constraint: the thrust direction stays ``radius`` away from axis (a, b)."""
+
+    names = ("keep_out",)
+
+    def __init__(self, a, b, radius):
+        self.c = attitude.euler_to_axis(a, b)
+        self.r = radius
+
+    def evaluate_chart(self, u):
+        n = attitude.chart_to_axis(np.asarray(u))
+        return (attitude.angle_between(n, self.c) - self.r)[..., None]
+
+
+# ----------------------------------------------------------------------------- limits
+@pytest.mark.parametrize("field,value", [("v_max", 0.0), ("a_max", -1.0), ("j_max", float("nan")),
+                                         ("v_max", (0.1, 0.0)), ("a_max", float("inf"))])
+def test_limits_reject_non_physical_values_naming_the_field(field, value):
+    kw = {"v_max": 0.05, "a_max": 0.2, "j_max": 2.0, field: value}
+    with pytest.raises(LimitError, match=field):
+        ActuatorLimits(**kw)
+    assert issubclass(LimitError, ValueError)
+
+
+def test_limits_per_axis_and_mm():
+    lim = ActuatorLimits.from_mm((50, 40), 200, 2000)
+    assert lim.v_max == (0.05, 0.04) and lim.a_max == (0.2, 0.2) and lim.j_max == (2.0, 2.0)
+
+
+# ----------------------------------------------------------------------------- paths
+def test_path_stroke_derivatives_match_finite_differences(mech):
+    path = WaypointPath([(0.0, 0.3), (1.0, 0.15), (2.5, 0.4), (4.0, 0.2)])
+    b = path.bind(mech)
+    s = np.linspace(0.05, path.length - 0.05, 9)
+    h = 1e-5
+    S, Sp, Sm = b.sample(s), b.sample(s + h), b.sample(s - h)
+    np.testing.assert_allclose((Sp.d - Sm.d) / (2 * h), S.dd, atol=1e-9)
+    np.testing.assert_allclose((Sp.dd - Sm.dd) / (2 * h), S.ddd, atol=1e-8)
+    np.testing.assert_allclose((Sp.ddd - Sm.ddd) / (2 * h), S.dddd, atol=1e-7)
+    # strokes agree with the mechanism's own inverse kinematics
+    np.testing.assert_allclose(S.d, mech.inverse_chart(S.u), atol=1e-14)
+    # the spline interpolates the waypoints
+    a, be = path.attitude(path.knots)
+    np.testing.assert_allclose(attitude.euler_to_chart(a, be), attitude.euler_to_chart(*path.waypoints.T), atol=1e-12)
+
+
+def test_great_circle_and_coning_geometry():
+    gc = GreatCirclePath((0.2, 0.3), (0.2 + math.pi, 0.3))
+    assert gc.length == pytest.approx(0.6, rel=1e-12)  # through home: 2 x beta
+    a, b = gc.attitude([gc.length / 2])
+    assert b[0] == pytest.approx(0.0, abs=1e-12)
+    cone = ConingPath(0.4)
+    s = np.linspace(0, cone.length, 50)
+    assert np.allclose(cone.attitude(s)[1], 0.4)
+    assert cone.length == pytest.approx(2 * math.pi * math.sin(0.4))
+
+
+# ----------------------------------------------------------------------------- TOPP optimality
+def _forward_backward(S, lim):
+    """Classic time-optimal parameterisation: integrate max acceleration forward and max
+    deceleration backward under the max-velocity curve (same collocation as TOPP-RA)."""
+    d1, d2 = S.dd, S.ddd
+    v, a = np.asarray(lim.v_max), np.asarray(lim.a_max)
+    vb = np.min(v**2 / np.maximum(d1**2, 1e-300), axis=1)
+    h = np.diff(S.s)
+
+    def arange(k, b):
+        lo, hi = -np.inf, np.inf
+        for j in range(2):
+            c = d2[k, j] * b
+            l_, u_ = (-a[j] - c) / d1[k, j], (a[j] - c) / d1[k, j]
+            if d1[k, j] < 0:
+                l_, u_ = u_, l_
+            lo, hi = max(lo, l_), min(hi, u_)
+        return lo, hi
+
+    n = S.s.size - 1
+    bwd = np.zeros(n + 1)
+    for k in range(n - 1, -1, -1):
+        # largest b_k from which b_{k+1} <= bwd[k+1] is reachable with the decel at node k: bisection
+        lo_b, hi_b = 0.0, vb[k]
+        for _ in range(60):
+            mid = 0.5 * (lo_b + hi_b)
+            amin, amax = arange(k, mid)
+            ok = amin <= amax and mid + 2 * h[k] * amin <= bwd[k + 1]
+            lo_b, hi_b = (mid, hi_b) if ok else (lo_b, mid)
+        bwd[k] = lo_b
+    b = np.zeros(n + 1)
+    for k in range(n):
+        amin, amax = arange(k, b[k])
+        b[k + 1] = min(b[k] + 2 * h[k] * amax, bwd[k + 1])
+    rb = np.sqrt(b)
+    return float(np.sum(2 * h / (rb[:-1] + rb[1:])))
+
+
+def test_topp_matches_forward_backward_integration(mech):
+    path = GreatCirclePath((0.3, math.radians(30)), (0.3 + math.pi * 0.8, math.radians(25)))
+    S = path.bind(mech).sample(np.linspace(0, path.length, 201))
+    lim = ActuatorLimits((0.05, 0.04), (0.2, 0.3), 2.0)
+    r = solve_topp(S, lim)
+    assert r.duration == pytest.approx(_forward_backward(S, lim), rel=2e-4)
+
+
+def test_topp_velocity_limited_equals_quadrature(mech):
+    # with a huge acceleration limit the optimum moves at the velocity limit: T = int max_j |d'_j|/v_j ds
+    path = ConingPath(math.radians(25), sweep=math.radians(300))
+    lim = ActuatorLimits(0.05, 1e4, 1e6)
+    b = path.bind(mech)
+    # the discrete problem spends about one extra segment time at each end (b = 0 there), so
+    # use a fine grid: 2000 segments, a 1e-3 effect
+    r = solve_topp(b.sample(np.linspace(0, path.length, 2001)), lim)
+    fine = b.sample(np.linspace(0, path.length, 20001))
+    integrand = np.max(np.abs(fine.dd) / 0.05, axis=1)
+    expected = float(np.sum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(fine.s)))
+    assert r.duration == pytest.approx(expected, rel=2e-3)
+
+
+# ----------------------------------------------------------------------------- path following
+def _check_emitted_limits(traj, lim, geometry):
+    dt = 1.0 / traj.rate
+    tol = 1 + 1e-6
+    # independent of ruckig's own reports: finite differences of the emitted samples
+    v_fd = np.diff(traj.strokes, axis=0) / dt
+    a_fd = np.diff(traj.velocity, axis=0) / dt
+    j_fd = np.diff(traj.acceleration, axis=0) / dt
+    for k in range(2):
+        assert np.max(np.abs(v_fd[:, k])) <= lim.v_max[k] * tol
+        assert np.max(np.abs(traj.velocity[:, k])) <= lim.v_max[k] * tol
+        assert np.max(np.abs(a_fd[:, k])) <= lim.a_max[k] * tol
+        assert np.max(np.abs(j_fd[:, k])) <= lim.j_max[k] * tol
+    assert np.all(traj.strokes >= geometry.stroke_min) and np.all(traj.strokes <= geometry.stroke_max)
+    assert traj.verification.ok()
+    assert np.allclose(traj.velocity[-1], 0.0, atol=1e-9)
+    # time on the control grid
+    np.testing.assert_allclose(np.diff(traj.time), dt, rtol=1e-9)
+
+
+def test_slew_through_home_is_smooth_and_within_limits(mech, planner):
+    path = GreatCirclePath((math.radians(40), math.radians(25)), (math.radians(220), math.radians(25)))
+    traj = planner.follow(path)
+    _check_emitted_limits(traj, LIM, mech.geometry)
+    assert np.degrees(traj.beta.min()) < 0.05  # it passes (very close to) the home pose
+    assert traj.path_deviation_deg < 1e-3
+    # the emitted attitude starts and ends at the requested ones
+    n0 = attitude.euler_to_axis(math.radians(40), math.radians(25))
+    n1 = attitude.euler_to_axis(math.radians(220), math.radians(25))
+    assert attitude.angle_between(traj.axis[0], n0) < 1e-9
+    assert attitude.angle_between(traj.axis[-1], n1) < 1e-7
+    # the planned profile itself was checked on a dense re-sampling, limits scaled by the margin
+    pv = traj.planned_verification
+    assert pv.max_ratio <= 1.0 and max(pv.ratios["j_max[d2]"], pv.ratios["j_max[d3]"]) > 0.9
+
+
+def test_jerk_limited_costs_only_what_the_jerk_limit_requires(mech):
+    path = ConingPath(math.radians(20), sweep=math.radians(180))
+    stage1 = Planner(mech, LIM, margin=0.0).parameterise(path, jerk=False)[2].duration
+    soft = Planner(mech, ActuatorLimits(0.05, 0.2, 200.0), margin=0.0).parameterise(path)[2].duration
+    hard = Planner(mech, ActuatorLimits(0.05, 0.2, 0.5), margin=0.0).parameterise(path)[2].duration
+    assert stage1 <= soft * (1 + 1e-6) <= hard
+    assert soft <= stage1 * 1.02  # a near-infinite jerk limit recovers the v/a optimum
+
+
+def test_va_only_plan_makes_ruckig_lag_and_reports_it(mech, planner):
+    path = GreatCirclePath((0.0, math.radians(20)), (math.radians(90), math.radians(20)))
+    va = planner.follow(path, jerk=False)
+    _check_emitted_limits(va, LIM, mech.geometry)
+    assert va.duration > va.planned_duration  # ruckig needs the time the jerk limit costs
+    assert va.tracking_deviation_deg > 0.01
+
+
+# ----------------------------------------------------------------------------- point to point
+def _rest_to_rest_time(D, v, a, j):
+    """Analytic minimum time of one jerk-limited axis from rest to rest over distance D (v j >= a^2)."""
+    assert v * j >= a * a
+    if D >= v * v / a + v * a / j:
+        return D / v + v / a + a / j
+    if D >= 2 * a**3 / j**2:
+        vp = (-a * a / j + math.sqrt(a**4 / j**2 + 4 * a * D)) / 2
+        return 2 * (vp / a + a / j)
+    return 4 * (D / (2 * j)) ** (1 / 3)
+
+
+def test_point_to_point_duration_is_the_analytic_optimum(mech, planner):
+    start, goal = (math.radians(300), math.radians(25)), (math.radians(120), math.radians(30))
+    traj = planner.point_to_point(start, goal)
+    assert traj.route == "ruckig direct"
+    D = np.abs(mech.inverse(*goal) - mech.inverse(*start))
+    expected = max(_rest_to_rest_time(D[k], LIM.v_max[k], LIM.a_max[k], LIM.j_max[k]) for k in range(2))
+    assert traj.duration == pytest.approx(expected, abs=1.0 / traj.rate + 1e-9)
+    _check_emitted_limits(traj, LIM, mech.geometry)
+    np.testing.assert_allclose(traj.strokes[-1], mech.inverse(*goal), atol=1e-9)
+
+
+def test_point_to_point_from_a_moving_state(mech, planner):
+    start, goal = (0.5, math.radians(20)), (2.0, math.radians(15))
+    traj = planner.point_to_point(start, goal, start_velocity=(0.02, -0.01), start_acceleration=(0.05, 0.0))
+    np.testing.assert_allclose(traj.velocity[0], (0.02, -0.01))
+    np.testing.assert_allclose(traj.strokes[-1], mech.inverse(*goal), atol=1e-9)
+    _check_emitted_limits(traj, LIM, mech.geometry)
+
+
+def test_point_to_point_plans_around_an_infeasible_region(mech):
+    # the straight stroke-space motion from (0, 24) to (120, 24) deg passes beta ~ 14.8 deg near
+    # alpha ~ 57 deg; the great circle between them passes at ~12.6 deg: keep out a 1 deg disc there
+    keep = KeepOut(math.radians(57), math.radians(14.8), math.radians(1.0))
+    pl = Planner(mech, LIM, constraints=keep)
+    start, goal = (0.0, math.radians(24)), (math.radians(120), math.radians(24))
+    traj = pl.point_to_point(start, goal)
+    assert traj.route.startswith("detour")
+    assert any("keep_out" in note for note in traj.notes)
+    margins = keep.evaluate_chart(traj.chart)
+    assert np.min(margins) > 0
+    _check_emitted_limits(traj, LIM, mech.geometry)
+
+
+# ----------------------------------------------------------------------------- errors
+def test_unreachable_waypoint_is_named(planner):
+    with pytest.raises(PlanningError) as exc:
+        planner.follow(WaypointPath([(0.0, 0.2), (2.0, math.radians(70)), (3.0, 0.2)]))
+    assert exc.value.waypoint == 1 and "waypoint 1" in str(exc.value)
+    assert exc.value.constraint and exc.value.constraint in str(exc.value)
+
+
+def test_path_through_infeasible_region_names_point_and_constraint(mech):
+    keep = KeepOut(math.radians(90), math.radians(20), math.radians(3.0))
+    pl = Planner(mech, LIM, constraints=keep)
+    with pytest.raises(PlanningError) as exc:
+        pl.follow(ConingPath(math.radians(20)))
+    err = exc.value
+    assert err.constraint == "keep_out" and err.s is not None
+    # the named point is where the coning circle enters the keep-out disc (first crossing)
+    assert math.degrees(err.attitude[0]) == pytest.approx(90 - 3 / math.sin(math.radians(20)), abs=0.2)
+    assert "s=" in str(err) and "keep_out" in str(err)
+
+
+def test_start_state_outside_limits_is_rejected(planner):
+    with pytest.raises(PlanningError, match=r"v_max\[d2\]") as exc:
+        planner.point_to_point((0.0, 0.2), (1.0, 0.2), start_velocity=(0.06, 0.0))
+    assert exc.value.constraint == "v_max[d2]"
+    with pytest.raises(PlanningError, match=r"a_max\[d3\]"):
+        planner.point_to_point((0.0, 0.2), (1.0, 0.2), start_acceleration=(0.0, -0.3))
+
+
+def test_unreachable_goal_names_the_constraint(planner):
+    with pytest.raises(PlanningError, match="goal") as exc:
+        planner.point_to_point((0.0, 0.0), (math.radians(120), math.radians(70)))
+    assert exc.value.waypoint == 1 and exc.value.constraint
+
+
+def test_csv_written_atomically(tmp_path, planner):
+    traj = planner.point_to_point((0.0, 0.0), (1.0, math.radians(10)))
+    out = tmp_path / "p.csv"
+    traj.write_csv(out)
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert data.shape == (traj.time.size, 14)
+    np.testing.assert_allclose(data[:, 1:3] / 1000, traj.strokes, atol=1e-11)
+    assert [p.name for p in tmp_path.iterdir()] == ["p.csv"]
