@@ -15,7 +15,7 @@ from thrustvec_opt.codegen import generate_c
 CC = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
 pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (cc/gcc/clang, or $CC) on this machine")
 
-OK, ERR_INPUT, ERR_UNREACHABLE, ERR_STROKE_RANGE, ERR_NOT_CONVERGED, ERR_GUESS = range(6)
+OK, ERR_INPUT, ERR_UNREACHABLE, ERR_STROKE_RANGE, ERR_NOT_CONVERGED, ERR_GUESS, ERR_OTHER_BRANCH = range(7)
 # Agreement criterion: relative 1e-12, with strokes near zero compared on the 1 mm scale
 # (a relative error of a value that crosses zero at home is meaningless).
 REL = 1e-12
@@ -210,6 +210,16 @@ def test_forward_kinematics_matches_python_and_round_trips(which, request):
     for i in range(d.shape[0]):
         rc, res = lib.fk(d[i, 0], d[i, 1])
         u = np.array(res.u[:])
+        if rc == ERR_OTHER_BRANCH:
+            # Newton from home solved the equations beyond a direct-kinematic singularity (det of
+            # the Jacobian flips sign there); C flags it, Mechanism.forward's multistart returns
+            # the home-side solution instead. Only outside the paper's workspace.
+            assert beta[i] > np.radians(36.6) and res.converged == 0 and res.residual <= 1e-13
+            det_c = np.linalg.det(mech.jacobian_chart(u))
+            det_py = np.linalg.det(mech.jacobian_chart(py.chart[i]))
+            det_home = np.linalg.det(mech.jacobian_chart(np.zeros(2)))
+            assert det_c * det_home < 0 < det_py * det_home
+            continue
         assert rc == OK and res.converged == 1 and res.residual <= 1e-13, (i, rc, res.residual)
         # Same root as Mechanism.forward: to 1e-12 relative, or, where the Jacobian is badly
         # conditioned, to what the stroke tolerance determines (two points with strokes within
@@ -235,6 +245,14 @@ def test_forward_kinematics_matches_python_and_round_trips(which, request):
             assert rc_w == ERR_NOT_CONVERGED and res_w.converged == 0
             assert np.isclose(res_w.residual, exc.residual, rtol=1e-6, atol=1e-15)
             n_stalled += 1
+            continue
+        if rc_w == ERR_OTHER_BRANCH:
+            # the attitude itself lies beyond a direct-kinematic singularity (outside the paper's
+            # workspace): C refuses it, Python returns the home-side solution of the same strokes
+            det_home = np.linalg.det(mech.jacobian_chart(np.zeros(2)))
+            assert np.linalg.det(mech.jacobian_chart(np.array(res_w.u[:]))) * det_home < 0
+            assert np.linalg.det(mech.jacobian_chart(py_w.chart)) * det_home > 0
+            assert beta[i] > np.radians(36.6)
             continue
         assert rc_w == OK and res_w.converged == 1
         assert np.all(np.abs(np.array(res_w.u[:]) - py_w.chart) <= _fk_allowance(mech, py_w.chart))

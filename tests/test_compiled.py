@@ -146,14 +146,15 @@ def test_forward_errors_like_mechanism(ck):
                  ((0.01, 0.0), {"guess": [0.99, 0.1]})]:
         _same_error(lambda: ck.forward(*args[0], **args[1]), lambda: mech.forward(*args[0], **args[1]))
     d = mech.inverse(1.0, np.radians(30))
-    # Mechanism.forward's rule: a non-converged residual > 1e-7 m is reported as unreachable.
-    _same_error(lambda: ck.forward(d[0], d[1], max_iter=2), lambda: mech.forward(d[0], d[1], max_iter=2))
-    with pytest.raises(ConvergenceError) as ea:
-        ck.forward(d[0], d[1], max_iter=4)
-    with pytest.raises(ConvergenceError) as eb:
-        mech.forward(d[0], d[1], max_iter=4)
-    assert str(ea.value).split(":")[0] == str(eb.value).split(":")[0]
-    assert ea.value.residual == pytest.approx(eb.value.residual, rel=1e-9)
+    # A used-up iteration budget is a convergence failure, not "unreachable", in both backends
+    # (only a stalled Newton with a residual > FK_UNREACHABLE_RESIDUAL means unreachable).
+    for budget in (2, 4):
+        with pytest.raises(ConvergenceError) as ea:
+            ck.forward(d[0], d[1], max_iter=budget)
+        with pytest.raises(ConvergenceError) as eb:
+            mech.forward(d[0], d[1], max_iter=budget, backend="casadi")
+        assert str(ea.value).split(":")[0] == str(eb.value).split(":")[0]
+        assert ea.value.residual == pytest.approx(eb.value.residual, rel=1e-9)
 
 
 def test_fallback_without_compiler_warns_once_and_agrees(monkeypatch, cache):

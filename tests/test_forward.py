@@ -5,7 +5,7 @@ Findings (docs/singularity.md): a stroke pair has up to 8 loop-closure solutions
 working assembly mode (S1 below R1, slider joints on the bulkhead side of S_i) 2-4 of them,
 of which exactly one lies on the home side of every type-2 curve. ``forward`` from its default
 start returns that one inside the paper's disc, but not everywhere in the singularity-free
-region (two strict xfail tests below record where it goes wrong).
+region (a strict xfail test below records the one limitation left, at the closure boundary).
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from thrustvec_opt import Geometry, Mechanism, WorkspaceError, attitude
+from thrustvec_opt import ConvergenceError, Geometry, Mechanism, WorkspaceError, attitude
 from thrustvec_opt import loop_closure as lc
 from thrustvec_opt import singularity as sg
 
@@ -66,8 +66,10 @@ def test_round_trip_near_closure_boundary(name, s, nearest):
     assert np.max(axis_error(res.chart, u)) < 1e-10
 
 
-@pytest.mark.xfail(strict=True, reason="forward from home stalls on the closure boundary and reports "
-                   "reachable strokes as unreachable when the margin is < ~1e-6 l^2 (kinematics.py)")
+@pytest.mark.xfail(strict=True, raises=ConvergenceError,
+                   reason="within ~1e-8 l^2 of the closure boundary d(u) ~ sqrt(margin) and Newton in the chart "
+                   "converges too slowly for the budget: an honest ConvergenceError, never a wrong answer; "
+                   "these strokes (> 0.2 m) are far outside any practical stroke range")
 def test_round_trip_extremely_close_to_closure_boundary(nearest):
     ns = nearest["paper"]
     sel = ns.kind != "direct"
@@ -89,8 +91,6 @@ def test_round_trip_up_to_60_percent_of_singularity_distance(name, nearest):
     assert np.max(axis_error(res.chart, u)) < 1e-10
 
 
-@pytest.mark.xfail(strict=True, reason="forward from home can converge to the working-mode solution "
-                   "beyond a type-2 curve (det dPhi/dx < 0) for attitudes with beta > ~44 deg (kinematics.py)")
 def test_round_trip_whole_singularity_free_region(nearest):
     ns = nearest["paper"]
     mech = Mechanism(WIDE["paper"])
@@ -100,16 +100,18 @@ def test_round_trip_whole_singularity_free_region(nearest):
 
 
 def test_wrong_branch_answer_is_a_genuine_other_solution():
-    # what the xfail above sees: strokes of (alpha 15 deg, beta 44.1 deg) come back as another
-    # attitude with the same strokes, on the far side of a type-2 curve (det A < 0)
+    # strokes of (alpha 15 deg, beta 44.1 deg): Newton from home lands on another attitude with
+    # the same strokes, beyond a type-2 curve (det A < 0); forward must reject it and return
+    # the home-side solution
     mech = Mechanism(WIDE["paper"])
     u = attitude.euler_to_chart(np.radians(15.0), np.radians(44.1))
     d = mech.inverse_chart(u)
+    raw_u, _, _, conv, _ = mech._newton(np.zeros((1, 2)), d[None, :].copy(), 1e-13, 60)
+    assert conv[0] and axis_error(raw_u[0], u) > 1e-3
+    np.testing.assert_allclose(mech.inverse_chart(raw_u[0]), d, atol=1e-12)
+    assert sg.classify(mech, raw_u[0]).det_A < 0 < sg.classify(mech, u).det_A
     res = mech.forward(d)
-    if axis_error(res.chart, u) < 1e-10:
-        pytest.skip("forward now returns the home-side solution here")
-    np.testing.assert_allclose(mech.inverse_chart(res.chart), d, atol=1e-12)
-    assert sg.classify(mech, res.chart).det_A < 0 < sg.classify(mech, u).det_A
+    assert axis_error(res.chart, u) < 1e-10
 
 
 def stroke_disc_radius(mech, n=3600):

@@ -27,17 +27,17 @@ from pathlib import Path
 from string import Template
 
 import casadi as ca
+import numpy as np
 
 from .geometry import Geometry
 from .symbolic import KinematicFunctions, build_functions
+# one threshold for C and Python: a stalled solve above it is "unreachable"
+from .kinematics import FK_UNREACHABLE_RESIDUAL
 
 __all__ = ["generate_c", "casadi_c_source", "c_sources", "DEFAULT_PREFIX", "FK_UNREACHABLE_RESIDUAL"]
 
 DEFAULT_PREFIX = "thrustvec"
 
-#: Residual [m] above which a non-converged forward solve is reported as unreachable rather
-#: than as a convergence failure; the same threshold as :meth:`Mechanism.forward`.
-FK_UNREACHABLE_RESIDUAL = 1e-7
 
 _PREFIX_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]{0,30}$")
 
@@ -116,6 +116,7 @@ extern "C" {
 #define ${PU}_ERR_STROKE_RANGE 3  /* a stroke lies outside [${PU}_STROKE_MIN, ${PU}_STROKE_MAX] */
 #define ${PU}_ERR_NOT_CONVERGED 4 /* iteration budget exhausted (see ${P}_fk) */
 #define ${PU}_ERR_GUESS 5         /* the forward-kinematics warm start is not reachable */
+#define ${PU}_ERR_OTHER_BRANCH 6  /* converged to another assembly, beyond a singularity (see ${P}_fk) */
 
 /* Geometry this file was generated for [m] */
 #define ${PU}_L1 ${L1}
@@ -131,6 +132,8 @@ extern "C" {
 #define ${PU}_FK_MAX_ITER 60
 /* Non-converged solves whose residual exceeds this [m] are reported as unreachable */
 #define ${PU}_FK_UNREACHABLE_RESIDUAL ${UNREACH}
+/* Sign of det(d strokes / d u) at the home pose: the working solution has the same sign */
+#define ${PU}_HOME_DET_SIGN ${HOME_SIGN}
 
 /* Strokes [m] (and, if margins != 0, closure margins [m^2]) at attitude (alpha, beta) [rad]. */
 int ${P}_ik_euler(double alpha, double beta, double strokes[2], double margins[3]);
@@ -162,8 +165,11 @@ typedef struct {
  * Returns ${PU}_OK (converged), ${PU}_ERR_UNREACHABLE (Newton stalled -- no halved step
  * lowers the residual -- with a residual > ${PU}_FK_UNREACHABLE_RESIDUAL: the strokes are not
  * reachable), ${PU}_ERR_NOT_CONVERGED (budget exhausted, or stalled within
- * ${PU}_FK_UNREACHABLE_RESIDUAL of the target), ${PU}_ERR_STROKE_RANGE, ${PU}_ERR_GUESS or
- * ${PU}_ERR_INPUT. *out is written for every code but ${PU}_ERR_INPUT. */
+ * ${PU}_FK_UNREACHABLE_RESIDUAL of the target), ${PU}_ERR_OTHER_BRANCH (the iterate solves the
+ * equations but det(d strokes / d u) has not the home sign: a solution beyond a direct-kinematic
+ * singularity, in another assembly mode -- do not use it; restart from a warm start near the
+ * expected attitude), ${PU}_ERR_STROKE_RANGE, ${PU}_ERR_GUESS or ${PU}_ERR_INPUT. *out is
+ * written for every code but ${PU}_ERR_INPUT; converged is 1 only with ${PU}_OK. */
 int ${P}_fk(double d2, double d3, const double guess[2], double tol, int max_iter,
             ${P}_fk_result *out);
 
@@ -349,6 +355,8 @@ int ${P}_fk(double d2, double d3, const double guess[2], double tol, int max_ite
     out->residual = resid;
     ${P}_chart_to_euler(u, &out->alpha, &out->beta);
     if (resid <= tol) {
+        ${P}_call(${P}_cg_jac_chart, u, 0, J, 0);
+        if ((J[0] * J[3] - J[2] * J[1]) * ${PU}_HOME_DET_SIGN <= 0.0) return ${PU}_ERR_OTHER_BRANCH;
         out->converged = 1;
         return ${PU}_OK;
     }
@@ -361,6 +369,11 @@ int ${P}_fk(double d2, double d3, const double guess[2], double tol, int max_ite
 
 def _kernels(functions: KinematicFunctions, prefix: str) -> dict[str, ca.Function]:
     return {f"{prefix}_cg_{k}": getattr(functions, k) for k in _KERNELS}
+
+
+def _home_det_sign(functions: KinematicFunctions) -> str:
+    J = np.asarray(functions.jac_chart(np.zeros((2, 1))))
+    return "1.0" if np.linalg.det(J) > 0 else "-1.0"
 
 
 def c_sources(geometry: Geometry, prefix: str = DEFAULT_PREFIX,
@@ -388,7 +401,8 @@ def c_sources(geometry: Geometry, prefix: str = DEFAULT_PREFIX,
     subs = dict(P=prefix, PU=prefix.upper(), VERSION=__version__, CASADI=ca.__version__,
                 NAME=geometry.name, L1=repr(geometry.l1), L2=repr(geometry.l2), L3=repr(geometry.l3),
                 r=repr(geometry.r), R=repr(geometry.R), SMIN=repr(geometry.stroke_min),
-                SMAX=repr(geometry.stroke_max), UNREACH=repr(FK_UNREACHABLE_RESIDUAL), **sizes)
+                SMAX=repr(geometry.stroke_max), UNREACH=repr(FK_UNREACHABLE_RESIDUAL),
+                HOME_SIGN=_home_det_sign(functions), **sizes)
     return {
         f"{prefix}.h": _HEADER.substitute(subs),
         f"{prefix}.c": _SOURCE.substitute(subs),

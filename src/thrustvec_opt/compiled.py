@@ -39,7 +39,7 @@ import casadi as ca
 import numpy as np
 
 from . import attitude
-from .codegen import FK_UNREACHABLE_RESIDUAL, c_sources
+from .codegen import c_sources
 from .errors import ConvergenceError, WorkspaceError
 from .geometry import Geometry
 from .kinematics import BETA_LIMIT, ForwardResult, Mechanism
@@ -52,7 +52,8 @@ __all__ = ["CompiledKinematics", "compiled_inverse", "CompiledFallbackWarning", 
 CFLAGS = ("-std=c99", "-O3", "-fno-math-errno", "-fPIC", "-shared")
 
 _PREFIX = "tvc"
-_FK_CODES = {0: "ok", 1: "input", 2: "unreachable", 3: "stroke range", 4: "not converged", 5: "guess"}
+_FK_CODES = {0: "ok", 1: "input", 2: "unreachable", 3: "stroke range", 4: "not converged", 5: "guess",
+             6: "other branch"}
 
 _BATCH_C = r"""/* Batch loops over the generated kernels, for thrustvec_opt.compiled (ctypes). */
 #include <math.h>
@@ -291,6 +292,9 @@ class CompiledKinematics:
         try:
             self._lib, self.library_path = _load(sources, self.compiler, self.geometry, self.cache_dir)
             self.backend = "c"
+            if self.mechanism._ck is None:
+                # pair the two so that the mechanism's large batches reuse this library
+                self.mechanism._ck = self
         except OSError as exc:
             _warn_fallback(f"could not build the compiled library ({exc})")
 
@@ -384,12 +388,14 @@ class CompiledKinematics:
 
     # ------------------------------------------------------------------ forward kinematics
     def newton_chart(self, u0, target, tol: float = 1e-13, max_iter: int = 60):
-        """Damped Newton in the chart for every row: ``(u, iterations, residual, converged)``.
+        """Damped Newton in the chart for every row: ``(u, iterations, residual, converged,
+        unreachable)``.
 
         The drop-in equivalent of the private Newton loop of :meth:`Mechanism.forward`: ``u0``
         and ``target`` are ``[n, 2]`` arrays (chart points, strokes [m]); returns the final
         chart points ``[n, 2]``, the largest iteration count, the per-point max-norm stroke
-        residuals [m] and the per-point convergence flags. A start at which a bar cannot
+        residuals [m], the per-point convergence flags and the flags of points where Newton
+        stalled with a residual above ``FK_UNREACHABLE_RESIDUAL``. A start at which a bar cannot
         close raises WorkspaceError (branch ``"guess"``).
         """
         if self._lib is None:
@@ -411,7 +417,9 @@ class CompiledKinematics:
             i = int(guess_bad[0])
             raise WorkspaceError(f"the guess u={u0[i].tolist()} at index {i} is not reachable", index=i,
                                  branch="guess")
-        return u, int(iters.max(initial=0)), resid, codes == 0
+        # code 6 solves the equations on another branch: report it converged, as the VM Newton
+        # does, and let Mechanism.forward's home-side check reject it
+        return u, int(iters.max(initial=0)), resid, (codes == 0) | (codes == 6), codes == 2
 
     def forward(self, d2, d3=None, guess=None, *, tol: float = 1e-13, max_iter: int = 60) -> ForwardResult:
         """Attitudes of stroke pairs, as :meth:`Mechanism.forward` (without ``pose``).
@@ -420,37 +428,8 @@ class CompiledKinematics:
         points ``[..., 2]`` (default: the home pose). Raises WorkspaceError for strokes outside
         the stroke range or not reachable, ConvergenceError when the budget runs out.
         """
-        if self._lib is None:
-            return self.mechanism.forward(d2, d3, guess, tol=tol, max_iter=max_iter)
-        g = self.geometry
-        d = np.asarray(d2, dtype=np.float64) if d3 is None else np.stack(
-            np.broadcast_arrays(np.asarray(d2, dtype=np.float64), np.asarray(d3, dtype=np.float64)), axis=-1)
-        if d.shape[-1:] != (2,) or not np.isfinite(d).all() or (d < g.stroke_min).any() or (d > g.stroke_max).any():
-            return self.mechanism.forward(d2, d3, guess, tol=tol, max_iter=max_iter)  # raises its error
-        shape = d.shape[:-1]
-        target = _f64(d).reshape(-1, 2)
-        if guess is None:
-            u0 = np.zeros_like(target)
-        else:
-            u0 = np.array(np.broadcast_to(np.asarray(guess, dtype=np.float64), (*shape, 2))).reshape(-1, 2)
-            if not (np.isfinite(u0).all() and (np.einsum("ij,ij->i", u0, u0) < 1.0).all()):
-                return self.mechanism.forward(d2, d3, guess, tol=tol, max_iter=max_iter)
-        u, iters, resid, converged = self.newton_chart(u0, target, tol, max_iter)
-        if not np.all(converged):
-            i = int(np.flatnonzero(~converged)[0])
-            if resid[i] > FK_UNREACHABLE_RESIDUAL:
-                raise WorkspaceError(
-                    f"strokes (d2={target[i, 0]:.6g} m, d3={target[i, 1]:.6g} m) at index {i} are not "
-                    f"reachable: the closest reachable strokes differ by {resid[i]:.3g} m",
-                    strokes=tuple(target[i]), index=i, branch="reachable set")
-            raise ConvergenceError(
-                f"forward kinematics did not converge within {max_iter} iterations for strokes "
-                f"(d2={target[i, 0]:.6g} m, d3={target[i, 1]:.6g} m) at index {i}: residual {resid[i]:.3g} m",
-                residual=float(resid[i]), index=i)
-        al, be = attitude.chart_to_euler(u)
-        return ForwardResult(alpha=al.reshape(shape), beta=be.reshape(shape), chart=u.reshape(*shape, 2),
-                             iterations=iters, residual=float(resid.max(initial=0.0)), pose=None)
-
+        return self.mechanism.forward(d2, d3, guess, tol=tol, max_iter=max_iter,
+                                      backend="c" if self._lib is not None else "casadi")
 
     def forward_one(self, d2: float, d3: float, guess=None, *, tol: float = 1e-13,
                     max_iter: int = 60) -> ForwardResult:

@@ -19,6 +19,12 @@ __all__ = ["Mechanism", "Pose", "ForwardResult"]
 
 #: Largest nutation accepted by the Euler-angle entry points [rad]; the axis chart ends at 90 deg.
 BETA_LIMIT = np.pi / 2
+#: A Newton solve that stalls with a larger stroke residual [m] is reported as unreachable.
+FK_UNREACHABLE_RESIDUAL = 1e-7
+#: Batch sizes from which the compiled C path is used (its one-off load cost is ~7 ms per
+#: process, plus ~0.4 s per machine and geometry to compile; below these the CasADi VM wins).
+COMPILED_IK_MIN = 10_000
+COMPILED_FK_MIN = 1_000
 
 
 @dataclass(frozen=True)
@@ -102,9 +108,22 @@ class Mechanism:
         if not isinstance(self.geometry, Geometry):
             raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
         self.functions = build_functions(self.geometry.parameters)
+        self._ck = None  # compiled backend, built on first large batch (None: not tried yet)
+        self._home_det_sign = None
+        self._seeds = None
 
     def __repr__(self) -> str:
         return f"Mechanism({self.geometry!r})"
+
+    def compiled(self):
+        """The :class:`~thrustvec_opt.compiled.CompiledKinematics` of this geometry, or None
+        when no C compiler is available (a warning says so once)."""
+        if self._ck is None:
+            from .compiled import CompiledKinematics
+
+            ck = CompiledKinematics(self.geometry, mechanism=self)
+            self._ck = ck if ck.backend == "c" else False
+        return self._ck or None
 
     # ------------------------------------------------------------------ input checks
     def _euler_inputs(self, alpha, beta):
@@ -166,6 +185,8 @@ class Mechanism:
         finite, naming the first such attitude and the branch.
         """
         a, b, shape = self._euler_inputs(alpha, beta)
+        if a.size >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
+            return ck.inverse(a, b).reshape(*shape, 2)
         d, m = self.functions.ik_euler(a[None, :], b[None, :])
         m = np.asarray(m)
         self._check_margins(m, self._describe_euler(a, b))
@@ -186,6 +207,8 @@ class Mechanism:
     def inverse_chart(self, u) -> np.ndarray:
         """Strokes (d2, d3) [m] of chart points u = (n_x, n_y) [..., 2] (non-singular chart)."""
         flat, shape = self._chart_inputs(u)
+        if flat.shape[0] >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
+            return ck.inverse_chart(flat).reshape(*shape, 2)
         d, m = self.functions.ik_chart(flat.T)
         self._check_margins(np.asarray(m), self._describe_chart(flat))
         return np.asarray(d).T.reshape(*shape, 2)
@@ -244,7 +267,7 @@ class Mechanism:
 
     # ------------------------------------------------------------------ forward kinematics
     def forward(self, d2, d3=None, guess=None, *, pose: bool = False, tol: float = 1e-13,
-                max_iter: int = 60) -> ForwardResult:
+                max_iter: int = 60, backend: str = "auto") -> ForwardResult:
         """Attitude of given strokes by Newton's method on the exact Jacobian in the axis chart.
 
         Parameters
@@ -260,21 +283,30 @@ class Mechanism:
             Convergence tolerance on the stroke residual [m].
         max_iter : int
             Iteration budget.
+        backend : ``"auto"``, ``"c"`` or ``"casadi"``
+            Where the Newton loop runs: the compiled C library (same algorithm, see
+            :mod:`thrustvec_opt.compiled`) or the CasADi VM; ``"auto"`` takes C for batches of
+            at least ``COMPILED_FK_MIN`` points when a compiler is available.
 
         Returns
         -------
         ForwardResult
-            The solution on the working assembly mode (S1 below R1, each slider joint on the
-            bulkhead side of its S_i, zero twist) nearest to the start in the Newton sense;
-            see ``docs/kinematics.md`` for the assembly modes.
+            The solution in the working assembly mode (S1 below R1, each slider joint on the
+            bulkhead side of its S_i, zero twist) on the home side of every direct-kinematic
+            singularity: a stroke pair has up to 8 solutions (``docs/singularity.md``) and 2-4
+            in the working mode, of which exactly this one is joined to home without crossing
+            a singularity. Newton from the start usually finds it; when it lands on another
+            one (det of the Jacobian of the wrong sign) or stalls on the closure boundary,
+            a multistart from a polar grid of starts recovers it.
 
         Raises
         ------
         WorkspaceError
             If strokes are non-finite, outside [stroke_min, stroke_max], or not reachable
-            (the solve ends on the workspace boundary with a non-zero residual).
+            (the damped Newton stalls, no step lowers the residual, with a residual above
+            ``FK_UNREACHABLE_RESIDUAL``).
         ConvergenceError
-            If the iteration budget is exhausted; carries the residual [m].
+            If the iteration budget is exhausted first; carries the residual [m].
         """
         g = self.geometry
         if d3 is None:
@@ -299,13 +331,35 @@ class Mechanism:
         else:
             u = np.array(np.broadcast_to(_as_float("guess", guess), (*shape, 2)), dtype=float).reshape(-1, 2)
             self._chart_inputs(u)
-        u, iters, resid, converged = self._newton(u, target, tol, max_iter)
+        if backend not in ("auto", "c", "casadi"):
+            raise ValueError(f"backend must be 'auto', 'c' or 'casadi', got {backend!r}")
+        ck = None
+        if backend == "c" or (backend == "auto" and n >= COMPILED_FK_MIN):
+            ck = self.compiled()
+            if ck is None and backend == "c":
+                raise RuntimeError("backend='c' needs a C compiler (see thrustvec_opt.compiled)")
+        newton = ck.newton_chart if ck is not None else self._newton
+        u, iters, resid, converged, unreachable = newton(u, target, tol, max_iter)
+        # Newton may land on another assembly of the same strokes beyond a direct-kinematic
+        # singularity, or stall on the closure boundary; both are retried from many starts.
+        wrong = converged & ~self._home_side(u)
+        retry = np.flatnonzero(wrong | unreachable)
+        for i in retry:
+            found = self._multistart(target[i], tol, max_iter)
+            if found is not None:
+                u[i], resid[i], converged[i], unreachable[i] = found, 0.0, True, False
+            elif wrong[i]:
+                converged[i], unreachable[i] = False, True
+                resid[i] = np.inf
         if not np.all(converged):
             i = int(np.flatnonzero(~converged)[0])
-            if resid[i] > 1e-7:
+            if unreachable[i]:
+                why = (f"the closest reachable strokes differ by {resid[i]:.3g} m" if np.isfinite(resid[i])
+                       else "they are reached only beyond a direct-kinematic singularity, in another "
+                            "assembly mode")
                 raise WorkspaceError(
                     f"strokes (d2={target[i, 0]:.6g} m, d3={target[i, 1]:.6g} m) at index {i} are not "
-                    f"reachable: the closest reachable strokes differ by {resid[i]:.3g} m",
+                    f"reachable in the working assembly mode: {why}",
                     strokes=tuple(target[i]), index=i, branch="reachable set")
             raise ConvergenceError(
                 f"forward kinematics did not converge within {max_iter} iterations for strokes "
@@ -316,9 +370,54 @@ class Mechanism:
         return ForwardResult(alpha=al.reshape(shape), beta=be.reshape(shape), chart=u.reshape(*shape, 2),
                              iterations=iters, residual=float(resid.max(initial=0.0)), pose=result_pose)
 
+    def _home_side(self, u: np.ndarray) -> np.ndarray:
+        """True where det(d strokes / d u) has its home-pose sign: the point lies on the home
+        side of every direct-kinematic (type-2) singularity curve, where det changes sign."""
+        if self._home_det_sign is None:
+            J0 = np.asarray(self.functions.jac_chart(np.zeros((2, 1))))
+            self._home_det_sign = float(np.sign(np.linalg.det(J0)))
+        J = _unstack(self.functions.jac_chart(u.T), u.shape[0], 2, 2)
+        return np.sign(J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]) == self._home_det_sign
+
+    def _segment_in_region(self, u: np.ndarray, samples: int = 64) -> bool:
+        """Does the chart segment from home to ``u`` stay reachable and on the home side?"""
+        t = np.linspace(0.0, 1.0, samples)[1:, None]
+        pts = t * u[None, :]
+        _, m = self.functions.ik_chart(pts.T)
+        return bool(np.all(np.asarray(m) > 0.0) and np.all(self._home_side(pts)))
+
+    def _multistart(self, target: np.ndarray, tol: float, max_iter: int):
+        """The working-mode solution of one stroke pair from a polar grid of starts, or None.
+
+        Of the converged solutions, those joined to home by a chart segment that stays in the
+        singularity-free, reachable region qualify (the region is star-shaped from home in
+        every geometry we examined, docs/singularity.md); the smallest nutation wins.
+        """
+        if self._seeds is None:
+            a = np.linspace(0.0, 2 * np.pi, 48, endpoint=False)
+            b = np.radians(np.arange(5.0, 86.0, 5.0))
+            A, B = np.meshgrid(a, b)
+            seeds = attitude.euler_to_chart(A.ravel(), B.ravel())
+            _, m = self.functions.ik_chart(seeds.T)
+            seeds = seeds[np.all(np.asarray(m) > 0.0, axis=0)]
+            self._seeds = seeds[self._home_side(seeds)]
+        seeds = self._seeds.copy()
+        u, _, resid, conv, _ = self._newton(seeds, np.broadcast_to(target, seeds.shape).copy(), tol, max_iter)
+        cand = u[conv & self._home_side(u)]
+        if cand.size == 0:
+            return None
+        order = np.argsort(np.hypot(cand[:, 0], cand[:, 1]))
+        for k in order:
+            if self._segment_in_region(cand[k]):
+                return cand[k]
+        return None
+
     def _newton(self, u, target, tol, max_iter):
         """Damped Newton on d(u) = target, all points at once; the step is halved until the
-        trial point stays reachable and the residual decreases (the set is not convex)."""
+        trial point stays reachable and the residual decreases (the set is not convex).
+
+        Returns (u, iterations, residual [m], converged, unreachable) — ``unreachable`` marks
+        points where no step lowers a residual above ``FK_UNREACHABLE_RESIDUAL``."""
         fn = self.functions
         n = u.shape[0]
 
@@ -365,4 +464,4 @@ class Mechanism:
             stalled[idx[~accepted]] = True
             converged = resid <= tol
             active = ~converged & ~stalled
-        return u, iters, resid, converged
+        return u, iters, resid, converged, stalled & ~converged & (resid > FK_UNREACHABLE_RESIDUAL)
