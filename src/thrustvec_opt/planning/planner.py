@@ -32,9 +32,12 @@ def _nearest_angle(points: np.ndarray, polyline: np.ndarray, chunk: int = 400) -
     m = polyline.shape[0]
     for lo in range(0, points.shape[0], chunk):
         p = points[lo:lo + chunk]
-        idx = np.argmax(p @ polyline.T, axis=1)
-        best = attitude.angle_between(p, polyline[idx])
-        for nb in (idx - 1, idx + 1):
+        dots = p @ polyline.T
+        first = np.argmax(dots, axis=1)
+        # a closed path repeats its first vertex at the end: refine around both copies
+        last = m - 1 - np.argmax(dots[:, ::-1], axis=1)
+        best = attitude.angle_between(p, polyline[first])
+        for idx, nb in ((first, first - 1), (first, first + 1), (last, last - 1), (last, last + 1)):
             ok = (nb >= 0) & (nb < m)
             nbc = np.clip(nb, 0, m - 1)
             a, b = polyline[idx], polyline[nbc]
@@ -64,8 +67,11 @@ class Planner:
         Control rate of the emitted samples [Hz] (default 1 kHz).
     grid : int
         Number of path segments of the v/a TOPP discretisation (stage 1).
-    intervals : int
-        Number of time intervals of the jerk-limited stage 2.
+    intervals : int, optional
+        Number of time intervals of the jerk-limited stage 2. Default: one per fifth of the
+        shortest jerk phase a_max / j_max of the v/a optimum's duration, clipped to [100, 600]
+        (the limits hold at the nodes; intervals much longer than a jerk phase let the profile
+        overshoot between them, and ruckig then lags: see ``docs/planning.md``).
     dense : int
         Re-sampling factor of the verification (sub-steps per control tick).
     margin : float
@@ -75,7 +81,7 @@ class Planner:
     """
 
     def __init__(self, mechanism, limits: ActuatorLimits, *, constraints=None, rate: float = 1000.0,
-                 grid: int = 400, intervals: int = 200, dense: int = 10, margin: float = 0.01):
+                 grid: int = 400, intervals: int | None = None, dense: int = 10, margin: float = 0.01):
         if not isinstance(limits, ActuatorLimits):
             raise TypeError(f"limits must be an ActuatorLimits, got {type(limits).__name__}")
         if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
@@ -88,7 +94,7 @@ class Planner:
         self.rate = float(rate)
         self.dt = 1.0 / self.rate
         self.grid = int(grid)
-        self.intervals = int(intervals)
+        self.intervals = None if intervals is None else int(intervals)
         if not (0.0 <= margin < 0.5):
             raise PlanningError(f"planning margin must be in [0, 0.5), got {margin!r}", constraint="margin")
         self.margin = float(margin)
@@ -142,7 +148,11 @@ class Planner:
         r1 = solve_topp(samples, self.limits, b_start=b0, describe=path.describe)
         if not jerk:
             return bound, r1, r1
-        rj = solve_jerk_limited(bound, self._plan_limits, r1, intervals=self.intervals, sd_start=float(start_speed),
+        intervals = self.intervals
+        if intervals is None:
+            phase = min(a / j for a, j in zip(self.limits.a_max, self.limits.j_max))
+            intervals = int(np.clip(math.ceil(r1.duration / (0.2 * phase)), 100, 600))
+        rj = solve_jerk_limited(bound, self._plan_limits, r1, intervals=intervals, sd_start=float(start_speed),
                                 describe=path.describe)
         return bound, r1, rj
 
