@@ -48,6 +48,12 @@ Beyond the closure limit of a bar the kinematics (square roots) are undefined: t
 ``assembly_*`` constraints stay finite and negative, while the others evaluate to NaN in the
 raw expressions; :meth:`ConstraintSet.evaluate_chart` returns ``-inf`` (violated) for them.
 
+Symbolic geometry (design optimisation). :func:`parametric_expressions` builds the same
+constraints with the geometry (l1, l2, l3, r, R, stroke_min, stroke_max) given as CasADi SX,
+so IPOPT gets exact derivatives with respect to the design too. The default housing axes are
+then derived symbolically (:func:`home_bar_directions_expression`), so they move with the
+geometry exactly as :class:`ConstraintSet` re-derives them numerically for each geometry.
+
 Joint housing axes (cone limit). Default: the direction of each bar at the home pose,
 expressed in the platform frame M (so the housing turns with the platform), i.e. each ball
 joint is mounted centred on its bar at home. This is the usual design choice because it
@@ -73,7 +79,8 @@ from .symbolic import axis_expressions, chart_axis
 
 __all__ = [
     "Capsule", "DeviceLimits", "ConstraintSet", "default_constraints", "constraint_names",
-    "LimitsError", "HomeInfeasibleError", "GROUPS", "DEFAULT_BODIES",
+    "LimitsError", "HomeInfeasibleError", "GROUPS", "DEFAULT_BODIES", "PARAMETER_KEYS", "geometry_values",
+    "home_bar_directions_expression", "parametric_expressions",
 ]
 
 #: Constraint groups; a group name in ``DeviceLimits.disabled`` disables all its members.
@@ -313,11 +320,43 @@ def _segment_distance(p1, q1, p2, q2):
     return ca.sqrt(ca.dot(diff, diff))
 
 
-def _build_expressions(u, geometry: Geometry, limits: DeviceLimits, home_dirs) -> dict:
-    """All constraint expressions (enabled or not) by name, as SX scalars of the chart u."""
+#: Keys of a parameter mapping accepted by :func:`parametric_expressions` (Geometry fields).
+PARAMETER_KEYS = ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max")
+
+
+def geometry_values(geometry: Geometry) -> dict:
+    """The numeric :data:`PARAMETER_KEYS` of ``geometry`` as a dict (metres)."""
+    if not isinstance(geometry, Geometry):
+        raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+    return {k: getattr(geometry, k) for k in PARAMETER_KEYS}
+
+
+def home_bar_directions_expression(params) -> list:
+    """Unit bar directions S_i -> R_i at home, in the platform frame (T = I at home).
+
+    ``params`` = (l1, l2, l3, r, R) [m], floats or CasADi SX; returns three 3x1 SX vectors,
+    derived from :func:`~thrustvec_opt.symbolic.axis_expressions` at u = 0 (n = e_z), so
+    they follow the geometry when it is a decision variable. |R_i - S_i| = l_i exactly.
+    """
+    zero = ca.SX(0)
+    ex = axis_expressions(zero, zero, ca.SX(1), params)
+    return [(ex["Rj"][:, i] - ex["S"][:, i]) / params[i] for i in range(3)]
+
+
+def _build_expressions(u, geometry, limits: DeviceLimits, home_dirs=None) -> dict:
+    """All constraint expressions (enabled or not) by name, as SX scalars of the chart u.
+
+    ``geometry`` is a :class:`Geometry` or a mapping of :data:`PARAMETER_KEYS` to floats or
+    CasADi SX (symbolic design parameters). ``home_dirs`` are the numeric home bar
+    directions (platform frame); ``None`` derives them from the (possibly symbolic) geometry.
+    """
     from .singularity import measure_expression  # another developer's module
 
-    params = geometry.parameters
+    values = geometry_values(geometry) if isinstance(geometry, Geometry) else dict(geometry)
+    missing = [k for k in PARAMETER_KEYS if k not in values]
+    if missing:
+        raise ValueError(f"geometry parameters missing: {missing}; need {list(PARAMETER_KEYS)}")
+    params = tuple(values[k] for k in ("l1", "l2", "l3", "r", "R"))
     lengths = params[:3]
     nx, ny, nz = chart_axis(u)
     ex = axis_expressions(nx, ny, nz, params)
@@ -328,15 +367,20 @@ def _build_expressions(u, geometry: Geometry, limits: DeviceLimits, home_dirs) -
     for i in range(3):
         g[f"assembly_bar{i + 1}"] = m[i] / (2 * lengths[i]) - limits.assembly_margin
     for k, di in ((0, "d2"), (1, "d3")):
-        g[f"stroke_min_{di}"] = d[k] - geometry.stroke_min
-        g[f"stroke_max_{di}"] = geometry.stroke_max - d[k]
-    axes = limits.joint_axes if limits.joint_axes is not None else home_dirs
+        g[f"stroke_min_{di}"] = d[k] - values["stroke_min"]
+        g[f"stroke_max_{di}"] = values["stroke_max"] - d[k]
+    if limits.joint_axes is not None:
+        axes = [ca.DM(a) for a in limits.joint_axes]
+    elif home_dirs is not None:
+        axes = [ca.DM(a) for a in home_dirs]
+    else:
+        axes = home_bar_directions_expression(params)
     cL, sL = math.cos(limits.cone_limit), math.sin(limits.cone_limit)
     bars = []
     for i in range(3):
         bar = Rj[:, i] - S[:, i]  # S_i -> R_i, length l_i exactly
         bars.append((S[:, i], Rj[:, i]))
-        housing = ca.mtimes(T, ca.DM(axes[i]))
+        housing = ca.mtimes(T, axes[i])
         cos_theta = ca.dot(bar, housing) / lengths[i]
         g[f"cone_S{i + 1}"] = (cos_theta - cL) / sL
     for i in range(3):
@@ -355,6 +399,36 @@ def _build_expressions(u, geometry: Geometry, limits: DeviceLimits, home_dirs) -
     cn = ca.dot(bar1, n) / lengths[0]
     g["paper_s5_spindle"] = (nz - cn) / ca.sqrt(1 - cn**2)
     return g
+
+
+def parametric_expressions(u, values, limits: DeviceLimits | None = None) -> ca.SX:
+    """The enabled constraints of ``limits`` as an SX k-vector of chart point and geometry.
+
+    Parameters
+    ----------
+    u : casadi.SX
+        2x1 chart point u = (n_x, n_y) (any SX expression, e.g. of other decision variables).
+    values : mapping
+        :data:`PARAMETER_KEYS` -> float or casadi.SX: bar lengths, radii and stroke range [m].
+        Symbolic entries make the constraints differentiable with respect to the geometry
+        (design optimisation); the joint-housing axes (when ``limits.joint_axes`` is None)
+        are the home bar directions of that same symbolic geometry.
+    limits : DeviceLimits
+        Numeric constraint parameters; its enabled names give the order of the result
+        (:func:`constraint_names`). Units per name: see the module docstring.
+
+    With numeric ``values`` the result equals :meth:`ConstraintSet.expressions` (to rounding).
+    """
+    if not isinstance(u, ca.SX) or u.shape != (2, 1):
+        raise ValueError(f"u must be a 2x1 casadi.SX, got {type(u).__name__} {getattr(u, 'shape', '')}")
+    limits = limits if limits is not None else DeviceLimits()
+    if not isinstance(limits, DeviceLimits):
+        raise TypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
+    unknown = sorted(set(values) - set(PARAMETER_KEYS))
+    if unknown:
+        raise ValueError(f"unknown geometry parameter(s) {unknown}; known: {list(PARAMETER_KEYS)}")
+    allg = _build_expressions(u, values, limits)
+    return ca.vertcat(*[allg[n] for n in constraint_names(limits)])
 
 
 def _home_bar_directions(geometry: Geometry):
