@@ -35,11 +35,18 @@ def test_report_writes_every_file(tmp_path, capsys):
     names = {p.name for p in tmp_path.iterdir()}
     for expected in ("table1.csv", "table1_typos.json", "table1_fit.json", "summary.md", "summary.json",
                      "fig6_beta_vs_alpha_table1.png", "fig7_origin_drift_table1.png",
-                     "fig8_stroke_extremes_table1.png", "stroke_convention.png"):
+                     "fig8_stroke_extremes_table1.png", "stroke_convention.png", "workspace_paper.csv",
+                     "workspace_table1.png", "singularity_paper.png", "manoeuvre.png", "setpoints.csv",
+                     "setpoints.json", "setpoints.npz"):
         assert expected in names
     assert not [n for n in names if n.endswith(".tmp")]
     summary = json.loads((tmp_path / "summary.json").read_text())
     table1_claims = {c["name"]: c["reproduced"] for c in summary["claims"]["table1"]}
     assert table1_claims["Table 1 strokes"] is True
+    assert summary["manoeuvre"]["max_limit_ratio"] <= 1 + 1e-9
+    beta_claim = [c for c in summary["claims"]["paper"] if c["name"] == "maximum nutation angle beta_max"][0]
+    assert beta_claim["reproduced"] is False  # neither reading of Section 5 gives 36.6 deg
+    from thrustvec_opt.export import read_setpoints
+    assert read_setpoints(tmp_path / "setpoints.json").time.size == summary["manoeuvre"]["duration_s"] * 1000 + 1
     rows = (tmp_path / "table1.csv").read_text().splitlines()
     assert len(rows) == 22 and rows[0].startswith("time_s,alpha_deg,beta_deg")

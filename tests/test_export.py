@@ -148,3 +148,42 @@ def test_atomic_write_helper(tmp_path):
     with fileio.atomic_write(target) as fh:
         fh.write("hello")
     assert target.read_text() == "hello"
+
+
+@pytest.fixture(scope="module")
+def planned():
+    from thrustvec_opt import Mechanism
+    from thrustvec_opt.planning import ActuatorLimits, Planner
+
+    mech = Mechanism(Geometry.paper())
+    return Planner(mech, ActuatorLimits.from_mm(50, 200, 2000)).point_to_point((0.0, 0.0), (math.radians(120),
+                                                                                          math.radians(30)))
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".json", ".npz"])
+def test_planned_trajectory_round_trip(tmp_path, planned, suffix):
+    path = tmp_path / f"plan{suffix}"
+    export_setpoints(planned, path, drive=DriveTrain())
+    back = read_setpoints(path)
+    for q in ("time", "strokes", "velocity", "acceleration", "jerk"):
+        assert np.array_equal(getattr(back, q), getattr(planned, q)), q
+    assert back.metadata["geometry"] == Geometry.paper().to_dict()
+    assert back.metadata["limits"]["v_max"] == list(planned.limits.v_max)
+    # the file's samples satisfy the limits they declare (export checked them before writing)
+    lim = back.metadata["limits"]
+    assert np.all(np.abs(back.velocity) <= np.asarray(lim["v_max"]) * (1 + 1e-9))
+    assert np.all(np.abs(back.jerk) <= np.asarray(lim["j_max"]) * (1 + 1e-9))
+
+
+def test_export_cli_writes_every_format(tmp_path, capsys):
+    from thrustvec_opt.cli import main
+
+    assert main(["export", "--to", "120", "30", "--out", str(tmp_path), "--drive", "screw", "--lead", "4",
+                 "--invert", "d3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["files"]) == 3 and out["rate_hz"] == 1000.0
+    back = read_setpoints(tmp_path / "setpoints.npz")
+    drive = DriveTrain.from_dict(back.metadata["drive"])
+    assert drive.d3.direction == -1 and drive.d2.lead == pytest.approx(0.004)
+    assert main(["export", "--to", "120", "30", "--out", str(tmp_path), "--format", "xml"]) == 2
+    assert "unknown export format" in capsys.readouterr().err

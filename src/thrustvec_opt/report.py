@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -9,10 +10,20 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, paper, plotting
+from . import __version__, paper, plotting, singularity
+from .constraints import DeviceLimits
 from .fileio import atomic_savefig, atomic_write
 from .geometry import Geometry
 from .kinematics import Mechanism
+from .export import DriveTrain, export_setpoints
+from .planning import ActuatorLimits, GreatCirclePath, Planner
+from .planning.plot import trajectory_figure
+from .workspace import workspace_boundary
+
+#: The manoeuvre of the report: a slew of the thrust direction through the home pose, across the
+#: paper's workspace, under these actuator limits (mm/s, mm/s^2, mm/s^3).
+MANOEUVRE_DEG = ((40.0, 30.0), (220.0, 30.0))
+MANOEUVRE_LIMITS_MM = (50.0, 200.0, 2000.0)
 
 __all__ = ["write_report"]
 
@@ -31,7 +42,9 @@ def write_report(out_dir, progress=print) -> dict:
 
     Files: ``table1.csv`` (printed, corrected and computed strokes [mm]), ``table1_typos.json``,
     ``table1_fit.json``, ``fig6_*.png``, ``fig7_*.png``, ``fig8_*.png``,
-    ``stroke_convention.png``, ``summary.md`` and ``summary.json``.
+    ``stroke_convention.png``, ``workspace_*.csv|png`` (boundary at 0.1 deg under the default
+    device constraints), ``singularity_*.png``, ``manoeuvre.png`` and ``setpoints.csv|json|npz``
+    (a jerk-limited slew through home), ``summary.md`` and ``summary.json``.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -79,14 +92,58 @@ def write_report(out_dir, progress=print) -> dict:
         atomic_savefig(plotting.figure8_stroke_extremes(mech), out / f"fig8_stroke_extremes_{k}.png")
     atomic_savefig(plotting.stroke_convention_sketch(mechs["paper"]), out / "stroke_convention.png")
 
-    claims = {k: [c.__dict__ for c in paper.check_claims(g)] for k, g in geoms.items()}
+    claims = {k: [dataclasses.asdict(c) for c in paper.check_claims(g)] for k, g in geoms.items()}
+
+    progress("workspace boundaries and singularity maps ...")
+    summary["workspace"] = {}
+    for k, g in geoms.items():
+        wb = workspace_boundary(g)
+        wb.to_csv(out / f"workspace_{k}.csv")
+        wb.plot(out / f"workspace_{k}.png")
+        criteria = {name: math.degrees(workspace_boundary(g, DeviceLimits().only(name).enabling(name),
+                                                          resolution=math.radians(0.5)).inscribed_cone)
+                    for name in ("paper_s5", "paper_s5_spindle")}
+        summary["workspace"][k] = {**wb.summary(), "paper_criteria_inscribed_cone_deg": criteria}
+        best = min(criteria.values(), key=lambda v: abs(v - paper.BETA_MAX_DEG))
+        claims[k].append(dataclasses.asdict(paper.Claim(
+            "maximum nutation angle beta_max", f"{paper.BETA_MAX_DEG} deg (Section 5 criterion)",
+            "Section-5 criterion: " + ", ".join(f"{n} {v:.2f} deg" for n, v in criteria.items())
+            + f"; all device constraints: {math.degrees(wb.inscribed_cone):.2f} deg",
+            abs(best - paper.BETA_MAX_DEG) <= 0.05, "see docs/workspace.md")))
+        mech = mechs[k]
+        mmap = singularity.measure_map(mech, n=161)
+        mmin = singularity.minimum_in_disc(mech, math.radians(paper.BETA_MAX_DEG))
+        singularity.plot_measure_map(mmap, out / f"singularity_{k}.png", minimum=mmin)
+        summary.setdefault("singularity", {})[k] = {
+            "min_measure_in_paper_disc": mmin.mu, "at_alpha_deg": math.degrees(mmin.alpha),
+            "at_beta_deg": math.degrees(mmin.beta)}
     summary["claims"] = claims
+
+    progress("planned manoeuvre ...")
+    summary["manoeuvre"] = _manoeuvre(mechs["table1"], out)
     with atomic_write(out / "summary.json") as fh:
         json.dump(summary, fh, indent=2)
     with atomic_write(out / "summary.md") as fh:
         fh.write(_markdown(summary))
     progress(f"report written to {out.resolve()}")
     return summary
+
+
+def _manoeuvre(mech: Mechanism, out: Path) -> dict:
+    """Plan the report's slew through home, plot it and export its setpoints."""
+    (a0, b0), (a1, b1) = MANOEUVRE_DEG
+    path = GreatCirclePath((math.radians(a0), math.radians(b0)), (math.radians(a1), math.radians(b1)),
+                           name="great-circle slew through home")
+    traj = Planner(mech, ActuatorLimits.from_mm(*MANOEUVRE_LIMITS_MM)).follow(path)
+    atomic_savefig(trajectory_figure(traj), out / "manoeuvre.png")
+    files = {}
+    for suffix in (".csv", ".json", ".npz"):
+        files[f"setpoints{suffix}"] = export_setpoints(traj, out / f"setpoints{suffix}", drive=DriveTrain())
+    return {"path": path.name, "from_deg": [a0, b0], "to_deg": [a1, b1], "geometry": mech.geometry.name,
+            "limits_mm": dict(zip(("v_max", "a_max", "j_max"), MANOEUVRE_LIMITS_MM)),
+            "duration_s": traj.duration, "planned_duration_s": traj.planned_duration,
+            "max_limit_ratio": traj.verification.max_ratio, "min_workspace_margin": traj.verification.min_margin,
+            "path_deviation_deg": traj.path_deviation_deg, "route": traj.route, "files": files}
 
 
 def _markdown(summary: dict) -> str:
@@ -103,6 +160,21 @@ def _markdown(summary: dict) -> str:
     lines += ["## Table 1 typos found by the table's own symmetries", ""]
     lines += [f"- alpha = {t['alpha_deg']:g} deg, {t['column']}: printed {t['printed_mm']}, implied "
               f"{t['implied_mm']} by rows at alpha = {t['witness_alphas_deg']} deg" for t in summary["table1_typos"]]
+    lines += ["", "## Workspace (default device constraints, docs/workspace.md)", ""]
+    for k, w in summary["workspace"].items():
+        sing = summary["singularity"][k]
+        lines.append(f"- `{k}`: inscribed cone {w['inscribed_cone_deg']:.3f} deg at alpha = "
+                     f"{w['inscribed_alpha_deg']:.1f} deg ({w['inscribed_active']}), solid angle "
+                     f"{w['solid_angle_sr']:.3f} sr; smallest singularity measure in beta <= 36.6 deg: "
+                     f"{sing['min_measure_in_paper_disc']:.4f} at ({sing['at_alpha_deg']:.1f}, "
+                     f"{sing['at_beta_deg']:.1f}) deg")
+    m = summary["manoeuvre"]
+    lim = m["limits_mm"]
+    lines += ["", "## A planned manoeuvre (manoeuvre.png, setpoints.*)", "",
+              f"{m['path']} from {tuple(m['from_deg'])} to {tuple(m['to_deg'])} deg on `{m['geometry']}`, limits "
+              f"{lim['v_max']:g} mm/s, {lim['a_max']:g} mm/s^2, {lim['j_max']:g} mm/s^3: {m['duration_s']:.3f} s "
+              f"after the ruckig pass at 1 kHz (plan {m['planned_duration_s']:.3f} s); largest limit ratio "
+              f"{m['max_limit_ratio']:.6f}; deviation from the geometric path {m['path_deviation_deg']:.2g} deg."]
     fit = summary["table1_fit"]
     lines += ["", "## Geometry that reproduces Table 1 (least squares)", ""]
     for label, f in fit.items():

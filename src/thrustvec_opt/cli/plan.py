@@ -51,7 +51,9 @@ def configure(parser):
     add_geometry_options(parser)
 
 
-def run(args) -> int:
+def build_trajectory(args):
+    """The :class:`~thrustvec_opt.planning.Trajectory` the plan options describe (also used by
+    ``thrustvec export``)."""
     mech = Mechanism(geometry_from_args(args))
     limits = ActuatorLimits.from_mm(args.v_max, args.a_max, args.j_max)
     planner = Planner(mech, limits, rate=args.rate)
@@ -67,6 +69,11 @@ def run(args) -> int:
         else:
             path = WaypointPath([(rad(a), rad(b)) for a, b in args.waypoints])
         traj = planner.follow(path, jerk=not args.no_jerk)
+    return traj
+
+
+def run(args) -> int:
+    traj = build_trajectory(args)
     os.makedirs(args.out, exist_ok=True)
     png = os.path.join(args.out, "plan.png")
     csv_path = os.path.join(args.out, "plan.csv")
