@@ -43,7 +43,8 @@ def test_report_writes_every_file(tmp_path, capsys):
     summary = json.loads((tmp_path / "summary.json").read_text())
     table1_claims = {c["name"]: c["reproduced"] for c in summary["claims"]["table1"]}
     assert table1_claims["Table 1 strokes"] is True
-    assert summary["manoeuvre"]["max_limit_ratio"] <= 1 + 1e-9
+    # ruckig meets its limits to its numerical precision on the dense re-sampling (~3e-9 relative)
+    assert summary["manoeuvre"]["max_limit_ratio"] <= 1 + 1e-8
     beta_claim = [c for c in summary["claims"]["paper"] if c["name"] == "maximum nutation angle beta_max"][0]
     assert beta_claim["reproduced"] is False  # neither reading of Section 5 gives 36.6 deg
     from thrustvec_opt.export import read_setpoints
