@@ -17,7 +17,7 @@ from ..errors import ThrustvecError
 from ..geometry import Geometry
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = ("report", "ik", "fk", "workspace", "singularity", "codegen", "sweep", "plan", "optimise")
+COMMANDS = ("report", "ik", "fk", "workspace", "singularity", "plan", "export", "codegen", "sweep", "optimise")
 
 
 def add_geometry_options(parser: argparse.ArgumentParser) -> None:
