@@ -2,9 +2,7 @@
 from __future__ import annotations
 
 import subprocess
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 

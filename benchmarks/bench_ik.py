@@ -9,7 +9,7 @@ import numpy as np
 
 from common import Row, best_time, build_shared, c_compiler
 
-from thrustvec_opt import Geometry, Mechanism
+from thrustvec_opt import Geometry
 from thrustvec_opt.compiled import CompiledFallbackWarning, CompiledKinematics
 
 NAME = "ik"

@@ -18,7 +18,6 @@ from common import Row, best_time
 from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.planning import (ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath,
                                     solve_topp)
-from thrustvec_opt.planning.enforce import ruckig_to_rest
 
 NAME = "planner"
 DESCRIPTION = "time-optimal path parameterisation vs TOPP-RA; point-to-point vs ruckig alone"

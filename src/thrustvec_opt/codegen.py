@@ -29,10 +29,11 @@ from string import Template
 import casadi as ca
 import numpy as np
 
+from .fileio import atomic_write_text
 from .geometry import Geometry
-from .symbolic import KinematicFunctions, build_functions
 # one threshold for C and Python: a stalled solve above it is "unreachable"
 from .kinematics import FK_UNREACHABLE_RESIDUAL
+from .symbolic import KinematicFunctions, build_functions
 
 __all__ = ["generate_c", "casadi_c_source", "c_sources", "DEFAULT_PREFIX", "FK_UNREACHABLE_RESIDUAL"]
 
@@ -411,18 +412,6 @@ def c_sources(geometry: Geometry, prefix: str = DEFAULT_PREFIX,
     }
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
 
 
 def generate_c(geometry: Geometry, directory, prefix: str = DEFAULT_PREFIX,
@@ -440,6 +429,6 @@ def generate_c(geometry: Geometry, directory, prefix: str = DEFAULT_PREFIX,
     paths = []
     for name, text in sources.items():
         path = directory / name
-        _write_atomic(path, text)
+        atomic_write_text(path, text)
         paths.append(path)
     return paths

@@ -38,9 +38,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from . import attitude
 from .codegen import c_sources
-from .errors import ConvergenceError, WorkspaceError
+from .errors import WorkspaceError
 from .geometry import Geometry
 from .kinematics import BETA_LIMIT, ForwardResult, Mechanism
 

@@ -20,8 +20,6 @@ tracking error of the position servos.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -29,6 +27,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from .errors import WorkspaceError
+from .fileio import atomic_write_text
 from .geometry import Geometry
 from .kinematics import Mechanism
 
@@ -116,18 +115,7 @@ def mjcf(geometry: Geometry | None = None, *, kp: float = 2.0e4, damping: float 
 
 def write_mjcf(path, geometry: Geometry | None = None, **options) -> Path:
     """Write :func:`mjcf` to ``path`` atomically (temporary file + os.replace); returns the path."""
-    path = Path(path)
-    text = mjcf(geometry, **options)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return atomic_write_text(path, mjcf(geometry, **options))
 
 
 def coning_trajectory(mechanism: Mechanism, beta: float, *, ramp: float = 1.0, period: float = 2.0,

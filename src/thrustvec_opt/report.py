@@ -8,7 +8,6 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
 
 from . import __version__, paper, plotting, singularity
 from .constraints import DeviceLimits

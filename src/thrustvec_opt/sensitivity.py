@@ -256,20 +256,10 @@ def _solve_scaled(Gs: np.ndarray, err: np.ndarray, x_prev: np.ndarray, method: s
 
 
 def _save(fig, path) -> None:
-    """Save a matplotlib figure atomically (temporary file + os.replace)."""
-    import os
-    import tempfile
-    from pathlib import Path
+    """Save a matplotlib figure atomically."""
+    from .fileio import atomic_savefig
 
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    atomic_savefig(fig, path, dpi=110, bbox_inches=None)
 
 
 def _main(argv=None) -> None:  # pragma: no cover - numbers quoted in docs/beyond_paper.md

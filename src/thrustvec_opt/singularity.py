@@ -49,8 +49,6 @@ from __future__ import annotations
 
 import functools
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 
 import casadi as ca
@@ -58,6 +56,7 @@ import numpy as np
 
 from . import attitude, loop_closure
 from .errors import WorkspaceError
+from .fileio import atomic_savefig
 from .geometry import Geometry
 from .symbolic import axis_expressions, chart_axis, euler_axis
 
@@ -506,18 +505,7 @@ def plot_measure_map(mmap: MeasureMap, path=None, *, beta_max: float = PAPER_BET
     ax.set_title(f"singularity map, geometry {mmap.geometry.name}")
     ax.legend(loc="lower right", fontsize=7, framealpha=0.8)
     if path is not None:
-        path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        os.makedirs(folder, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(suffix=".png", dir=folder)
-        os.close(fd)
-        try:
-            fig.savefig(tmp, dpi=130, format="png")
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        atomic_savefig(fig, path, dpi=130, bbox_inches=None)
     if own:
         plt.close(fig)
     return fig

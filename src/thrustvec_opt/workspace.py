@@ -33,8 +33,6 @@ import functools
 import io
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -42,6 +40,7 @@ import numpy as np
 
 from .constraints import ConstraintSet, DeviceLimits, default_constraints
 from .errors import ConvergenceError, WorkspaceError
+from .fileio import atomic_write_bytes
 from .geometry import Geometry
 
 __all__ = ["WorkspaceBoundary", "RayFunctions", "ray_functions", "beta_max", "workspace_boundary",
@@ -356,7 +355,7 @@ class WorkspaceBoundary:
         w.writerow(["alpha_deg", "beta_max_deg", "alpha_rad", "beta_max_rad", "active"])
         for a, b, name in zip(self.alpha, self.beta_max, self.active):
             w.writerow([f"{math.degrees(a):.10f}", f"{math.degrees(b):.12f}", f"{a:.15g}", f"{b:.15g}", name])
-        _atomic_write(path, buf.getvalue().encode())
+        atomic_write_bytes(path, buf.getvalue().encode())
 
     def figure(self):
         """A matplotlib Figure: polar plot of beta_max [deg] over alpha, coloured by constraint."""
@@ -387,21 +386,9 @@ class WorkspaceBoundary:
         fig = self.figure()
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=130, bbox_inches="tight")
-        _atomic_write(path, buf.getvalue())
+        atomic_write_bytes(path, buf.getvalue())
 
 
-def _atomic_write(path, data: bytes) -> None:
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=os.path.basename(path))
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def workspace_boundary(geometry: Geometry, limits: DeviceLimits | None = None, *,

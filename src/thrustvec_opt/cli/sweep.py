@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from . import add_geometry_options, geometry_from_args, print_json
-from ..design import METRICS, SWEEPABLE, save_table, sweep
+from ..design import SWEEPABLE, save_table, sweep
 
 NAME = "sweep"
 HELP = "sweep design parameters: inscribed cone, solid angle, stroke, drift, singularity per point"

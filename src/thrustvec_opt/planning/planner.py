@@ -18,7 +18,7 @@ from .enforce import EnforcedSamples, concatenate, enforce_limits, ruckig_to_res
 from .limits import ActuatorLimits, PlanningError
 from .path import ChartPath, GreatCirclePath, WaypointPath
 from .timing import sample_profile
-from .topp import TimeProfile, ToppResult, solve_jerk_limited, solve_topp
+from .topp import ToppResult, solve_jerk_limited, solve_topp
 from .trajectory import Trajectory, Verification, axes_and_euler, forward_attitudes, verify_samples
 from .workspace import WorkspaceModel
 

@@ -3,14 +3,13 @@ from __future__ import annotations
 
 import csv
 import io
-import os
-import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import attitude
 from ..errors import WorkspaceError
+from ..fileio import atomic_write_text
 from .limits import AXES, ActuatorLimits, PlanningError
 
 __all__ = ["Trajectory", "Verification", "verify_samples", "forward_attitudes"]
@@ -180,21 +179,9 @@ class Trajectory:
                         *(f"{x * 1000:.9g}" for x in (*self.strokes[i], *self.velocity[i], *self.acceleration[i],
                                                      *self.jerk[i])),
                         f"{al[i]:.9g}", f"{be[i]:.9g}", *(f"{x:.12g}" for x in self.axis[i])])
-        _atomic_write_text(path, buf.getvalue())
+        atomic_write_text(path, buf.getvalue())
 
 
-def _atomic_write_text(path, text: str) -> None:
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def axes_and_euler(u):
