@@ -12,7 +12,12 @@ import pytest
 from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.cli import main as cli_main
 from thrustvec_opt.constraints import (
-    PARAMETER_KEYS, Capsule, ConstraintSet, DeviceLimits, default_constraints, home_bar_directions_expression,
+    PARAMETER_KEYS,
+    Capsule,
+    ConstraintSet,
+    DeviceLimits,
+    default_constraints,
+    home_bar_directions_expression,
     parametric_expressions,
 )
 from thrustvec_opt.design import sweep
@@ -21,7 +26,7 @@ from thrustvec_opt.workspace import beta_max, workspace_boundary
 
 MM = 1e-3
 R_BOUNDS = (60 * MM, 90 * MM)
-FAST = dict(alpha_step=math.radians(10.0), resolution=math.radians(0.5))
+FAST = {"alpha_step": math.radians(10.0), "resolution": math.radians(0.5)}
 
 
 # ---------------------------------------------------------------- symbolic geometry in the constraints

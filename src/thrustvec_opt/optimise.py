@@ -46,14 +46,27 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .constraints import (PARAMETER_KEYS, DeviceLimits, constraint_names, default_constraints, geometry_values,
-                          parametric_expressions)
+from .constraints import (
+    PARAMETER_KEYS,
+    DeviceLimits,
+    constraint_names,
+    default_constraints,
+    geometry_values,
+    parametric_expressions,
+)
 from .errors import GeometryError
 from .geometry import Geometry
 from .workspace import WorkspaceBoundary, beta_max, workspace_boundary
 
-__all__ = ["FREE_PARAMETERS", "OBJECTIVES", "DesignSpaceError", "ActiveConstraint", "OptimisationResult",
-           "optimise_design", "RINGS"]
+__all__ = [
+    "FREE_PARAMETERS",
+    "OBJECTIVES",
+    "RINGS",
+    "ActiveConstraint",
+    "DesignSpaceError",
+    "OptimisationResult",
+    "optimise_design",
+]
 
 #: Geometry fields that may be free in an optimisation (metres).
 FREE_PARAMETERS = PARAMETER_KEYS
@@ -193,7 +206,7 @@ class OptimisationResult:
 
 
 # ---------------------------------------------------------------------- problem definition
-def _check_free(free: dict, geometry: Geometry) -> dict:
+def _check_free(free: dict) -> dict:
     if not isinstance(free, dict) or not free:
         raise DesignSpaceError("free must be a non-empty dict name -> (lower, upper) [m]")
     out = {}
@@ -412,12 +425,12 @@ def optimise_design(free: dict, *, objective: str = "cone", geometry: Geometry |
         raise ValueError(f"tol must be > 0 rad, got {tol!r}")
     if not isinstance(max_rounds, int) or max_rounds < 1:
         raise ValueError(f"max_rounds must be an integer >= 1, got {max_rounds!r}")
-    free = _check_free(free, geometry)
+    free = _check_free(free)
     start = _start_geometry(geometry, free, limits)
     wb0 = workspace_boundary(start, limits, resolution=resolution)
     start_value = wb0.inscribed_cone if objective == "cone" else wb0.solid_angle
 
-    n0 = max(3, int(round(2 * math.pi / alpha_step)))
+    n0 = max(3, round(2 * math.pi / alpha_step))
     alphas = list(np.arange(n0) * (2 * math.pi / n0))
     keys = list(free)
     lo = np.array([free[k][0] for k in keys])

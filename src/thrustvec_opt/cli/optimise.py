@@ -3,14 +3,17 @@
 Lengths in mm, angles in degrees at this interface (the Python API is SI). Example::
 
     thrustvec optimise --free r=60:90 --free l1=120:160 --objective cone --json
+
+Exit status 0 when IPOPT converged and the workspace solver verified the optimum, 1 when it
+did not (the result is still printed), 2 on bad input (one-line message).
 """
 from __future__ import annotations
 
 import math
 
-from . import add_geometry_options, geometry_from_args, print_json
 from ..constraints import GROUPS, DeviceLimits
 from ..optimise import FREE_PARAMETERS, OBJECTIVES, DesignSpaceError, optimise_design
+from . import add_geometry_options, geometry_from_args, print_json
 
 NAME = "optimise"
 HELP = "optimise free geometry parameters for the inscribed cone or the reachable solid angle"
