@@ -147,21 +147,24 @@ def test_ik_and_jacobians_match_python(which, request):
     geom, mech, lib, _, _ = request.getfixturevalue(which)
     rng = np.random.default_rng(1)
     alpha, beta = _attitudes(mech, rng)
-    d_py = mech.inverse(alpha, beta)
+    d_py = mech.inverse(alpha, beta, check_range=False)
     m_py = mech.margins(alpha, beta)
     J_py = mech.jacobian(alpha, beta)
     u = np.stack([np.cos(alpha) * np.sin(beta), np.sin(alpha) * np.sin(beta)], axis=-1)
-    dc_py = mech.inverse_chart(u)
+    dc_py = mech.inverse_chart(u, check_range=False)
     Jc_py = mech.jacobian_chart(u)
+    in_range = np.all((d_py >= geom.stroke_min) & (d_py <= geom.stroke_max), axis=1)
+    assert in_range.any() and (~in_range).any()  # both outcomes are exercised
     for i in range(alpha.size):
+        expected = OK if in_range[i] else ERR_STROKE_RANGE
         rc, d, m = lib.ik_euler(alpha[i], beta[i])
-        assert rc == OK
+        assert rc == expected
         assert _close(d, d_py[i]), (alpha[i], beta[i], d, d_py[i])
         assert _close(m, m_py[i], scale=1e-6)
         rc, J = lib.jac_euler(alpha[i], beta[i])
         assert rc == OK and _close(J, J_py[i], scale=1e-3)
         rc, d, m = lib.ik_chart(u[i])
-        assert rc == OK and _close(d, dc_py[i])
+        assert rc == expected and _close(d, dc_py[i])
         rc, J = lib.jac_chart(u[i])
         assert rc == OK and _close(J, Jc_py[i], scale=1e-3)
 
@@ -181,7 +184,7 @@ def test_unreachable_and_bad_attitudes_return_codes(paper):
     geom, mech, lib, _, _ = paper
     a, b = 0.3, np.radians(80)
     with pytest.raises(WorkspaceError):
-        mech.inverse(a, b)
+        mech.inverse(a, b, check_range=False)
     rc, _, m = lib.ik_euler(a, b)
     assert rc == ERR_UNREACHABLE
     assert np.any(m < 0) and _close(m, mech.margins(a, b), scale=1e-6)
@@ -201,7 +204,7 @@ def test_forward_kinematics_matches_python_and_round_trips(which, request):
     geom, mech, lib, _, _ = request.getfixturevalue(which)
     rng = np.random.default_rng(2)
     alpha, beta = _attitudes(mech, rng, n=200)
-    d = mech.inverse(alpha, beta)
+    d = mech.inverse(alpha, beta, check_range=False)
     inside = np.all((d >= geom.stroke_min) & (d <= geom.stroke_max), axis=1)
     alpha, beta, d = alpha[inside], beta[inside], d[inside]
     u_true = np.stack([np.cos(alpha) * np.sin(beta), np.sin(alpha) * np.sin(beta)], axis=-1)
@@ -280,7 +283,7 @@ def test_forward_flags_unreachable_and_bad_strokes(paper):
     assert lib.fk(0.0, 0.0, tol=-1.0)[0] == ERR_INPUT
     assert lib.fk(0.01, 0.0, guess=(0.99, 0.1))[0] == ERR_GUESS
     # A budget of one iteration cannot reach 1e-13 from home for a large tilt.
-    d = mech.inverse(1.0, np.radians(30))
+    d = mech.inverse(1.0, np.radians(30), check_range=False)
     rc, res = lib.fk(d[0], d[1], max_iter=1)
     assert rc == ERR_NOT_CONVERGED and res.converged == 0 and res.iterations == 1
     # Unlike Mechanism.forward, which calls any non-converged residual > 1e-7 m unreachable,
@@ -330,7 +333,7 @@ int main(void) {
                     "-o", str(exe), "-lm"], check=True, capture_output=True)
     vals = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split()
     d2, d3, a, b = map(float, vals[:4])
-    assert _close(np.array([d2, d3]), mech.inverse(2.2253, 0.638))
+    assert _close(np.array([d2, d3]), mech.inverse(2.2253, 0.638, check_range=False))
     assert abs(a - 2.2253) < 1e-10 and abs(b - 0.638) < 1e-10
 
 

@@ -48,14 +48,14 @@ def test_batch_inverse_matches_mechanism(geom, cache):
     a, b = _reachable_sample(mech, 20000, np.random.default_rng(3))
     a = np.concatenate([a, [0.0, 1.3]])
     b = np.concatenate([b, [0.0, 0.0]])
-    d = ck.inverse(a, b)
-    ref = mech.inverse(a, b)
+    d = ck.inverse(a, b, check_range=False)
+    ref = mech.inverse(a, b, check_range=False)
     assert d.shape == ref.shape
     assert np.all(np.abs(d - ref) <= REL * np.maximum(np.abs(ref), 1e-3))
     u = np.stack([np.cos(a) * np.sin(b), np.sin(a) * np.sin(b)], axis=-1)
-    dc = ck.inverse_chart(u)
+    dc = ck.inverse_chart(u, check_range=False)
     assert np.all(np.abs(dc - ref) <= 1e-12 + REL * np.abs(ref))  # chart and Euler: two routes, one value
-    assert np.all(np.abs(dc - mech.inverse_chart(u)) <= REL * np.maximum(np.abs(ref), 1e-3))
+    assert np.all(np.abs(dc - mech.inverse_chart(u, check_range=False)) <= REL * np.maximum(np.abs(ref), 1e-3))
 
 
 @needs_cc
@@ -63,19 +63,19 @@ def test_shapes_broadcasting_and_out(ck):
     mech = ck.mechanism
     a = np.linspace(0, 2 * np.pi, 4)
     b = np.radians([[0.0], [10.0], [30.0]])
-    d = ck.inverse(a, b)
+    d = ck.inverse(a, b, check_range=False)
     assert d.shape == (3, 4, 2)
-    np.testing.assert_allclose(d, mech.inverse(a, b), rtol=REL, atol=1e-15)
-    assert ck.inverse(0.4, 0.2).shape == (2,)
+    np.testing.assert_allclose(d, mech.inverse(a, b, check_range=False), rtol=REL, atol=1e-15)
+    assert ck.inverse(0.4, 0.2, check_range=False).shape == (2,)
     out = np.empty((3, 4, 2))
-    assert ck.inverse(a, b, out=out) is out
+    assert ck.inverse(a, b, out=out, check_range=False) is out
     np.testing.assert_array_equal(out, d)
     with pytest.raises(ValueError, match="out must be"):
         ck.inverse(a, b, out=np.empty((4, 3, 2)))
     # A non-contiguous view is accepted (copied to a contiguous buffer first).
     big = np.radians(np.linspace(0, 30, 40))
-    np.testing.assert_allclose(ck.inverse(big[::2], big[1::2]), mech.inverse(big[::2], big[1::2]), rtol=REL, atol=1e-15)
-    assert ck.inverse_chart(np.zeros(2)).tolist() == pytest.approx([0.0, 0.0], abs=1e-15)
+    np.testing.assert_allclose(ck.inverse(big[::2], big[1::2], check_range=False), mech.inverse(big[::2], big[1::2], check_range=False), rtol=REL, atol=1e-15)
+    assert ck.inverse_chart(np.zeros(2), check_range=False).tolist() == pytest.approx([0.0, 0.0], abs=1e-15)
 
 
 def _same_error(fn_a, fn_b):
@@ -96,17 +96,17 @@ def test_unreachable_and_bad_inputs_raise_like_mechanism(ck):
     b = np.full(50, 0.3)
     b[17] = np.radians(80)  # a bar cannot close
     b[40] = np.radians(85)
-    err = _same_error(lambda: ck.inverse(a, b), lambda: mech.inverse(a, b))
+    err = _same_error(lambda: ck.inverse(a, b, check_range=False), lambda: mech.inverse(a, b, check_range=False))
     assert err.index == 17 and err.branch.startswith("bar")
     b2 = b.copy()
     b2[30] = np.nan  # a non-finite value is reported first, as in Mechanism
-    err = _same_error(lambda: ck.inverse(a, b2), lambda: mech.inverse(a, b2))
+    err = _same_error(lambda: ck.inverse(a, b2, check_range=False), lambda: mech.inverse(a, b2, check_range=False))
     assert "finite" in str(err)
-    _same_error(lambda: ck.inverse(0.0, np.pi / 2), lambda: mech.inverse(0.0, np.pi / 2))
+    _same_error(lambda: ck.inverse(0.0, np.pi / 2, check_range=False), lambda: mech.inverse(0.0, np.pi / 2, check_range=False))
     u = np.array([[0.1, 0.0], [0.97 * np.cos(0.3), 0.97 * np.sin(0.3)], [0.2, 0.2]])
-    err = _same_error(lambda: ck.inverse_chart(u), lambda: mech.inverse_chart(u))
+    err = _same_error(lambda: ck.inverse_chart(u, check_range=False), lambda: mech.inverse_chart(u, check_range=False))
     assert err.index == 1
-    _same_error(lambda: ck.inverse_chart([[1.0, 0.1]]), lambda: mech.inverse_chart([[1.0, 0.1]]))
+    _same_error(lambda: ck.inverse_chart([[1.0, 0.1]], check_range=False), lambda: mech.inverse_chart([[1.0, 0.1]], check_range=False))
 
 
 @needs_cc
@@ -115,7 +115,7 @@ def test_forward_matches_mechanism(ck):
     a, b = _reachable_sample(mech, 3000, np.random.default_rng(4))
     inside = b <= np.radians(36.6)
     a, b = a[inside], b[inside]
-    d = mech.inverse(a, b)
+    d = mech.inverse(a, b, check_range=False)
     res = ck.forward(d)
     ref = mech.forward(d)
     sigma_min = np.linalg.svd(mech.jacobian_chart(ref.chart), compute_uv=False)[:, -1:]
@@ -127,7 +127,7 @@ def test_forward_matches_mechanism(ck):
     assert np.max(np.abs(res.chart - n_true)) <= 1e-10
     # Warm start from the previous sample of a streamed slew (encoder readings).
     t = np.linspace(0, 1, 200)
-    d_path = mech.inverse(2 * np.pi * t, np.radians(30) * t)
+    d_path = mech.inverse(2 * np.pi * t, np.radians(30) * t, check_range=False)
     prev = ck.forward(d_path[:-1]).chart
     warm = ck.forward(d_path[1:], guess=prev)
     np.testing.assert_allclose(warm.chart, mech.forward(d_path[1:], guess=prev).chart, rtol=0, atol=1e-11)
@@ -145,7 +145,7 @@ def test_forward_errors_like_mechanism(ck):
     for args in [((0.09, -0.09), {}), ((0.2, 0.0), {}), ((np.nan, 0.0), {}),
                  ((0.01, 0.0), {"guess": [0.99, 0.1]})]:
         _same_error(lambda: ck.forward(*args[0], **args[1]), lambda: mech.forward(*args[0], **args[1]))
-    d = mech.inverse(1.0, np.radians(30))
+    d = mech.inverse(1.0, np.radians(30), check_range=False)
     # A used-up iteration budget is a convergence failure, not "unreachable", in both backends
     # (only a stalled Newton with a residual > FK_UNREACHABLE_RESIDUAL means unreachable).
     for budget in (2, 4):
@@ -192,7 +192,7 @@ def test_cache_reused_and_concurrent_builds(tmp_path):
     """Two processes building into one empty cache: both succeed, one library, no debris."""
     code = ("import sys; from thrustvec_opt import Geometry; from thrustvec_opt.compiled import CompiledKinematics;"
             "ck = CompiledKinematics(Geometry.table1(), cache_dir=sys.argv[1]);"
-            "assert ck.backend == 'c', ck.backend; print(ck.library_path, ck.inverse(0.3, 0.2).tolist())")
+            "assert ck.backend == 'c', ck.backend; print(ck.library_path, ck.inverse(0.3, 0.2, check_range=False).tolist())")
     procs = [subprocess.Popen([sys.executable, "-c", code, str(tmp_path)], stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True) for _ in range(2)]
     outs = [p.communicate(timeout=120) for p in procs]

@@ -5,10 +5,13 @@ import pytest
 from loop_model import LoopModel
 from thrustvec_opt import Geometry, Mechanism, WorkspaceError, attitude
 
+# The kinematics are checked over the whole closure-reachable set, so the actuator stroke range
+# is widened to let it through (the range check itself is tested separately below).
 GEOMETRIES = {
-    "paper": Geometry.paper(),
+    "paper": Geometry.paper().replace(stroke_min=-0.3, stroke_max=0.3),
     # three different bar lengths (and r != R / 2) so that no symmetry hides an error
-    "unequal": Geometry(l1=0.150, l2=0.132, l3=0.161, r=0.071, R=0.148, name="unequal"),
+    "unequal": Geometry(l1=0.150, l2=0.132, l3=0.161, r=0.071, R=0.148, stroke_min=-0.3, stroke_max=0.3,
+                        name="unequal"),
 }
 
 
@@ -99,7 +102,8 @@ def test_euler_and_chart_agree(table1_mech):
     rng = np.random.default_rng(5)
     alpha, beta = random_reachable(table1_mech, 200, rng)
     u = attitude.euler_to_chart(alpha, beta)
-    assert np.allclose(table1_mech.inverse(alpha, beta), table1_mech.inverse_chart(u), atol=1e-15)
+    assert np.allclose(table1_mech.inverse(alpha, beta, check_range=False),
+                       table1_mech.inverse_chart(u, check_range=False), atol=1e-15)
 
 
 def test_home_strokes_are_zero_for_any_geometry():
@@ -164,7 +168,25 @@ def test_unreachable_slider_branch_named():
 def test_never_returns_nan_near_boundary(paper_mech):
     beta = np.radians(np.linspace(0, 89, 2000))
     ok = paper_mech.is_reachable(0.0, beta)
-    d = paper_mech.inverse(0.0, beta[ok])
+    d = paper_mech.inverse(0.0, beta[ok], check_range=False)
     assert np.all(np.isfinite(d))
     with pytest.raises(WorkspaceError):
         paper_mech.inverse(0.0, beta[~ok][0])
+
+
+def test_strokes_outside_the_actuator_range_are_refused(paper_mech):
+    # beta = 50 deg closes every bar but needs about -125 mm of stroke, beyond the +-100 mm range
+    a, b = 0.0, np.radians(50.0)
+    assert paper_mech.is_reachable(a, b)
+    d = paper_mech.inverse(a, b, check_range=False)
+    assert d.min() < paper_mech.geometry.stroke_min
+    with pytest.raises(WorkspaceError, match=r"outside the actuator range .*stroke_min") as err:
+        paper_mech.inverse([0.0, a], [0.0, b])
+    assert err.value.index == 1 and err.value.branch.startswith("stroke_min")
+    with pytest.raises(WorkspaceError, match="stroke_min"):
+        paper_mech.inverse_chart(attitude.euler_to_chart(a, b))
+    # a narrower range makes a paper-disc attitude unreachable too, for large batches as well
+    narrow = Mechanism(Geometry.paper().replace(stroke_min=-0.05, stroke_max=0.05))
+    alpha = np.linspace(0, 2 * np.pi, 20000)
+    with pytest.raises(WorkspaceError, match="actuator range"):
+        narrow.inverse(alpha, np.radians(36.6))

@@ -114,7 +114,8 @@ extern "C" {
 #define ${PU}_OK 0                /* success */
 #define ${PU}_ERR_INPUT 1         /* non-finite input, |beta| >= pi/2, |u| >= 1, bad tol/budget */
 #define ${PU}_ERR_UNREACHABLE 2   /* a bar cannot close / the strokes are not reachable */
-#define ${PU}_ERR_STROKE_RANGE 3  /* a stroke lies outside [${PU}_STROKE_MIN, ${PU}_STROKE_MAX] */
+#define ${PU}_ERR_STROKE_RANGE 3  /* a stroke lies outside [${PU}_STROKE_MIN, ${PU}_STROKE_MAX]
+                                   (IK: the strokes are still written, for diagnosis) */
 #define ${PU}_ERR_NOT_CONVERGED 4 /* iteration budget exhausted (see ${P}_fk) */
 #define ${PU}_ERR_GUESS 5         /* the forward-kinematics warm start is not reachable */
 #define ${PU}_ERR_OTHER_BRANCH 6  /* converged to another assembly, beyond a singularity (see ${P}_fk) */
@@ -136,7 +137,8 @@ extern "C" {
 /* Sign of det(d strokes / d u) at the home pose: the working solution has the same sign */
 #define ${PU}_HOME_DET_SIGN ${HOME_SIGN}
 
-/* Strokes [m] (and, if margins != 0, closure margins [m^2]) at attitude (alpha, beta) [rad]. */
+/* Strokes [m] (and, if margins != 0, closure margins [m^2]) at attitude (alpha, beta) [rad].
+ * ${PU}_ERR_STROKE_RANGE when a stroke is beyond the actuator range (strokes written anyway). */
 int ${P}_ik_euler(double alpha, double beta, double strokes[2], double margins[3]);
 
 /* Strokes [m] (and margins [m^2] if margins != 0) at chart point u = (n_x, n_y), |u| < 1. */
@@ -227,6 +229,11 @@ static int ${P}_chart_ok(const double u[2])
     return isfinite(u[0]) && isfinite(u[1]) && u[0] * u[0] + u[1] * u[1] < 1.0;
 }
 
+static int ${P}_in_range(const double d[2])
+{
+    return d[0] >= ${PU}_STROKE_MIN && d[0] <= ${PU}_STROKE_MAX && d[1] >= ${PU}_STROKE_MIN && d[1] <= ${PU}_STROKE_MAX;
+}
+
 int ${P}_ik_euler(double alpha, double beta, double strokes[2], double margins[3])
 {
     double d[2], m[3];
@@ -236,7 +243,7 @@ int ${P}_ik_euler(double alpha, double beta, double strokes[2], double margins[3
     if (!${P}_margins_ok(m)) return ${PU}_ERR_UNREACHABLE;
     strokes[0] = d[0];
     strokes[1] = d[1];
-    return ${PU}_OK;
+    return ${P}_in_range(d) ? ${PU}_OK : ${PU}_ERR_STROKE_RANGE;
 }
 
 int ${P}_ik_chart(const double u[2], double strokes[2], double margins[3])
@@ -248,7 +255,7 @@ int ${P}_ik_chart(const double u[2], double strokes[2], double margins[3])
     if (!${P}_margins_ok(m)) return ${PU}_ERR_UNREACHABLE;
     strokes[0] = d[0];
     strokes[1] = d[1];
-    return ${PU}_OK;
+    return ${P}_in_range(d) ? ${PU}_OK : ${PU}_ERR_STROKE_RANGE;
 }
 
 int ${P}_jacobian_euler(double alpha, double beta, double jac[2][2])

@@ -319,17 +319,18 @@ class CompiledKinematics:
                 raise WorkspaceError(str(exc), attitude=exc.attitude, branch=exc.branch, index=i) from None
         raise AssertionError(f"compiled and reference kinematics disagree on sample {i}")  # pragma: no cover
 
-    def inverse(self, alpha, beta, *, out: np.ndarray | None = None) -> np.ndarray:
+    def inverse(self, alpha, beta, *, out: np.ndarray | None = None, check_range: bool = True) -> np.ndarray:
         """Strokes (d2, d3) [m] of attitudes (alpha, beta) [rad], shape ``broadcast + (2,)``.
 
         Same contract as :meth:`Mechanism.inverse` (WorkspaceError on non-finite input,
-        |beta| >= 90 deg or a bar that cannot close). ``out``, if given, must be a C-contiguous
-        float64 array of the result's shape and is filled in place.
+        |beta| >= 90 deg, a bar that cannot close, or, with ``check_range``, a stroke outside
+        the stroke range). ``out``, if given, must be a C-contiguous float64 array of the
+        result's shape and is filled in place.
         """
         a = np.asarray(alpha, dtype=np.float64)
         b = np.asarray(beta, dtype=np.float64)
         if self._lib is None:
-            return self._copy_out(self.mechanism.inverse(a, b), out)
+            return self._copy_out(self.mechanism.inverse(a, b, check_range=check_range), out)
         if a.shape != b.shape:
             a, b = np.broadcast_arrays(a, b)
         shape = a.shape
@@ -340,18 +341,21 @@ class CompiledKinematics:
         bad = self._lib.tvc_batch_ik_euler(af.ctypes.data, bf.ctypes.data, af.size, d.ctypes.data,
                                            mbad.ctypes.data, ctypes.byref(kind))
         if bad >= 0:
-            self._raise_like_reference(kind.value, int(bad), lambda: self.mechanism.inverse(alpha, beta),
-                                       lambda: self.mechanism.inverse(af[bad], bf[bad]),
+            self._raise_like_reference(kind.value, int(bad),
+                                       lambda: self.mechanism.inverse(alpha, beta, check_range=False),
+                                       lambda: self.mechanism.inverse(af[bad], bf[bad], check_range=False),
                                        lambda: (np.isfinite(af).all() and np.isfinite(bf).all()
                                                 and (np.abs(bf) < BETA_LIMIT).all()))
+        if check_range:
+            self.mechanism._check_range(d.reshape(-1, 2), self.mechanism._describe_euler(af, bf))
         return d
 
-    def inverse_chart(self, u, *, out: np.ndarray | None = None) -> np.ndarray:
+    def inverse_chart(self, u, *, out: np.ndarray | None = None, check_range: bool = True) -> np.ndarray:
         """Strokes (d2, d3) [m] of chart points u = (n_x, n_y) ``[..., 2]``, as
         :meth:`Mechanism.inverse_chart`."""
         u = np.asarray(u, dtype=np.float64)
         if self._lib is None:
-            return self._copy_out(self.mechanism.inverse_chart(u), out)
+            return self._copy_out(self.mechanism.inverse_chart(u, check_range=check_range), out)
         if u.shape[-1:] != (2,):
             raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
         flat = _f64(u).reshape(-1, 2)
@@ -361,10 +365,13 @@ class CompiledKinematics:
         bad = self._lib.tvc_batch_ik_chart(flat.ctypes.data, None, flat.shape[0], d.ctypes.data,
                                            mbad.ctypes.data, ctypes.byref(kind))
         if bad >= 0:
-            self._raise_like_reference(kind.value, int(bad), lambda: self.mechanism.inverse_chart(u),
-                                       lambda: self.mechanism.inverse_chart(flat[bad]),
+            self._raise_like_reference(kind.value, int(bad),
+                                       lambda: self.mechanism.inverse_chart(u, check_range=False),
+                                       lambda: self.mechanism.inverse_chart(flat[bad], check_range=False),
                                        lambda: (np.isfinite(flat).all()
                                                 and (np.einsum("ij,ij->i", flat, flat) < 1.0).all()))
+        if check_range:
+            self.mechanism._check_range(d.reshape(-1, 2), self.mechanism._describe_chart(flat))
         return d
 
     __call__ = inverse

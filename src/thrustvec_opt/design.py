@@ -64,12 +64,13 @@ def stroke_extreme_on_cone(mech: Mechanism, beta: float, slider: int = 2, kind: 
     col, sign = slider - 2, (1.0 if kind == "max" else -1.0)
     step = math.radians(0.1)
     alpha = np.arange(3600) * step
-    k = int(np.argmax(sign * mech.inverse(alpha, beta)[:, col]))
+    # the kinematics alone: at a rim limited by the stroke range the extreme is that limit
+    k = int(np.argmax(sign * mech.inverse(alpha, beta, check_range=False)[:, col]))
     lo, hi = alpha[k] - step, alpha[k] + step
     golden = (math.sqrt(5) - 1) / 2
 
     def f(x):
-        return sign * float(mech.inverse(x, beta)[col])
+        return sign * float(mech.inverse(x, beta, check_range=False)[col])
 
     c, e = hi - golden * (hi - lo), lo + golden * (hi - lo)
     fc, fe = f(c), f(e)

@@ -82,10 +82,16 @@ class ForwardResult:
 
 
 def _as_float(name: str, x) -> np.ndarray:
-    arr = np.asarray(x, dtype=float)
+    if x is None:
+        raise WorkspaceError(f"{name} must be a finite number, got None")
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise WorkspaceError(f"{name} must be numeric, got {x!r}") from None
     if not np.all(np.isfinite(arr)):
         idx = int(np.flatnonzero(~np.isfinite(arr))[0])
-        raise WorkspaceError(f"{name} must be finite, got {arr.flat[idx]!r} at index {idx}", index=idx)
+        where = f" at index {idx}" if arr.ndim else ""
+        raise WorkspaceError(f"{name} must be a finite number, got {float(arr.flat[idx])!r}{where}", index=idx)
     return arr
 
 
@@ -177,20 +183,38 @@ class Mechanism:
         return describe
 
     # ------------------------------------------------------------------ inverse kinematics
-    def inverse(self, alpha, beta) -> np.ndarray:
+    def _check_range(self, d: np.ndarray, describe) -> np.ndarray:
+        """Raise WorkspaceError at the first stroke [N, 2] outside [stroke_min, stroke_max]."""
+        g = self.geometry
+        bad = (d < g.stroke_min) | (d > g.stroke_max)
+        if np.any(bad):
+            i, k = (int(x) for x in np.argwhere(bad)[0])
+            where, att = describe(i)
+            limit = "stroke_min" if d[i, k] < g.stroke_min else "stroke_max"
+            raise WorkspaceError(
+                f"{where} needs stroke d{k + 2} = {d[i, k]:.6g} m, outside the actuator range "
+                f"[{g.stroke_min:.6g}, {g.stroke_max:.6g}] m ({limit}); pass check_range=False for "
+                f"the kinematics alone", attitude=att, branch=f"{limit} d{k + 2}", index=i, strokes=tuple(d[i]))
+        return d
+
+    def inverse(self, alpha, beta, *, check_range: bool = True) -> np.ndarray:
         """Strokes (d2, d3) [m], shape ``broadcast(alpha, beta).shape + (2,)``.
 
         ``alpha`` (precession) and ``beta`` (nutation) are in radians. Raises
-        :class:`WorkspaceError` when a bar cannot close at some attitude or the input is not
-        finite, naming the first such attitude and the branch.
+        :class:`WorkspaceError` when a bar cannot close at some attitude, when a stroke falls
+        outside the geometry's [stroke_min, stroke_max] (unless ``check_range=False``), or the
+        input is not finite, naming the first such attitude and the branch or limit.
         """
         a, b, shape = self._euler_inputs(alpha, beta)
         if a.size >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
-            return ck.inverse(a, b).reshape(*shape, 2)
-        d, m = self.functions.ik_euler(a[None, :], b[None, :])
-        m = np.asarray(m)
-        self._check_margins(m, self._describe_euler(a, b))
-        return np.asarray(d).T.reshape(*shape, 2)
+            d = ck.inverse(a, b, check_range=False)
+        else:
+            d, m = self.functions.ik_euler(a[None, :], b[None, :])
+            self._check_margins(np.asarray(m), self._describe_euler(a, b))
+            d = np.asarray(d).T
+        if check_range:
+            self._check_range(d, self._describe_euler(a, b))
+        return d.reshape(*shape, 2)
 
     def jacobian(self, alpha, beta) -> np.ndarray:
         """Exact d(d2, d3)/d(alpha, beta) [m/rad], shape ``[..., 2, 2]`` (row = stroke).
@@ -204,14 +228,19 @@ class Mechanism:
         J = self.functions.jac_euler(a[None, :], b[None, :])
         return _unstack(J, a.size, 2, 2).reshape(*shape, 2, 2)
 
-    def inverse_chart(self, u) -> np.ndarray:
-        """Strokes (d2, d3) [m] of chart points u = (n_x, n_y) [..., 2] (non-singular chart)."""
+    def inverse_chart(self, u, *, check_range: bool = True) -> np.ndarray:
+        """Strokes (d2, d3) [m] of chart points u = (n_x, n_y) [..., 2] (non-singular chart);
+        errors as :meth:`inverse`."""
         flat, shape = self._chart_inputs(u)
         if flat.shape[0] >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
-            return ck.inverse_chart(flat).reshape(*shape, 2)
-        d, m = self.functions.ik_chart(flat.T)
-        self._check_margins(np.asarray(m), self._describe_chart(flat))
-        return np.asarray(d).T.reshape(*shape, 2)
+            d = ck.inverse_chart(flat, check_range=False)
+        else:
+            d, m = self.functions.ik_chart(flat.T)
+            self._check_margins(np.asarray(m), self._describe_chart(flat))
+            d = np.asarray(d).T
+        if check_range:
+            self._check_range(d, self._describe_chart(flat))
+        return d.reshape(*shape, 2)
 
     def jacobian_chart(self, u) -> np.ndarray:
         """Exact d(d2, d3)/d(n_x, n_y) [m per unit axis component], shape ``[..., 2, 2]``."""
@@ -331,6 +360,10 @@ class Mechanism:
         else:
             u = np.array(np.broadcast_to(_as_float("guess", guess), (*shape, 2)), dtype=float).reshape(-1, 2)
             self._chart_inputs(u)
+        if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol >= 0):
+            raise ValueError(f"tol must be a finite stroke tolerance >= 0 m, got {tol!r}")
+        if not (isinstance(max_iter, (int, np.integer)) and max_iter >= 1):
+            raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
         if backend not in ("auto", "c", "casadi"):
             raise ValueError(f"backend must be 'auto', 'c' or 'casadi', got {backend!r}")
         ck = None
