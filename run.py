@@ -44,7 +44,8 @@ def main(argv: list[str]) -> int:
     else:
         ensure_env("test")
         cmd = [str(PY), "-m", "pytest", *rest]
-    return subprocess.call(cmd, cwd=ROOT)
+    # the report writes relative to where the user stands; pytest runs from the project root
+    return subprocess.call(cmd, cwd=None if job == "report" else ROOT)
 
 
 if __name__ == "__main__":

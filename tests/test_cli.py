@@ -57,3 +57,36 @@ def test_sweep_cli_bad_values(spec, message, capsys):
 
 def test_parser_builds_with_all_commands():
     assert set(build_parser()._subparsers._group_actions[0].choices) == set(COMMANDS)
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["ik", "0", "36", "--r", "-5"], "--r must be a length > 0 mm, got -5.0 mm"),
+    (["fk", "500", "500"], "d2 = 500.0 mm is outside the stroke range [-100, 100] mm"),
+    (["plan", "--to", "10", "20", "--v-max", "-5"], "--v-max must be > 0 mm/s"),
+    (["plan", "--to", "10", "20", "--rate", "1e6"], "--rate must be in [1, 20000] Hz"),
+    (["plan", "--cone", "0"], "--cone must be a nutation in (0, 90) deg"),
+    (["singularity", "--grid", "100000"], "--grid must be in [3, 2001]"),
+    (["workspace", "--enable", "bogus"], "--enable: unknown constraint(s) ['bogus']"),
+    (["sweep", "--vary", "r=60", "--vary", "r=70"], "--vary r given more than once"),
+    (["sweep", "--vary", "r=60", "--out", "x.txt"], "--out must end in .csv or .npy"),
+    (["export", "--to", "10", "20", "--name", "../escape"], "--name must be a plain file stem"),
+    (["export", "--to", "10", "20", "--lead", "5"], "--lead needs --drive"),
+    (["ik", "0", "50"], "outside the actuator range"),
+])
+def test_bad_values_are_named_in_cli_units(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+
+
+def test_json_is_strict_even_with_nan(capsys):
+    # a failed design point carries NaN metrics: strict JSON has null there
+    assert main(["sweep", "--vary", "l1=60,140", "--json", "--workers", "1"]) == 0
+    rows = json.loads(capsys.readouterr().out, parse_constant=lambda c: pytest.fail(f"non-strict JSON {c}"))
+    assert rows[0]["inscribed_cone_deg"] is None and "cannot assemble" in rows[0]["error"]
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.startswith("thrustvec_opt ")

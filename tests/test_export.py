@@ -186,4 +186,26 @@ def test_export_cli_writes_every_format(tmp_path, capsys):
     drive = DriveTrain.from_dict(back.metadata["drive"])
     assert drive.d3.direction == -1 and drive.d2.lead == pytest.approx(0.004)
     assert main(["export", "--to", "120", "30", "--out", str(tmp_path), "--format", "xml"]) == 2
-    assert "unknown export format" in capsys.readouterr().err
+    assert "--format 'xml': choose one or more of csv, json, npz" in capsys.readouterr().err
+
+
+def test_truncated_or_foreign_files_raise_export_error(tmp_path):
+    path = tmp_path / "sp.csv"
+    export_setpoints(sine_setpoints(), path)
+    text = path.read_text()
+    path.write_text(text[: len(text) // 2])  # cut mid-row, as a crash of a non-atomic writer would
+    with pytest.raises(ExportError, match="not a complete|checksum"):
+        read_setpoints(path)
+    (tmp_path / "x.json").write_text("{}")
+    with pytest.raises(ExportError, match="not a complete"):
+        read_setpoints(tmp_path / "x.json")
+
+
+def test_written_files_follow_the_umask(tmp_path):
+    import os
+    old = os.umask(0o022)
+    try:
+        export_setpoints(sine_setpoints(), tmp_path / "sp.json")
+    finally:
+        os.umask(old)
+    assert (os.stat(tmp_path / "sp.json").st_mode & 0o777) == 0o644

@@ -23,4 +23,4 @@ def test_plan_slew_writes_png_and_csv(tmp_path, capsys):
 def test_plan_bad_limit_is_a_one_line_error(tmp_path, capsys):
     rc = main(["plan", "--to", "10", "10", "--j-max", "0", "--out", str(tmp_path)])
     err = capsys.readouterr().err
-    assert rc == 2 and "j_max" in err and err.count("\n") == 1
+    assert rc == 2 and "--j-max must be > 0 mm/s^3" in err and err.count("\n") == 1

@@ -250,7 +250,20 @@ def export_setpoints(source, path, *, geometry: Geometry | None = None, drive: D
 
 
 def read_setpoints(path) -> Setpoints:
-    """Read an export back (exactly the values written); verifies the stored checksum."""
+    """Read an export back (exactly the values written); verifies the stored checksum.
+
+    Raises :class:`ExportError` for a file that is not a complete setpoint export.
+    """
+    try:
+        return _read_setpoints(path)
+    except (KeyError, IndexError, TypeError, ValueError) as exc:
+        if isinstance(exc, ExportError):
+            raise
+        raise ExportError(f"{os.fspath(path)!r} is not a complete thrustvec_opt setpoint export "
+                          f"({type(exc).__name__}: {exc})") from None
+
+
+def _read_setpoints(path) -> Setpoints:
     suffix = os.path.splitext(os.fspath(path))[1].lower()
     if suffix == ".csv":
         with open(path, newline="", encoding="utf-8") as fh:

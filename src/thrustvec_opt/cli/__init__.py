@@ -9,10 +9,12 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import sys
 
 import numpy as np
 
+from .. import __version__
 from ..errors import ThrustvecError
 from ..geometry import Geometry
 
@@ -31,19 +33,59 @@ def add_geometry_options(parser: argparse.ArgumentParser) -> None:
 def geometry_from_args(args: argparse.Namespace) -> Geometry:
     """The preset named by ``--geometry`` with the mm overrides applied (returns SI)."""
     geom = Geometry.preset(args.geometry)
+    for k in ("l1", "l2", "l3", "r", "R"):
+        v = getattr(args, k, None)
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise ValueError(f"--{k} must be a length > 0 mm, got {v!r} mm")
     changes = {k: getattr(args, k) / 1000.0 for k in ("l1", "l2", "l3", "r", "R") if getattr(args, k, None) is not None}
     return geom.replace(**changes, name=geom.name + ("+custom" if changes else "")) if changes else geom
 
 
+def add_constraint_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--disable`` / ``--enable`` of workspace constraints (names or groups)."""
+    from ..constraints import GROUPS
+
+    parser.add_argument("--disable", nargs="+", default=[], metavar="NAME",
+                        help=f"constraint names or groups to disable ({', '.join(g for g in GROUPS if g != 'assembly')})")
+    parser.add_argument("--enable", nargs="+", default=[], metavar="NAME",
+                        help="constraints disabled by default to enable (e.g. paper_s5 paper_s5_spindle)")
+
+
+def limits_from_args(args: argparse.Namespace):
+    """``DeviceLimits()`` with ``--enable`` / ``--disable`` applied; unknown names rejected."""
+    from ..constraints import GROUPS, DeviceLimits, constraint_names
+
+    known = set(GROUPS) | set(constraint_names(DeviceLimits(), include_disabled=True))
+    for opt in ("enable", "disable"):
+        bad = [n for n in getattr(args, opt) if n not in known]
+        if bad:
+            raise ValueError(f"--{opt}: unknown constraint(s) {bad}; known groups: {', '.join(GROUPS)}")
+    limits = DeviceLimits()
+    if args.enable:
+        limits = limits.enabling(*args.enable)
+    if args.disable:
+        limits = limits.replace(disabled=tuple(dict.fromkeys((*limits.disabled, *args.disable))))
+    return limits
+
+
+def _plain(o):
+    """JSON-safe copy of ``o``: numpy to Python, non-finite floats to null (strict JSON)."""
+    if isinstance(o, dict):
+        return {str(k): _plain(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_plain(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _plain(o.tolist())
+    if isinstance(o, np.generic):
+        o = o.item()
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
+
+
 def print_json(obj) -> None:
-    """Print ``obj`` as JSON, converting numpy values."""
-    def default(o):
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        if isinstance(o, np.generic):
-            return o.item()
-        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-    print(json.dumps(obj, indent=2, default=default))
+    """Print ``obj`` as strict JSON (numpy converted, NaN and infinities as null)."""
+    print(json.dumps(_plain(obj), indent=2, allow_nan=False))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -51,6 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="thrustvec",
         description="RS+2PRS vector-propeller toolkit. Lengths in mm, angles in degrees.")
+    parser.add_argument("--version", action="version", version=f"thrustvec_opt {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for modname in COMMANDS:
         mod = importlib.import_module(f"{__name__}.{modname}")
@@ -67,6 +110,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)
+    except BrokenPipeError:
+        # the reader (e.g. ``| head``) went away: not an error of ours
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        print(f"thrustvec {args.command}: interrupted", file=sys.stderr)
+        return 130
     except (ThrustvecError, ValueError, OSError) as exc:
         print(f"thrustvec {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -10,7 +10,8 @@ from ..export import AxisDrive, DriveTrain, FORMATS, export_setpoints
 
 NAME = "export"
 HELP = ("plan a manoeuvre (same options as plan: deg, mm/s, ...) and export setpoints at the control "
-        "rate as CSV/JSON/NPZ, with optional motor units")
+        "rate as CSV/JSON/NPZ; the files are in SI (m, m/s, ...; units in their headers), with optional "
+        "motor units")
 
 
 def configure(parser):
@@ -19,25 +20,35 @@ def configure(parser):
                         help="comma-separated formats among csv, json, npz (default: all)")
     parser.add_argument("--name", default="setpoints", help="file stem (default: setpoints)")
     parser.add_argument("--drive", choices=["rack", "screw"], help="add motor-unit columns for this drive train")
-    parser.add_argument("--pitch-radius", type=float, default=10.0, metavar="MM", help="pinion pitch radius [mm]")
-    parser.add_argument("--lead", type=float, default=2.0, metavar="MM", help="screw lead [mm per turn]")
-    parser.add_argument("--gear-ratio", type=float, default=1.0, help="motor turns per pinion/screw turn")
-    parser.add_argument("--counts-per-rev", type=float, default=4096.0, help="encoder counts per motor turn")
-    parser.add_argument("--invert", choices=["none", "d2", "d3", "both"], default="none",
-                        help="axes whose motor counts run opposite to the stroke")
+    parser.add_argument("--pitch-radius", type=float, metavar="MM", help="with --drive rack: pinion pitch radius [mm] (default 10)")
+    parser.add_argument("--lead", type=float, metavar="MM", help="with --drive screw: screw lead [mm per turn] (default 2)")
+    parser.add_argument("--gear-ratio", type=float, help="with --drive: motor turns per pinion/screw turn (default 1)")
+    parser.add_argument("--counts-per-rev", type=float, help="with --drive: encoder counts per motor turn (default 4096)")
+    parser.add_argument("--invert", choices=["none", "d2", "d3", "both"],
+                        help="with --drive: axes whose motor counts run opposite to the stroke (default none)")
 
 
 def run(args) -> int:
     formats = [f.strip().lower() for f in args.format.split(",") if f.strip()]
     bad = [f for f in formats if f".{f}" not in FORMATS]
     if bad or not formats:
-        raise ValueError(f"unknown export format(s) {bad or formats}; choose from csv, json, npz")
+        raise ValueError(f"--format {args.format!r}: choose one or more of csv, json, npz")
+    if not args.name or os.path.basename(args.name) != args.name or args.name in (".", ".."):
+        raise ValueError(f"--name must be a plain file stem without folders, got {args.name!r}")
+    drive_opts = {"pitch_radius": args.pitch_radius, "lead": args.lead, "gear_ratio": args.gear_ratio,
+                  "counts_per_rev": args.counts_per_rev, "invert": args.invert}
+    given = [k for k, v in drive_opts.items() if v is not None]
     drive = None
+    if not args.drive and given:
+        raise ValueError(f"--{given[0].replace('_', '-')} needs --drive rack or --drive screw")
     if args.drive:
+        invert = args.invert or "none"
+
         def axis(name):
-            sign = -1 if args.invert in (name, "both") else 1
-            return AxisDrive(kind=args.drive, pitch_radius=args.pitch_radius / 1000.0, lead=args.lead / 1000.0,
-                             gear_ratio=args.gear_ratio, counts_per_rev=args.counts_per_rev, direction=sign)
+            sign = -1 if invert in (name, "both") else 1
+            return AxisDrive(kind=args.drive, pitch_radius=(args.pitch_radius or 10.0) / 1000.0,
+                             lead=(args.lead or 2.0) / 1000.0, gear_ratio=args.gear_ratio or 1.0,
+                             counts_per_rev=args.counts_per_rev or 4096.0, direction=sign)
         drive = DriveTrain(d2=axis("d2"), d3=axis("d3"))
     traj = plan_cmd.build_trajectory(args)
     os.makedirs(args.out, exist_ok=True)

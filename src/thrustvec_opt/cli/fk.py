@@ -17,7 +17,13 @@ def configure(parser):
 
 
 def run(args) -> int:
-    mech = Mechanism(geometry_from_args(args))
+    geom = geometry_from_args(args)
+    for name in ("d2", "d3"):
+        v = getattr(args, name)
+        if not (geom.stroke_min * 1000 <= v <= geom.stroke_max * 1000):
+            raise ValueError(f"{name} = {v!r} mm is outside the stroke range [{geom.stroke_min * 1000:g}, "
+                             f"{geom.stroke_max * 1000:g}] mm")
+    mech = Mechanism(geom)
     res = mech.forward(args.d2 / 1000.0, args.d3 / 1000.0, pose=True)
     out = {"d2_mm": args.d2, "d3_mm": args.d3, "alpha_deg": float(np.degrees(res.alpha)),
            "beta_deg": float(np.degrees(res.beta)), "axis": res.pose.axis.tolist(),

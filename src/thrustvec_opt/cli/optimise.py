@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import math
 
-from ..constraints import GROUPS, DeviceLimits
 from ..optimise import FREE_PARAMETERS, OBJECTIVES, DesignSpaceError, optimise_design
-from . import add_geometry_options, geometry_from_args, print_json
+from . import add_constraint_options, limits_from_args, add_geometry_options, geometry_from_args, print_json
 
 NAME = "optimise"
 HELP = "optimise free geometry parameters for the inscribed cone or the reachable solid angle"
@@ -41,10 +40,7 @@ def configure(parser):
     parser.add_argument("--objective", default="cone", choices=OBJECTIVES,
                         help="cone: inscribed cone (default); solid_angle: reachable solid angle")
     add_geometry_options(parser)
-    parser.add_argument("--disable", nargs="+", default=[], metavar="NAME",
-                        help=f"constraint names or groups to disable ({', '.join(g for g in GROUPS if g != 'assembly')})")
-    parser.add_argument("--enable", nargs="+", default=[], metavar="NAME",
-                        help="constraints disabled by default to enable (e.g. paper_s5)")
+    add_constraint_options(parser)
     parser.add_argument("--alpha-step", type=float, default=5.0, metavar="DEG",
                         help="spacing of the initial precession set / solid-angle rays [deg] (default 5)")
     parser.add_argument("--resolution", type=float, default=0.1, metavar="DEG",
@@ -58,11 +54,7 @@ def run(args) -> int:
         if name in free:
             raise DesignSpaceError(f"--free {name} given twice", parameter=name)
         free[name] = bounds
-    limits = DeviceLimits()
-    if args.enable:
-        limits = limits.enabling(*args.enable)
-    if args.disable:
-        limits = limits.replace(disabled=tuple(dict.fromkeys((*limits.disabled, *args.disable))))
+    limits = limits_from_args(args)
     if not 0.0 < args.resolution <= 10.0:
         raise ValueError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
     res = optimise_design(free, objective=args.objective, geometry=geometry_from_args(args), limits=limits,

@@ -42,18 +42,34 @@ def configure(parser):
                         help="start attitude for --to [deg] (default: home)")
     parser.add_argument("--alpha0", type=float, default=0.0, metavar="DEG", help="coning start precession [deg]")
     parser.add_argument("--sweep", type=float, default=360.0, metavar="DEG", help="coning sweep [deg] (default 360)")
-    parser.add_argument("--v-max", type=float, default=50.0, metavar="MM_S", help="stroke speed limit [mm/s]")
-    parser.add_argument("--a-max", type=float, default=200.0, metavar="MM_S2", help="acceleration limit [mm/s^2]")
-    parser.add_argument("--j-max", type=float, default=2000.0, metavar="MM_S3", help="jerk limit [mm/s^3]")
+    parser.add_argument("--v-max", type=float, default=50.0, metavar="MM_S", help="stroke speed limit [mm/s] (default 50)")
+    parser.add_argument("--a-max", type=float, default=200.0, metavar="MM_S2",
+                        help="acceleration limit [mm/s^2] (default 200)")
+    parser.add_argument("--j-max", type=float, default=2000.0, metavar="MM_S3", help="jerk limit [mm/s^3] (default 2000)")
     parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="control rate [Hz] (default 1000)")
     parser.add_argument("--no-jerk", action="store_true", help="path modes: v/a limits only before the ruckig pass")
     parser.add_argument("--out", default=".", metavar="DIR", help="output folder (default: .)")
     add_geometry_options(parser)
 
 
+def _check_cli_values(args) -> None:
+    """Reject bad values in the CLI's own units (mm, deg, Hz) before the SI API sees them."""
+    for opt, unit in (("v_max", "mm/s"), ("a_max", "mm/s^2"), ("j_max", "mm/s^3")):
+        v = getattr(args, opt)
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"--{opt.replace('_', '-')} must be > 0 {unit}, got {v!r} {unit}")
+    if not (math.isfinite(args.rate) and 1.0 <= args.rate <= 20000.0):
+        raise ValueError(f"--rate must be in [1, 20000] Hz, got {args.rate!r} Hz")
+    if args.cone is not None and not (0.0 < args.cone < 90.0):
+        raise ValueError(f"--cone must be a nutation in (0, 90) deg, got {args.cone!r} deg")
+    if args.cone is not None and not (0.0 < args.sweep <= 3600.0):
+        raise ValueError(f"--sweep must be in (0, 3600] deg, got {args.sweep!r} deg")
+
+
 def build_trajectory(args):
     """The :class:`~thrustvec_opt.planning.Trajectory` the plan options describe (also used by
     ``thrustvec export``)."""
+    _check_cli_values(args)
     mech = Mechanism(geometry_from_args(args))
     limits = ActuatorLimits.from_mm(args.v_max, args.a_max, args.j_max)
     planner = Planner(mech, limits, rate=args.rate)

@@ -21,7 +21,7 @@ def configure(parser):
                         help="workspace disc radius [deg] (default: the paper's 36.6)")
     parser.add_argument("--stroke-limit", type=float, default=None, metavar="MM",
                         help="also draw the contour |d_i| = this stroke [mm]")
-    parser.add_argument("--grid", type=int, default=241, metavar="N", help="map resolution (N x N)")
+    parser.add_argument("--grid", type=int, default=241, metavar="N", help="map resolution N x N, 3 <= N <= 2001 (default 241)")
 
 
 def run(args) -> int:
@@ -31,6 +31,8 @@ def run(args) -> int:
     if args.stroke_limit is not None and not args.stroke_limit > 0.0:
         raise ValueError(f"--stroke-limit must be > 0 mm, got {args.stroke_limit!r}")
     beta_max = math.radians(args.beta_max)
+    if not 3 <= args.grid <= 2001:
+        raise ValueError(f"--grid must be in [3, 2001], got {args.grid}")
     mmap = sg.measure_map(geom, n=args.grid)
     mn = sg.minimum_in_disc(geom, beta_max)
     near = sg.nearest_singularity(geom)

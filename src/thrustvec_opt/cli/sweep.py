@@ -55,7 +55,14 @@ def configure(parser):
 
 
 def run(args) -> int:
-    grid = dict(parse_values(v) for v in args.vary)
+    pairs = [parse_values(v) for v in args.vary]
+    names = [n for n, _ in pairs]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"--vary {dup[0]} given more than once; list all its values in one --vary")
+    grid = dict(pairs)
+    if args.out and not args.out.endswith((".csv", ".npy")):
+        raise ValueError(f"--out must end in .csv or .npy, got {args.out!r}")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     executor = cf.ProcessPoolExecutor(max_workers=args.workers) if args.workers else None

@@ -9,8 +9,7 @@ from __future__ import annotations
 import math
 import os
 
-from . import add_geometry_options, geometry_from_args, print_json
-from ..constraints import GROUPS, DeviceLimits
+from . import add_constraint_options, limits_from_args, add_geometry_options, geometry_from_args, print_json
 from ..workspace import workspace_boundary
 
 NAME = "workspace"
@@ -20,21 +19,14 @@ HELP = "workspace boundary beta_max(alpha) [deg], inscribed cone and reachable s
 def configure(parser):
     add_geometry_options(parser)
     parser.add_argument("--out", default=".", metavar="DIR", help="output folder for the PNG and CSV (default: .)")
-    parser.add_argument("--disable", nargs="+", default=[], metavar="NAME",
-                        help=f"constraint names or groups to disable ({', '.join(g for g in GROUPS if g != 'assembly')})")
-    parser.add_argument("--enable", nargs="+", default=[], metavar="NAME",
-                        help="constraints disabled by default to enable (e.g. paper_s5 paper_s5_spindle)")
+    add_constraint_options(parser)
     parser.add_argument("--resolution", type=float, default=0.1, metavar="DEG",
                         help="alpha step [deg] (default 0.1)")
 
 
 def run(args) -> int:
     geom = geometry_from_args(args)
-    limits = DeviceLimits()
-    if args.enable:
-        limits = limits.enabling(*args.enable)
-    if args.disable:
-        limits = limits.replace(disabled=tuple(dict.fromkeys((*limits.disabled, *args.disable))))
+    limits = limits_from_args(args)
     if not 0.0 < args.resolution <= 10.0:
         raise ValueError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
     wb = workspace_boundary(geom, limits, resolution=math.radians(args.resolution))

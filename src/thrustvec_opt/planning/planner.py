@@ -203,16 +203,24 @@ class Planner:
         workspace, the planner brakes to rest (if moving) and follows a path through the chart
         (a great circle, else via the home pose), and says so in ``route`` and ``notes``.
         """
+        for k, (label, pair) in enumerate((("start attitude", start), ("goal attitude", goal),
+                                           ("start_velocity", start_velocity),
+                                           ("start_acceleration", start_acceleration))):
+            if np.shape(pair) != (2,):
+                raise PlanningError(f"{label} must be a pair, got {pair!r}", waypoint=min(k, 1), constraint="shape")
         u0 = self.check_attitude(float(start[0]), float(start[1]), "start attitude (waypoint 0)", 0)
         u1 = self.check_attitude(float(goal[0]), float(goal[1]), "goal attitude (waypoint 1)", 1)
         v0 = np.asarray(start_velocity, float).reshape(2)
         a0 = np.asarray(start_acceleration, float).reshape(2)
         for name, q, lim in (("velocity", v0, self.limits.v_max), ("acceleration", a0, self.limits.a_max)):
             for k, ax in enumerate(("d2", "d3")):
-                if not np.isfinite(q[k]) or abs(q[k]) > lim[k]:
-                    key = "v_max" if name == "velocity" else "a_max"
-                    raise PlanningError(f"start {name} of {ax} = {q[k]!r} SI exceeds {key}[{ax}] = {lim[k]:.6g}",
+                key, unit = ("v_max", "m/s") if name == "velocity" else ("a_max", "m/s^2")
+                if not np.isfinite(q[k]):
+                    raise PlanningError(f"start {name} of {ax} must be finite, got {float(q[k])!r} {unit}",
                                         waypoint=0, constraint=f"{key}[{ax}]")
+                if abs(q[k]) > lim[k]:
+                    raise PlanningError(f"start {name} of {ax} = {float(q[k]):.6g} {unit} exceeds "
+                                        f"{key}[{ax}] = {lim[k]:.6g} {unit}", waypoint=0, constraint=f"{key}[{ax}]")
         d0 = self.mechanism.inverse_chart(u0)
         d1 = self.mechanism.inverse_chart(u1)
         direct = ruckig_to_rest(d0, v0, a0, self.limits, self.dt, target=d1, dense=self.dense)
