@@ -208,3 +208,20 @@ def test_cache_reused_and_concurrent_builds(tmp_path):
     # Another geometry gets its own library.
     CompiledKinematics(UNEVEN, cache_dir=tmp_path)
     assert len(list(tmp_path.rglob("*.so"))) == 2
+
+
+@needs_cc
+def test_stroke_range_errors_like_mechanism(ck):
+    mech = ck.mechanism
+    a = np.linspace(0, 2 * np.pi, 40)
+    b = np.full(40, np.radians(50.0))  # closes, but needs more stroke than the range allows
+    err = _same_error(lambda: ck.inverse(a, b), lambda: mech.inverse(a, b))
+    assert err.branch.startswith("stroke_")
+    # a bar that cannot close anywhere in the batch wins over a range error, as in Mechanism
+    b2 = b.copy()
+    b2[30] = np.radians(80.0)
+    err = _same_error(lambda: ck.inverse(a, b2), lambda: mech.inverse(a, b2))
+    assert err.index == 30 and err.branch.startswith("bar")
+    u = np.stack([np.cos(a) * np.sin(b), np.sin(a) * np.sin(b)], axis=-1)
+    _same_error(lambda: ck.inverse_chart(u), lambda: mech.inverse_chart(u))
+    np.testing.assert_array_equal(ck.inverse(a, b, check_range=False), mech.inverse(a, b, check_range=False))

@@ -61,9 +61,11 @@ _BATCH_C = r"""/* Batch loops over the generated kernels, for thrustvec_opt.comp
 #include "tvc_kin.h"
 
 /* Each loop returns -1 when every point is valid and closes; else the first index i at which
- * the input is invalid (*kind = 1) or a bar cannot close (*kind = 2, margins in mbad). */
+ * the input is invalid (*kind = 1), a bar cannot close (*kind = 2, margins in mbad) or, when
+ * check_range is set, a stroke is outside [TVC_STROKE_MIN, TVC_STROKE_MAX] (*kind = 3). */
 #define TVC_BATCH(NAME, KERNEL, SETARG, VALID)                                             \
-int64_t NAME(const double *x0, const double *x1, int64_t n, double *d, double *mbad, int *kind) \
+int64_t NAME(const double *x0, const double *x1, int64_t n, double *d, double *mbad, int *kind, \
+             int check_range)                                                             \
 {                                                                                         \
     const double *arg[KERNEL##_SZ_ARG + 2];                                               \
     double *res[KERNEL##_SZ_RES + 2];                                                     \
@@ -82,6 +84,11 @@ int64_t NAME(const double *x0, const double *x1, int64_t n, double *d, double *m
         if (!(m[0] >= 0.0) || !(m[1] >= 0.0) || !(m[2] >= 0.0)) {                         \
             mbad[0] = m[0]; mbad[1] = m[1]; mbad[2] = m[2];                               \
             *kind = 2;                                                                    \
+            return i;                                                                     \
+        }                                                                                 \
+        if (check_range && !(d[2 * i] >= TVC_STROKE_MIN && d[2 * i] <= TVC_STROKE_MAX      \
+                             && d[2 * i + 1] >= TVC_STROKE_MIN && d[2 * i + 1] <= TVC_STROKE_MAX)) { \
+            *kind = 3;                                                                    \
             return i;                                                                     \
         }                                                                                 \
     }                                                                                     \
@@ -233,7 +240,7 @@ def _declare(lib: ctypes.CDLL) -> None:
     vp, i64 = ctypes.c_void_p, ctypes.c_int64
     for name in ("tvc_batch_ik_euler", "tvc_batch_ik_chart"):
         fn = getattr(lib, name)
-        fn.argtypes = [vp, vp, i64, vp, vp, vp]
+        fn.argtypes = [vp, vp, i64, vp, vp, vp, ctypes.c_int]
         fn.restype = i64
     lib.tvc_batch_fk.argtypes = [vp, vp, i64, ctypes.c_double, ctypes.c_int, vp, vp, vp, vp]
     lib.tvc_batch_fk.restype = i64
@@ -338,16 +345,22 @@ class CompiledKinematics:
         d = self._out(out, (*shape, 2))
         mbad = np.empty(3)
         kind = ctypes.c_int(0)
-        bad = self._lib.tvc_batch_ik_euler(af.ctypes.data, bf.ctypes.data, af.size, d.ctypes.data,
-                                           mbad.ctypes.data, ctypes.byref(kind))
+        def call(rng):
+            return self._lib.tvc_batch_ik_euler(af.ctypes.data, bf.ctypes.data, af.size, d.ctypes.data,
+                                                mbad.ctypes.data, ctypes.byref(kind), rng)
+
+        bad = call(int(check_range))
+        if bad >= 0 and kind.value == 3:
+            # the reference checks every closure before any stroke range: finish without it
+            bad = call(0)
+            if bad < 0:
+                self.mechanism._check_range(d.reshape(-1, 2), self.mechanism._describe_euler(af, bf))
         if bad >= 0:
             self._raise_like_reference(kind.value, int(bad),
                                        lambda: self.mechanism.inverse(alpha, beta, check_range=False),
                                        lambda: self.mechanism.inverse(af[bad], bf[bad], check_range=False),
                                        lambda: (np.isfinite(af).all() and np.isfinite(bf).all()
                                                 and (np.abs(bf) < BETA_LIMIT).all()))
-        if check_range:
-            self.mechanism._check_range(d.reshape(-1, 2), self.mechanism._describe_euler(af, bf))
         return d
 
     def inverse_chart(self, u, *, out: np.ndarray | None = None, check_range: bool = True) -> np.ndarray:
@@ -362,16 +375,21 @@ class CompiledKinematics:
         d = self._out(out, (*u.shape[:-1], 2))
         mbad = np.empty(3)
         kind = ctypes.c_int(0)
-        bad = self._lib.tvc_batch_ik_chart(flat.ctypes.data, None, flat.shape[0], d.ctypes.data,
-                                           mbad.ctypes.data, ctypes.byref(kind))
+        def call(rng):
+            return self._lib.tvc_batch_ik_chart(flat.ctypes.data, None, flat.shape[0], d.ctypes.data,
+                                                mbad.ctypes.data, ctypes.byref(kind), rng)
+
+        bad = call(int(check_range))
+        if bad >= 0 and kind.value == 3:
+            bad = call(0)
+            if bad < 0:
+                self.mechanism._check_range(d.reshape(-1, 2), self.mechanism._describe_chart(flat))
         if bad >= 0:
             self._raise_like_reference(kind.value, int(bad),
                                        lambda: self.mechanism.inverse_chart(u, check_range=False),
                                        lambda: self.mechanism.inverse_chart(flat[bad], check_range=False),
                                        lambda: (np.isfinite(flat).all()
                                                 and (np.einsum("ij,ij->i", flat, flat) < 1.0).all()))
-        if check_range:
-            self.mechanism._check_range(d.reshape(-1, 2), self.mechanism._describe_chart(flat))
         return d
 
     __call__ = inverse

@@ -207,11 +207,10 @@ class Mechanism:
         """
         a, b, shape = self._euler_inputs(alpha, beta)
         if a.size >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
-            d = ck.inverse(a, b, check_range=False)
-        else:
-            d, m = self.functions.ik_euler(a[None, :], b[None, :])
-            self._check_margins(np.asarray(m), self._describe_euler(a, b))
-            d = np.asarray(d).T
+            return ck.inverse(a, b, check_range=check_range).reshape(*shape, 2)  # same checks, in C
+        d, m = self.functions.ik_euler(a[None, :], b[None, :])
+        self._check_margins(np.asarray(m), self._describe_euler(a, b))
+        d = np.asarray(d).T
         if check_range:
             self._check_range(d, self._describe_euler(a, b))
         return d.reshape(*shape, 2)
@@ -233,11 +232,10 @@ class Mechanism:
         errors as :meth:`inverse`."""
         flat, shape = self._chart_inputs(u)
         if flat.shape[0] >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
-            d = ck.inverse_chart(flat, check_range=False)
-        else:
-            d, m = self.functions.ik_chart(flat.T)
-            self._check_margins(np.asarray(m), self._describe_chart(flat))
-            d = np.asarray(d).T
+            return ck.inverse_chart(flat, check_range=check_range).reshape(*shape, 2)  # same checks, in C
+        d, m = self.functions.ik_chart(flat.T)
+        self._check_margins(np.asarray(m), self._describe_chart(flat))
+        d = np.asarray(d).T
         if check_range:
             self._check_range(d, self._describe_chart(flat))
         return d.reshape(*shape, 2)
