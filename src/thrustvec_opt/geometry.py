@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 from .errors import GeometryError
 
-__all__ = ["Geometry", "PARAMETER_NAMES"]
+__all__ = ["Geometry", "PARAMETER_NAMES", "geometry_of"]
 
 #: The kinematic parameters, in the order used by parametric (CasADi) functions.
 PARAMETER_NAMES = ("l1", "l2", "l3", "r", "R")
@@ -131,3 +131,14 @@ class Geometry:
         if unknown:
             raise GeometryError(f"unknown Geometry field(s) {sorted(unknown)}; known: {sorted(known)}")
         return cls(**data)
+
+
+def geometry_of(obj) -> Geometry:
+    """The :class:`Geometry` of ``obj``: a Geometry itself, or anything with a ``geometry``
+    attribute (a Mechanism, a ConstraintSet, ...). TypeError otherwise."""
+    if isinstance(obj, Geometry):
+        return obj
+    geom = getattr(obj, "geometry", None)
+    if not isinstance(geom, Geometry):
+        raise TypeError(f"expected a Mechanism or Geometry, got {type(obj).__name__}")
+    return geom

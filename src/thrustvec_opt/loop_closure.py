@@ -34,6 +34,7 @@ import numpy as np
 
 from .errors import ConvergenceError, WorkspaceError
 from .geometry import Geometry
+from .geometry import geometry_of as _geometry_of
 
 __all__ = [
     "rotation_from_vector", "loop_closure_expressions", "LoopClosureFunctions",
@@ -197,13 +198,6 @@ class LoopClosureResult:
     residuals: np.ndarray
 
 
-def _geometry_of(obj) -> Geometry:
-    if isinstance(obj, Geometry):
-        return obj
-    geom = getattr(obj, "geometry", None)
-    if not isinstance(geom, Geometry):
-        raise TypeError(f"expected a Mechanism or Geometry, got {type(obj).__name__}")
-    return geom
 
 
 def solve(mechanism, d, guess=None, *, tol: float = 1e-14, max_iter: int = 50,

@@ -58,6 +58,7 @@ from . import attitude, loop_closure
 from .errors import WorkspaceError
 from .fileio import atomic_savefig
 from .geometry import Geometry
+from .geometry import geometry_of as _geometry_of
 from .symbolic import axis_expressions, chart_axis, euler_axis
 
 __all__ = [
@@ -154,13 +155,6 @@ def measure_functions(geometry: Geometry) -> MeasureFunctions:
     return MeasureFunctions(geometry)
 
 
-def _geometry_of(mechanism_or_geometry) -> Geometry:
-    if isinstance(mechanism_or_geometry, Geometry):
-        return mechanism_or_geometry
-    geom = getattr(mechanism_or_geometry, "geometry", None)
-    if not isinstance(geom, Geometry):
-        raise TypeError(f"expected a Mechanism or Geometry, got {type(mechanism_or_geometry).__name__}")
-    return geom
 
 
 def _chart_points(u):
