@@ -28,6 +28,8 @@ def add_geometry_options(parser: argparse.ArgumentParser) -> None:
                         help="geometry preset (default: paper)")
     for name in ("l1", "l2", "l3", "r", "R"):
         parser.add_argument(f"--{name}", type=float, metavar="MM", help=f"override {name} [mm]")
+    parser.add_argument("--stroke-min", type=float, metavar="MM", help="override the lower stroke limit [mm] (default -100)")
+    parser.add_argument("--stroke-max", type=float, metavar="MM", help="override the upper stroke limit [mm] (default 100)")
 
 
 def geometry_from_args(args: argparse.Namespace) -> Geometry:
@@ -37,7 +39,16 @@ def geometry_from_args(args: argparse.Namespace) -> Geometry:
         v = getattr(args, k, None)
         if v is not None and not (math.isfinite(v) and v > 0):
             raise ValueError(f"--{k} must be a length > 0 mm, got {v!r} mm")
-    changes = {k: getattr(args, k) / 1000.0 for k in ("l1", "l2", "l3", "r", "R") if getattr(args, k, None) is not None}
+    changes = {k: getattr(args, k) / 1000.0 for k in ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max")
+               if getattr(args, k, None) is not None}
+    for k in ("stroke_min", "stroke_max"):
+        v = getattr(args, k, None)
+        if v is not None and not math.isfinite(v):
+            raise ValueError(f"--{k.replace('_', '-')} must be finite, got {v!r} mm")
+    lo = changes.get("stroke_min", geom.stroke_min)
+    hi = changes.get("stroke_max", geom.stroke_max)
+    if not lo < 0.0 < hi:
+        raise ValueError(f"the stroke range [{lo * 1000:g}, {hi * 1000:g}] mm must contain the home stroke 0")
     return geom.replace(**changes, name=geom.name + ("+custom" if changes else "")) if changes else geom
 
 
@@ -106,6 +117,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``thrustvec`` console script."""
+    import signal
+
+    # SIGTERM as an exception, so that atomic writes in flight remove their temporary files
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

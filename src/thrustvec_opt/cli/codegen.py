@@ -13,16 +13,11 @@ def configure(parser):
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     parser.add_argument("--prefix", default=DEFAULT_PREFIX,
                         help=f"C identifier prefixing every symbol and file name (default: {DEFAULT_PREFIX})")
-    parser.add_argument("--stroke-min", type=float, metavar="MM", help="override the lower stroke limit [mm]")
-    parser.add_argument("--stroke-max", type=float, metavar="MM", help="override the upper stroke limit [mm]")
     add_geometry_options(parser)
 
 
 def run(args) -> int:
     geom = geometry_from_args(args)
-    limits = {k: getattr(args, k) / 1000.0 for k in ("stroke_min", "stroke_max") if getattr(args, k) is not None}
-    if limits:
-        geom = geom.replace(**limits)
     paths = generate_c(geom, args.out, prefix=args.prefix)
     if args.json:
         print_json({"files": [str(p) for p in paths], "prefix": args.prefix, "geometry": geom.to_dict()})
