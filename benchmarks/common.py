@@ -138,14 +138,15 @@ def c_flags() -> tuple[str, ...]:
 _BUILD_DIR = Path(tempfile.gettempdir()) / f"thrustvec_bench_{os.getuid() if hasattr(os, 'getuid') else 'u'}"
 
 
-def build_shared(source: str, name: str, extra_sources: dict[str, str] | None = None) -> ctypes.CDLL:
-    """Compile C ``source`` (plus ``extra_sources``: file name -> text) into a shared library."""
+def _build(files: dict[str, str], target: str, flags) -> Path:
+    """Compile ``files`` (file name -> text) with ``flags`` into ``_BUILD_DIR/target_<hash>``,
+    cached by content and published by rename (concurrent runs never see a partial file)."""
     cc = c_compiler()
     if cc is None:
         raise RuntimeError("no C compiler")
-    files = {f"{name}.c": source, **(extra_sources or {})}
-    key = hashlib.sha256(repr(sorted(files.items())).encode() + cc.encode()).hexdigest()[:16]
-    out = _BUILD_DIR / f"{name}_{key}.so"
+    key = hashlib.sha256(repr(sorted(files.items())).encode() + repr(flags).encode() + cc.encode()).hexdigest()[:16]
+    stem, dot, ext = target.partition(".")
+    out = _BUILD_DIR / f"{stem}_{key}{dot}{ext}"
     if not out.exists():
         _BUILD_DIR.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(dir=_BUILD_DIR))
@@ -153,34 +154,22 @@ def build_shared(source: str, name: str, extra_sources: dict[str, str] | None = 
             for fname, text in files.items():
                 (tmp / fname).write_text(text)
             cfiles = [str(tmp / f) for f in files if f.endswith(".c")]
-            subprocess.run([cc, *c_flags(), "-I", str(tmp), "-o", str(tmp / out.name), *cfiles, "-lm"],
+            subprocess.run([cc, *flags, "-I", str(tmp), "-o", str(tmp / out.name), *cfiles, "-lm"],
                            check=True, capture_output=True, text=True)
             os.replace(tmp / out.name, out)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
-    return ctypes.CDLL(str(out))
+    return out
+
+
+def build_shared(source: str, name: str, extra_sources: dict[str, str] | None = None) -> ctypes.CDLL:
+    """Compile C ``source`` (plus ``extra_sources``: file name -> text) into a shared library."""
+    return ctypes.CDLL(str(_build({f"{name}.c": source, **(extra_sources or {})}, f"{name}.so", tuple(c_flags()))))
 
 
 def build_program(files: dict[str, str], name: str, flags: tuple[str, ...] = ("-std=c99", "-O2")) -> Path:
     """Compile a stand-alone C program from ``files`` (file name -> text); returns the executable."""
-    cc = c_compiler()
-    if cc is None:
-        raise RuntimeError("no C compiler")
-    key = hashlib.sha256(repr(sorted(files.items())).encode() + repr(flags).encode()).hexdigest()[:16]
-    exe = _BUILD_DIR / f"{name}_{key}"
-    if not exe.exists():
-        _BUILD_DIR.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(dir=_BUILD_DIR))
-        try:
-            for fname, text in files.items():
-                (tmp / fname).write_text(text)
-            cfiles = [str(tmp / f) for f in files if f.endswith(".c")]
-            subprocess.run([cc, *flags, "-I", str(tmp), "-o", str(tmp / exe.name), *cfiles, "-lm"],
-                           check=True, capture_output=True, text=True)
-            os.replace(tmp / exe.name, exe)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
-    return exe
+    return _build(files, name, tuple(flags))
 
 
 def atomic_write(path: Path, text: str) -> None:
