@@ -489,7 +489,9 @@ def plot_measure_map(mmap: MeasureMap, path=None, *, beta_max: float = PAPER_BET
         ax.plot([], [], color="cyan", ls=":", label=f"|d| = {stroke_limit * 1e3:g} mm")
     t = np.linspace(0.0, 2 * np.pi, 361)
     bm = math.degrees(beta_max)
-    ax.plot(bm * np.cos(t), bm * np.sin(t), "w--", lw=1.2, label=rf"$\beta$ = {bm:g} deg")
+    # white on the map; a grey stand-in in the (white) legend so that the entry stays visible
+    ax.plot(bm * np.cos(t), bm * np.sin(t), "w--", lw=1.2)
+    ax.plot([], [], "--", color="0.5", lw=1.2, label=rf"$\beta$ = {bm:g} deg")
     if minimum is not None:
         q = np.degrees(minimum.beta) * np.array([np.cos(minimum.alpha), np.sin(minimum.alpha)])
         ax.plot(*q, "r*", ms=12, label=rf"min $\mu$ = {minimum.mu:.3f}")

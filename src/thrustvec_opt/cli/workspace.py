@@ -19,6 +19,7 @@ HELP = "workspace boundary beta_max(alpha) [deg], inscribed cone and reachable s
 def configure(parser):
     add_geometry_options(parser)
     parser.add_argument("--out", default=".", metavar="DIR", help="output folder for the PNG and CSV (default: .)")
+    parser.add_argument("--name", metavar="STEM", help="file stem (default: workspace_<geometry>)")
     add_constraint_options(parser)
     parser.add_argument("--resolution", type=float, default=0.1, metavar="DEG",
                         help="alpha step [deg] (default 0.1)")
@@ -31,7 +32,10 @@ def run(args) -> int:
         raise ValueError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
     wb = workspace_boundary(geom, limits, resolution=math.radians(args.resolution))
     os.makedirs(args.out, exist_ok=True)
-    stem = os.path.join(args.out, f"workspace_{geom.name.replace('+', '_')}")
+    name = args.name or f"workspace_{geom.name.replace('+', '_')}"
+    if os.path.basename(name) != name or name in ("", ".", ".."):
+        raise ValueError(f"--name must be a plain file stem without folders, got {name!r}")
+    stem = os.path.join(args.out, name)
     wb.to_csv(stem + ".csv")
     wb.plot(stem + ".png")
     if args.json:

@@ -32,6 +32,8 @@ def trajectory_figure(traj) -> Figure:
     alpha = np.where(traj.beta > np.radians(0.05), np.degrees(traj.alpha), np.nan)
     ax2.plot(t, alpha, label="alpha", color="C3", lw=0.8)
     ax2.set_ylabel("alpha [deg]")
+    lines = ax.get_lines() + ax2.get_lines()
+    ax.legend(lines, [ln.get_label() for ln in lines], loc="upper right", fontsize=8)
     ax.set_xlabel("time [s]")
     fig.suptitle(f"{traj.route}: {traj.duration:.3f} s, max limit ratio {traj.verification.max_ratio:.4f}, "
                  f"path deviation {traj.path_deviation_deg:.2g} deg", fontsize=10)
