@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import csv
-import io
 import itertools
 import math
 import os
@@ -29,7 +28,7 @@ import numpy as np
 
 from .constraints import DeviceLimits
 from .errors import ThrustvecError
-from .fileio import atomic_write
+from .fileio import atomic_write, atomic_write_csv
 from .geometry import Geometry
 from .kinematics import Mechanism
 from .singularity import minimum_in_disc
@@ -203,13 +202,8 @@ def save_table(table: np.ndarray, path) -> None:
         raise ValueError(f"sweep tables are saved as .csv or .npy, got {path!r}")
     units = {"inscribed_cone": "rad", "inscribed_alpha": "rad", "solid_angle": "sr", "required_stroke": "m",
              "max_drift": "m", "worst_singularity": "1", "cone_limit": "rad", "error": ""}
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow([f"{n} [{units.get(n, 'm')}]" if units.get(n, "m") else n for n in table.dtype.names])
-    for row in table:
-        w.writerow([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row])
-    with atomic_write(path) as fh:
-        fh.write(buf.getvalue())
+    atomic_write_csv(path, [f"{n} [{units.get(n, 'm')}]" if units.get(n, "m") else n for n in table.dtype.names],
+                     ([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row] for row in table))
 
 
 def load_table(path) -> np.ndarray:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import io
 import json
 import math
 import os
@@ -22,7 +21,7 @@ import numpy as np
 
 from . import __version__
 from .errors import ThrustvecError
-from .fileio import atomic_write
+from .fileio import atomic_write, atomic_write_csv
 from .geometry import Geometry
 
 __all__ = ["AxisDrive", "DriveTrain", "Setpoints", "ExportError", "check_setpoints", "export_setpoints",
@@ -230,15 +229,10 @@ def export_setpoints(source, path, *, geometry: Geometry | None = None, drive: D
     meta = dict(sp.metadata, package_version=__version__, checksum=_checksum(cols),
                 samples=int(sp.time.shape[0]), columns=list(cols))
     if suffix == ".csv":
-        buf = io.StringIO()
-        buf.write("# " + json.dumps(meta, sort_keys=True) + "\n")
         units = meta["units"]
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow([f"{c} [{units[c.rsplit('_', 1)[0]] if c != 'time' else 's'}]" for c in cols])
-        for row in zip(*cols.values()):
-            w.writerow([repr(float(v)) for v in row])
-        with atomic_write(path) as fh:
-            fh.write(buf.getvalue())
+        atomic_write_csv(path, [f"{c} [{units[c.rsplit('_', 1)[0]] if c != 'time' else 's'}]" for c in cols],
+                         ([repr(float(v)) for v in row] for row in zip(*cols.values())),
+                         comments=[json.dumps(meta, sort_keys=True)])
     elif suffix == ".json":
         doc = {"metadata": meta, "data": {c: v.tolist() for c, v in cols.items()}}
         with atomic_write(path) as fh:

@@ -2,11 +2,12 @@
 from __future__ import annotations
 
 import contextlib
+import csv
 import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_write_text", "atomic_write_bytes", "atomic_savefig"]
+__all__ = ["atomic_write", "atomic_write_text", "atomic_write_bytes", "atomic_write_csv", "atomic_savefig"]
 
 
 @contextlib.contextmanager
@@ -48,6 +49,17 @@ def atomic_write_bytes(path, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically; returns the path."""
     with atomic_write(path, "wb") as fh:
         fh.write(data)
+    return Path(path)
+
+
+def atomic_write_csv(path, header, rows, *, comments=()) -> Path:
+    """Write ``# comment`` lines, a header row and ``rows`` as CSV ("\\n" line ends) atomically."""
+    with atomic_write(path) as fh:
+        for line in comments:
+            fh.write(f"# {line}\n")
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(header)
+        w.writerows(rows)
     return Path(path)
 
 

@@ -257,9 +257,10 @@ def check_claims(geometry: Geometry) -> list[Claim]:
                                 f"{D * 1e3:.4f} mm at alpha = {math.degrees(a):.3f} deg", ok,
                                 "the paper calls 232.7 deg the minimum of the *second* branch; in the "
                                 "model it is the maximum of the third (mirror image of 127.4 deg)"))
-    alphas = np.radians(np.arange(0, 360, 0.01))
-    d2 = mech.inverse(alphas, beta)[:, 0]
-    dmin, a_min = float(d2.min()), math.degrees(alphas[int(np.argmin(d2))])
+    from .design import stroke_extreme_on_cone
+
+    dmin, a_min = stroke_extreme_on_cone(mech, beta, 2, "min")
+    a_min = math.degrees(a_min)
     claims.append(Claim("min stroke d of slider 2 at beta = 36.6 deg", "-80.063 mm",
                         f"{dmin * 1e3:.4f} mm", abs(dmin * 1e3 + D_MAX_MM) <= 1e-3))
     claims.append(Claim("alpha of the min stroke d of slider 2", "36.6 deg", f"{a_min:.2f} deg",

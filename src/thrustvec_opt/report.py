@@ -1,9 +1,7 @@
 """The main job: reproduce the paper and write tables, figures and a summary to a folder."""
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
 import json
 import math
 from pathlib import Path
@@ -11,7 +9,7 @@ from pathlib import Path
 
 from . import __version__, paper, plotting, singularity
 from .constraints import DeviceLimits
-from .fileio import atomic_savefig, atomic_write
+from .fileio import atomic_savefig, atomic_write, atomic_write_csv
 from .geometry import Geometry
 from .kinematics import Mechanism
 from .export import DriveTrain, export_setpoints
@@ -25,15 +23,6 @@ MANOEUVRE_DEG = ((40.0, 30.0), (220.0, 30.0))
 MANOEUVRE_LIMITS_MM = (50.0, 200.0, 2000.0)
 
 __all__ = ["write_report"]
-
-
-def _write_csv(path: Path, header: list[str], rows) -> None:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
-    w.writerows(rows)
-    with atomic_write(path) as fh:
-        fh.write(buf.getvalue())
 
 
 def write_report(out_dir, progress=print) -> dict:
@@ -61,7 +50,7 @@ def write_report(out_dir, progress=print) -> dict:
                      *(f"{v:.4f}" for v in corrected[i, 3:5]),
                      *(f"{v:.4f}" for v in computed["paper"][i]), *(f"{v:.4f}" for v in computed["table1"][i]),
                      *(f"{v:.2e}" for v in computed["table1"][i] - corrected[i, 3:5])])
-    _write_csv(out / "table1.csv",
+    atomic_write_csv(out / "table1.csv",
                ["time_s", "alpha_deg", "beta_deg", "printed_P2R2_mm", "printed_P3R3_mm",
                 "corrected_P2R2_mm", "corrected_P3R3_mm", "stated_geometry_P2R2_mm", "stated_geometry_P3R3_mm",
                 "table1_geometry_P2R2_mm", "table1_geometry_P3R3_mm", "table1_error_P2R2_mm",

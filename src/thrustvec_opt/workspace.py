@@ -28,7 +28,6 @@ The reachable solid angle of thrust directions is that of the star-shaped region
 """
 from __future__ import annotations
 
-import csv
 import functools
 import io
 import json
@@ -40,7 +39,7 @@ import numpy as np
 
 from .constraints import ConstraintSet, DeviceLimits, default_constraints
 from .errors import ConvergenceError, WorkspaceError
-from .fileio import atomic_write_bytes
+from .fileio import atomic_write_bytes, atomic_write_csv
 from .geometry import Geometry
 
 __all__ = ["WorkspaceBoundary", "RayFunctions", "ray_functions", "beta_max", "workspace_boundary",
@@ -346,16 +345,13 @@ class WorkspaceBoundary:
         Columns: alpha_deg, beta_max_deg, alpha_rad, beta_max_rad, active. ``#`` comment
         lines at the top give the geometry, inscribed cone and solid angle.
         """
-        buf = io.StringIO()
         s = self.summary()
-        buf.write(f"# thrustvec workspace boundary; geometry {json.dumps(self.geometry.to_dict())}\n")
-        buf.write(f"# inscribed_cone_deg={s['inscribed_cone_deg']:.12g} at alpha_deg={s['inscribed_alpha_deg']:.12g} "
-                  f"({s['inscribed_active']}); solid_angle_sr={self.solid_angle:.12g}\n")
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["alpha_deg", "beta_max_deg", "alpha_rad", "beta_max_rad", "active"])
-        for a, b, name in zip(self.alpha, self.beta_max, self.active):
-            w.writerow([f"{math.degrees(a):.10f}", f"{math.degrees(b):.12f}", f"{a:.15g}", f"{b:.15g}", name])
-        atomic_write_bytes(path, buf.getvalue().encode())
+        comments = [f"thrustvec workspace boundary; geometry {json.dumps(self.geometry.to_dict())}",
+                    f"inscribed_cone_deg={s['inscribed_cone_deg']:.12g} at alpha_deg={s['inscribed_alpha_deg']:.12g} "
+                    f"({s['inscribed_active']}); solid_angle_sr={self.solid_angle:.12g}"]
+        atomic_write_csv(path, ["alpha_deg", "beta_max_deg", "alpha_rad", "beta_max_rad", "active"],
+                         ([f"{math.degrees(a):.10f}", f"{math.degrees(b):.12f}", f"{a:.15g}", f"{b:.15g}", name]
+                          for a, b, name in zip(self.alpha, self.beta_max, self.active)), comments=comments)
 
     def figure(self):
         """A matplotlib Figure: polar plot of beta_max [deg] over alpha, coloured by constraint."""
