@@ -3,11 +3,10 @@
 A thin adapter so that the planner depends on one small interface, ``names`` plus
 ``evaluate(u[..., 2]) -> g[..., k]``. It wraps
 
-* a :class:`thrustvec_opt.constraints.ConstraintSet` (the workspace issue's named constraints)
-  when one is given, or :func:`thrustvec_opt.constraints.default_constraints` when that module
-  is installed, plus the slider stroke range of the geometry; or
-* when the constraints module is not available, the closure margins of the three bars
-  (``Mechanism.margins``) and the stroke range.
+* the closure margins of the three bars and the stroke range of the geometry, always (they
+  name the cause first where a bar cannot close), and
+* a :class:`thrustvec_opt.constraints.ConstraintSet` (the named device constraints): the one
+  given, or :func:`thrustvec_opt.constraints.default_constraints` of the geometry.
 
 Margins keep the units of their constraint (m^2 for closure, m for the stroke range, the
 ConstraintSet's own otherwise); only their sign and the argmin are compared across names.
@@ -16,17 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..constraints import default_constraints
 from ..symbolic import BRANCHES
 
 __all__ = ["WorkspaceModel"]
-
-
-def _load_default_constraints(geometry):
-    try:
-        from ..constraints import default_constraints  # noqa: PLC0415 - optional sibling module
-    except ImportError:
-        return None
-    return default_constraints(geometry)
 
 
 class WorkspaceModel:
@@ -38,15 +30,15 @@ class WorkspaceModel:
         Supplies the geometry (stroke range) and the compiled closed form.
     constraints : object, optional
         A ``ConstraintSet``-like object with ``names`` and ``evaluate_chart(u) -> g[..., k]``
-        (g >= 0 feasible). ``None``: the default constraints of the workspace module when it
-        exists, else closure margins only. ``False``: closure margins only.
+        (g >= 0 feasible). ``None``: ``default_constraints(geometry)``. ``False``: closure
+        margins and stroke range only.
     """
 
     def __init__(self, mechanism, constraints=None):
         self.mechanism = mechanism
         g = mechanism.geometry
         if constraints is None:
-            constraints = _load_default_constraints(g)
+            constraints = default_constraints(g)
         elif constraints is False:
             constraints = None
         self.constraints = constraints
