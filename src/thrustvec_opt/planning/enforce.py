@@ -1,36 +1,64 @@
-"""ruckig enforcement of the v/a/j limits on a sampled stroke trajectory (online, per tick).
+"""ruckig at the control rate: the last gate of every trajectory (online pass, point to point).
 
-Every control tick, ruckig (community edition, no position limits, no intermediate
-waypoints: this module never uses either) receives the planned state (position, velocity,
-acceleration) of the next tick as its target, with ``minimum_duration`` = one tick so that a
-target it can reach in one tick is reached exactly at that tick, and advances one tick along
-its jerk-limited profile. Each emitted sample therefore lies on a profile that respects
-v_max, a_max and j_max; where the plan asks for more than the limits allow, ruckig lags
-behind and the caller measures the deviation. Targets are first projected into the states
-ruckig accepts (|v| <= v_max, |a| <= a_max and |v| + a^2 / (2 j_max) <= v_max: a target
-acceleration implies that the velocity was higher a^2/(2 j) earlier).
+* :func:`enforce_limits` - the online pass. Every tick, ruckig (community edition; no position
+  limits, no intermediate waypoints) receives the *planned* state (position, velocity,
+  acceleration) of the next tick as its target, with ``minimum_duration`` = one tick, and
+  advances one tick. A plan that respects v/a/j between its ticks is reproduced exactly (to
+  rounding); where it asks for more than the limits allow, ruckig lags, and the planner measures
+  and refuses that (``Planner.follow``).
+* :func:`ruckig_motion` - ruckig's own time-optimal, time-synchronised motion to a target state
+  (point to point, braking), computed once offline and sampled at the ticks and, for the
+  verification, ``dense`` times per tick.
+
+ruckig's result codes become :class:`~thrustvec_opt.planning.limits.PlanningError` with a
+sentence (:func:`ruckig_message`), never a raw ``RuckigError`` or "-101 is not a valid Result".
 """
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
 import ruckig
 
-from .limits import ActuatorLimits, PlanningError
+from .limits import AXES, ActuatorLimits, PlanningError
 
-__all__ = ["EnforcedSamples", "enforce_limits", "feasible_target", "ruckig_to_rest", "concatenate"]
+__all__ = ["EnforcedSamples", "enforce_limits", "ruckig_motion", "ruckig_to_rest", "concatenate", "ruckig_message",
+           "MAX_SAMPLES"]
 
-_OK = (ruckig.Result.Working, ruckig.Result.Finished)
+#: Largest number of control ticks a trajectory may have (refused up front beyond).
+MAX_SAMPLES = 1_000_000
+
+_MESSAGES = {
+    -1: "ruckig reported an unclassified error",
+    -100: "the input is invalid (a state outside the kinematic limits, or a non-finite value)",
+    -101: "the trajectory would be longer than ruckig's 7e3 s limit (the limits are too small for this motion)",
+    -102: "the positional limits cannot be met",
+    -104: "a limit is zero",
+    -110: "the minimum-time profile of one axis could not be calculated (limits far out of scale "
+          "with the distance)",
+    -111: "the axes could not be time-synchronised",
+}
+
+
+def ruckig_message(code: int) -> str:
+    """A sentence for a ruckig result code (``ruckig.Result`` value or its integer)."""
+    return _MESSAGES.get(int(code), f"ruckig failed with result code {int(code)}")
+
+
+def _code_of(exc: Exception) -> int | None:
+    m = re.search(r"(-?\d+) is not a valid Result", str(exc))
+    return int(m.group(1)) if m else None
 
 
 @dataclass(frozen=True)
 class EnforcedSamples:
-    """Output of :func:`enforce_limits`.
+    """Output of :func:`enforce_limits` / :func:`ruckig_motion`.
 
     ``time`` [N] s; ``position``, ``velocity``, ``acceleration``, ``jerk`` [N, 2] (SI) at the
-    ticks; ``dense_time`` [M] and ``dense_*`` [M, 2]: ruckig's own profile evaluated at
-    ``dense`` sub-steps inside every tick (the motion between the emitted samples).
+    ticks; ``dense_time`` [M] and ``dense_*`` [M, 2]: ruckig's profile between the ticks (for
+    :func:`ruckig_motion`; the online pass of a verified plan repeats the ticks there).
     """
 
     time: np.ndarray
@@ -45,22 +73,10 @@ class EnforcedSamples:
 
 
 def _tick_jerk(acc: np.ndarray, dt: float) -> np.ndarray:
-    """Mean jerk over the tick ending at each sample (0 at the first): ruckig reports the jerk
-    *after* a profile ends, which is 0 when a target is reached within the tick."""
+    """Mean jerk over the tick ending at each sample (0 at the first)."""
     j = np.zeros_like(acc)
     j[1:] = np.diff(acc, axis=0) / dt
     return j
-
-
-def feasible_target(v, a, limits: ActuatorLimits):
-    """Project target (velocity [m/s], acceleration [m/s^2]) pairs [..., 2] into ruckig's accepted set."""
-    vmax = np.asarray(limits.v_max)
-    amax = np.asarray(limits.a_max)
-    jmax = np.asarray(limits.j_max)
-    v = np.clip(v, -vmax * (1 - 1e-9), vmax * (1 - 1e-9))
-    cap = np.minimum(amax, np.sqrt(2.0 * jmax * np.maximum(vmax - np.abs(v), 0.0)) * (1 - 1e-6))
-    a = np.clip(a, -cap, cap)
-    return v, a
 
 
 def _configure(inp, limits):
@@ -70,19 +86,32 @@ def _configure(inp, limits):
     inp.synchronization = ruckig.Synchronization.Time
 
 
-def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt: float, *,
-                   dense: int = 10, max_extra: float = 2.0, initial=None) -> EnforcedSamples:
-    """Run planned samples (one per tick of ``dt`` [s], [N, 2] each, SI) through online ruckig.
+def _check_state(v0, a0, limits, what="start"):
+    for k, ax in enumerate(AXES):
+        if not (math.isfinite(v0[k]) and math.isfinite(a0[k])):
+            raise PlanningError(f"{what} state of {ax} is not finite (v={v0[k]!r} m/s, a={a0[k]!r} m/s^2)",
+                                constraint="finite")
+        if abs(v0[k]) > limits.v_max[k] * (1 + 1e-9):
+            raise PlanningError(f"{what} velocity of {ax} {v0[k]:.6g} m/s exceeds v_max[{ax}] = "
+                                f"{limits.v_max[k]:.6g} m/s", constraint=f"v_max[{ax}]")
+        if abs(a0[k]) > limits.a_max[k] * (1 + 1e-9):
+            raise PlanningError(f"{what} acceleration of {ax} {a0[k]:.6g} m/s^2 exceeds a_max[{ax}] = "
+                                f"{limits.a_max[k]:.6g} m/s^2", constraint=f"a_max[{ax}]")
 
-    ``initial`` = (p, v, a) [2] each is the actuators' state at the first tick (default: the
-    first planned sample, projected into the limits); after the last sample (taken as rest: v = a = 0), ruckig keeps the last
-    sample as its target until it arrives (at rest if the plan ends at rest).
+
+def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt: float, *, initial=None,
+                   max_extra: float = 2.0) -> EnforcedSamples:
+    """Run planned tick samples ([N, 2] each, SI, one per ``dt`` [s]) through online ruckig.
+
+    ``initial`` = (p, v, a) [2] each: the actuators' state at the first tick (default: the first
+    planned sample). After the last sample ruckig keeps the last one (at rest) as its target
+    until it arrives.
 
     Raises
     ------
     PlanningError
-        If the initial state violates a limit, or ruckig does not settle on the final target
-        within ``max_extra`` times the planned duration.
+        The initial state violates a limit, ruckig rejects a state (its message translated),
+        or it does not settle within ``max_extra`` times the planned duration.
     """
     position = np.asarray(position, float)
     velocity = np.asarray(velocity, float)
@@ -93,107 +122,113 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
     out = ruckig.OutputParameter(2)
     _configure(inp, limits)
     if initial is None:
-        v0, a0 = feasible_target(velocity[0], acceleration[0], limits)
-        initial = (position[0], v0, a0)
+        initial = (position[0], velocity[0], acceleration[0])
     p0, v0, a0 = (np.asarray(x, float).reshape(2) for x in initial)
-    for k, ax in enumerate(("d2", "d3")):
-        if abs(v0[k]) > limits.v_max[k] * (1 + 1e-9):
-            raise PlanningError(f"start velocity of {ax} {v0[k]:.6g} m/s exceeds v_max[{ax}] = "
-                                f"{limits.v_max[k]:.6g} m/s", constraint=f"v_max[{ax}]")
-        if abs(a0[k]) > limits.a_max[k] * (1 + 1e-9):
-            raise PlanningError(f"start acceleration of {ax} {a0[k]:.6g} m/s^2 exceeds a_max[{ax}] = "
-                                f"{limits.a_max[k]:.6g} m/s^2", constraint=f"a_max[{ax}]")
-    inp.current_position = list(p0)
-    inp.current_velocity = list(v0)
-    inp.current_acceleration = list(a0)
-    tv, ta = feasible_target(velocity, acceleration, limits)
-    # every plan ends at rest; a v/a-only plan ends at v = 0 with a = -a_max, which is not rest
-    tv[-1] = 0.0
-    ta[-1] = 0.0
-    P = [p0.copy()]; V = [v0.copy()]; A = [a0.copy()]; J = [np.zeros(2)]
-    dts, dps, dvs, das = [0.0], [p0.copy()], [v0.copy()], [a0.copy()]
-    taus = np.arange(1, dense + 1) / dense * dt
+    _check_state(v0, a0, limits)
+    inp.current_position = p0.tolist()
+    inp.current_velocity = v0.tolist()
+    inp.current_acceleration = a0.tolist()
+    tp, tv, ta = position.tolist(), velocity.tolist(), acceleration.tolist()
+    # every plan ends at rest
+    tv[-1] = [0.0, 0.0]
+    ta[-1] = [0.0, 0.0]
+    P = [p0.tolist()]; V = [v0.tolist()]; A = [a0.tolist()]
+    limit_steps = int(math.ceil(n * max_extra)) + 10
+    working, finished = ruckig.Result.Working, ruckig.Result.Finished
     k = 1
-    limit_steps = int(np.ceil(n * max_extra)) + 10
     while True:
-        i = min(k, n - 1)
-        inp.target_position = list(position[i])
-        inp.target_velocity = list(tv[i])
-        inp.target_acceleration = list(ta[i])
+        i = k if k < n else n - 1
+        inp.target_position = tp[i]
+        inp.target_velocity = tv[i]
+        inp.target_acceleration = ta[i]
         inp.minimum_duration = dt if i < n - 1 else None
         try:
             res = otg.update(inp, out)
-        except RuntimeError as exc:  # ruckig.RuckigError derives from RuntimeError
-            raise PlanningError(f"ruckig rejected the state at tick {k} (t={k * dt:.6g} s): {exc}",
-                                constraint="ruckig input") from None
-        if res not in _OK:
-            raise PlanningError(f"ruckig failed at tick {k} (t={k * dt:.6g} s) with {res}", constraint="ruckig")
-        t_end = out.time
-        for tau in taus:
-            p, v, a = out.trajectory.at_time(t_end - dt + tau)
-            dts.append((k - 1) * dt + tau); dps.append(p); dvs.append(v); das.append(a)
-        P.append(np.array(out.new_position)); V.append(np.array(out.new_velocity))
-        A.append(np.array(out.new_acceleration)); J.append(np.array(out.new_jerk))
+        except (RuntimeError, ValueError) as exc:  # RuckigError derives from RuntimeError
+            code = _code_of(exc)
+            why = ruckig_message(code) if code is not None else str(exc).split("\n")[0]
+            raise PlanningError(f"ruckig rejected the planned state at tick {k} (t={k * dt:.6g} s): {why}",
+                                constraint="ruckig") from None
+        if res != working and res != finished:
+            raise PlanningError(f"ruckig failed at tick {k} (t={k * dt:.6g} s): {ruckig_message(int(res))}",
+                                constraint="ruckig")
+        P.append(out.new_position); V.append(out.new_velocity); A.append(out.new_acceleration)
         out.pass_to_input(inp)
         k += 1
-        if k >= n and res == ruckig.Result.Finished:
+        if k >= n and res == finished:
             break
         if k > limit_steps:
             raise PlanningError(f"ruckig did not reach the final target within {max_extra} x the planned "
                                 f"duration ({n * dt:.6g} s)", constraint="ruckig settling")
-    time = np.arange(len(P)) * dt
-    J = _tick_jerk(np.array(A), dt)
-    return EnforcedSamples(time, np.array(P), np.array(V), np.array(A), J,
-                           np.array(dts), np.array(dps), np.array(dvs), np.array(das))
+    Pa, Va, Aa = np.array(P), np.array(V), np.array(A)
+    time = np.arange(Pa.shape[0]) * dt
+    return EnforcedSamples(time, Pa, Va, Aa, _tick_jerk(Aa, dt), time, Pa, Va, Aa)
 
 
-def ruckig_to_rest(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None, dense: int = 10,
-                   max_steps: int = 10_000_000) -> EnforcedSamples:
-    """Time-optimal, time-synchronised jerk-limited motion from (p0, v0, a0) to rest (SI, [2] each).
+def ruckig_motion(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None, dense: int = 10,
+                  max_samples: int = MAX_SAMPLES) -> EnforcedSamples:
+    """Time-optimal, time-synchronised jerk-limited motion from (p0, v0, a0) ([2] each, SI) to
+    rest at ``target`` [m] (position interface), or to rest anywhere (velocity interface) when
+    ``target`` is None. Calculated once (offline), then sampled at the ticks of ``dt`` [s] and
+    ``dense`` times per tick; O(samples).
 
-    With ``target`` [m] the motion ends at rest there (ruckig's position interface,
-    ``Synchronization.Time``: both strokes arrive together, each within its limits); without it,
-    both strokes brake to rest as fast as the limits allow (velocity interface).
+    Raises
+    ------
+    PlanningError
+        A start state over the limits, a ruckig failure (translated), or a motion that would
+        need more than ``max_samples`` ticks (refused before sampling).
     """
-    otg = ruckig.Ruckig(2, dt)
+    p0, v0, a0 = (np.asarray(x, float).reshape(2) for x in (p0, v0, a0))
+    _check_state(v0, a0, limits)
+    otg = ruckig.Ruckig(2)
     inp = ruckig.InputParameter(2)
-    out = ruckig.OutputParameter(2)
+    tr = ruckig.Trajectory(2)
     _configure(inp, limits)
-    inp.current_position = list(np.asarray(p0, float))
-    inp.current_velocity = list(np.asarray(v0, float))
-    inp.current_acceleration = list(np.asarray(a0, float))
+    inp.current_position = p0.tolist()
+    inp.current_velocity = v0.tolist()
+    inp.current_acceleration = a0.tolist()
     if target is None:
         inp.control_interface = ruckig.ControlInterface.Velocity
         inp.target_velocity = [0.0, 0.0]
     else:
-        inp.target_position = list(np.asarray(target, float))
+        inp.target_position = list(np.asarray(target, float).reshape(2))
     inp.target_acceleration = [0.0, 0.0]
-    P = [np.array(p0, float)]; V = [np.array(v0, float)]; A = [np.array(a0, float)]; J = [np.zeros(2)]
-    dts, dps, dvs, das = [0.0], [P[0].copy()], [V[0].copy()], [A[0].copy()]
-    taus = np.arange(1, dense + 1) / dense * dt
-    k = 0
-    while True:
-        try:
-            res = otg.update(inp, out)
-        except RuntimeError as exc:
-            raise PlanningError(f"ruckig rejected the point-to-point request: {exc}", constraint="ruckig input") from None
-        if res not in _OK:
-            raise PlanningError(f"ruckig failed with {res}", constraint="ruckig")
-        t_end = out.time
-        for tau in taus:
-            tt = min(t_end - dt + tau, out.trajectory.duration)
-            p, v, a = out.trajectory.at_time(tt)
-            dts.append(k * dt + tau); dps.append(p); dvs.append(v); das.append(a)
-        P.append(np.array(out.new_position)); V.append(np.array(out.new_velocity))
-        A.append(np.array(out.new_acceleration)); J.append(np.array(out.new_jerk))
-        out.pass_to_input(inp)
-        k += 1
-        if res == ruckig.Result.Finished or k > max_steps:
-            break
-    time = np.arange(len(P)) * dt
-    J = _tick_jerk(np.array(A), dt)
-    return EnforcedSamples(time, np.array(P), np.array(V), np.array(A), J,
-                           np.array(dts), np.array(dps), np.array(dvs), np.array(das))
+    try:
+        res = otg.calculate(inp, tr)
+    except (RuntimeError, ValueError) as exc:
+        code = _code_of(exc)
+        why = ruckig_message(code) if code is not None else str(exc).split("\n")[0]
+        raise PlanningError(f"ruckig could not plan the motion: {why}", constraint="ruckig") from None
+    if res not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise PlanningError(f"ruckig could not plan the motion: {ruckig_message(int(res))}", constraint="ruckig")
+    T = float(tr.duration)
+    n = int(math.ceil(T / dt - 1e-9)) + 1
+    if n > max_samples:
+        raise PlanningError(f"the motion takes {T:.6g} s, {n} ticks at {1 / dt:g} Hz (more than {max_samples}): "
+                            "raise the limits or lower the control rate", constraint="samples")
+    t = np.minimum(np.arange(n) * dt, T)
+    td = np.minimum(np.arange((n - 1) * max(dense, 1) + 1) * (dt / max(dense, 1)), T)
+
+    def sample(times):
+        pos = np.empty((times.size, 2)); vel = np.empty((times.size, 2)); acc = np.empty((times.size, 2))
+        for i, tt in enumerate(times.tolist()):
+            p, v, a = tr.at_time(tt)
+            pos[i] = p; vel[i] = v; acc[i] = a
+        return pos, vel, acc
+
+    P, V, A = sample(t)
+    P[-1] = P[-1] if target is None else np.asarray(target, float)
+    V[-1] = 0.0
+    A[-1] = 0.0
+    dP, dV, dA = sample(td)
+    time = np.arange(n) * dt
+    return EnforcedSamples(time, P, V, A, _tick_jerk(A, dt), np.arange(td.size) * (dt / max(dense, 1)), dP, dV, dA)
+
+
+def ruckig_to_rest(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None, dense: int = 10,
+                   max_samples: int = MAX_SAMPLES) -> EnforcedSamples:
+    """Alias of :func:`ruckig_motion` (kept for callers of the first generation)."""
+    return ruckig_motion(p0, v0, a0, limits, dt, target=target, dense=dense, max_samples=max_samples)
 
 
 def concatenate(first: EnforcedSamples, second: EnforcedSamples) -> EnforcedSamples:
@@ -203,7 +238,7 @@ def concatenate(first: EnforcedSamples, second: EnforcedSamples) -> EnforcedSamp
         np.concatenate([first.time, second.time[1:] + t0]),
         *(np.concatenate([getattr(first, f), getattr(second, f)[1:]])
           for f in ("position", "velocity", "acceleration", "jerk")),
-        np.concatenate([first.dense_time, second.dense_time[1:] + t0]),
+        np.concatenate([first.dense_time, second.dense_time[1:] + first.dense_time[-1]]),
         *(np.concatenate([getattr(first, f), getattr(second, f)[1:]])
           for f in ("dense_position", "dense_velocity", "dense_acceleration")),
     )

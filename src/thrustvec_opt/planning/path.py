@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .. import attitude
+from .. import attitude, native
 from ..errors import fmt_attitude
 from .limits import PlanningError
 
@@ -71,13 +71,29 @@ class ChartPath:
         self._u = u
         du = ca.jacobian(u, s)
         ddu = ca.jacobian(du, s)
-        self._chart_fn = ca.Function(f"{fname}_chart", [s], [u, du, ddu])
+        dddu = ca.jacobian(ddu, s)
+        self._chart_fn = ca.Function(f"{fname}_chart", [s], [u, du, ddu, dddu])
+
+    def jets(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(u, du/ds, d2u/ds2, d3u/ds3), each [N, 2], at path parameters s [N] [rad].
+
+        The base class evaluates the CasADi expression (exact derivatives by AD); the concrete
+        paths override it with the same closed forms in numpy (faster, same values)."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        if s.size == 0:
+            z = np.empty((0, 2))
+            return z, z, z, z
+        return tuple(np.asarray(x).T for x in self._chart_fn(s[None, :]))
 
     def chart(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(u, du/ds, d2u/ds2), each [N, 2], at path parameters s [N] [rad]."""
-        s = np.atleast_1d(np.asarray(s, dtype=float))
-        u, du, ddu = self._chart_fn(s[None, :])
-        return np.asarray(u).T, np.asarray(du).T, np.asarray(ddu).T
+        return self.jets(s)[:3]
+
+    @property
+    def closed(self) -> bool:
+        """True when the path ends where it starts (a full coning circle, say)."""
+        u0, u1 = self.jets([0.0, self.length])[0]
+        return bool(np.linalg.norm(u1 - u0) < 1e-12)
 
     def attitude(self, s) -> tuple[np.ndarray, np.ndarray]:
         """(alpha, beta) [rad] at path parameters s [rad]."""
@@ -96,21 +112,33 @@ class ChartPath:
 class BoundPath:
     """A :class:`ChartPath` composed with one mechanism's inverse kinematics.
 
-    ``function``: the casadi.Function s -> (u, du, ddu, d, dd, ddd, dddd) (SI, per rad^k),
-    usable on symbolic s (the jerk-limited NLP calls it that way).
+    :meth:`sample` gives the exact stroke derivatives (first to third) at path points by the
+    compiled stroke jets of :mod:`thrustvec_opt.native` (forward-mode AD of the closed form,
+    applied to the path's own jet), so binding a path costs nothing. ``function`` - the
+    casadi.Function s -> (u, du, ddu, d, dd, ddd, dddd), usable on symbolic s - is built on
+    first use only (the reference NLP of the tests calls it that way).
     """
 
     def __init__(self, path: ChartPath, mechanism):
         self.path = path
         self.mechanism = mechanism
-        s, u = path._s, path._u
-        d = mechanism.functions.ik_chart(u)[0]
-        d1 = ca.jacobian(d, s)
-        d2 = ca.jacobian(d1, s)
-        d3 = ca.jacobian(d2, s)
-        du = ca.jacobian(u, s)
-        ddu = ca.jacobian(du, s)
-        self.function = ca.Function(f"{_fn_name(path.name)}_strokes", [s], [u, du, ddu, d, d1, d2, d3])
+        self._params = tuple(mechanism.geometry.parameters)
+        self._function = None
+
+    @property
+    def function(self) -> ca.Function:
+        """Symbolic s -> (u, du, ddu, d, dd, ddd, dddd) (SI, per rad^k)."""
+        if self._function is None:
+            path = self.path
+            s, u = path._s, path._u
+            d = self.mechanism.functions.ik_chart(u)[0]
+            d1 = ca.jacobian(d, s)
+            d2 = ca.jacobian(d1, s)
+            d3 = ca.jacobian(d2, s)
+            du = ca.jacobian(u, s)
+            ddu = ca.jacobian(du, s)
+            self._function = ca.Function(f"{_fn_name(path.name)}_strokes", [s], [u, du, ddu, d, d1, d2, d3])
+        return self._function
 
     def sample(self, s) -> PathSamples:
         """Evaluate the path and its stroke derivatives at parameters s [N] [rad].
@@ -118,8 +146,9 @@ class BoundPath:
         Unreachable points give NaN strokes here; the planner checks the workspace first.
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        outs = [np.asarray(o).T for o in self.function(s[None, :])]
-        return PathSamples(s, *outs)
+        u, du, ddu, dddu = self.path.jets(s)
+        d, d1, d2, d3, _ = native.stroke_jets(self._params, u, du, ddu, dddu)
+        return PathSamples(s, u, du, ddu, d, d1, d2, d3)
 
 
 def _fn_name(label: str) -> str:
@@ -193,6 +222,10 @@ class WaypointPath(ChartPath):
         values = axes[:, :2]
         M = _natural_cubic(knots, values)
         self.knots = knots
+        hk = np.diff(knots)[:, None]
+        # per piece: y0 + c1 t + c2 t^2 + c3 t^3 (the same coefficients as the expression below)
+        self._coef = (values[:-1], (values[1:] - values[:-1]) / hk - hk * (2.0 * M[:-1] + M[1:]) / 6.0,
+                      M[:-1] / 2.0, (M[1:] - M[:-1]) / (6.0 * hk))
 
         def expression(s):
             # piecewise cubic, selected with if_else so CasADi differentiates each piece exactly
@@ -208,6 +241,14 @@ class WaypointPath(ChartPath):
             return out
 
         super().__init__(expression, float(knots[-1]), name)
+
+    def jets(self, s):
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        k = np.clip(np.searchsorted(self.knots, s, side="right") - 1, 0, self.knots.size - 2)
+        t = (s - self.knots[k])[:, None]
+        c0, c1, c2, c3 = (c[k] for c in self._coef)
+        return (c0 + t * (c1 + t * (c2 + t * c3)), c1 + t * (2.0 * c2 + 3.0 * t * c3), 2.0 * c2 + 6.0 * t * c3,
+                np.broadcast_to(6.0 * c3, c3.shape).copy())
 
 
 class GreatCirclePath(ChartPath):
@@ -228,8 +269,15 @@ class GreatCirclePath(ChartPath):
         t = t / np.linalg.norm(t)
         self.start, self.goal = tuple(arr[0]), tuple(arr[1])
         self.waypoints = arr
+        self._n0, self._t = n0[:2].copy(), t[:2].copy()
         super().__init__(lambda s: ca.vertcat(*[n0[j] * ca.cos(s) + t[j] * ca.sin(s) for j in range(2)]),
                          theta, name)
+
+    def jets(self, s):
+        s = np.atleast_1d(np.asarray(s, dtype=float))[:, None]
+        c, sn = np.cos(s), np.sin(s)
+        a, b = self._n0[None, :], self._t[None, :]
+        return a * c + b * sn, -a * sn + b * c, -(a * c + b * sn), a * sn - b * c
 
 
 class ConingPath(ChartPath):
@@ -249,5 +297,15 @@ class ConingPath(ChartPath):
         sign = 1.0 if sweep > 0 else -1.0
         self.beta, self.alpha0, self.sweep = float(beta), float(alpha0), float(sweep)
         self.waypoints = np.array([[alpha0, beta], [alpha0 + sweep, beta]])
+        self._sb, self._sign = sb, sign
         super().__init__(lambda s: ca.vertcat(sb * ca.cos(alpha0 + sign * s / sb), sb * ca.sin(alpha0 + sign * s / sb)),
                          abs(sweep) * sb, name)
+
+    def jets(self, s):
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        sb, w = self._sb, self._sign / self._sb
+        ph = self.alpha0 + w * s
+        c, sn = np.cos(ph), np.sin(ph)
+        cs = np.stack([c, sn], axis=1)
+        ms = np.stack([-sn, c], axis=1)
+        return sb * cs, sb * w * ms, -sb * w * w * cs, -sb * w**3 * ms

@@ -1,55 +1,100 @@
-"""The planner: path following and point-to-point manoeuvres, ruckig-enforced and verified.
+"""The planner: path following, point to point and re-targeting, ruckig-enforced and verified.
 
 Data in, result out: a :class:`Planner` holds a mechanism, validated :class:`ActuatorLimits`
-and the workspace; :meth:`Planner.follow` and :meth:`Planner.point_to_point` return a
-:class:`~thrustvec_opt.planning.trajectory.Trajectory` or raise
-:class:`~thrustvec_opt.planning.limits.PlanningError` naming the waypoint / path point and the
-constraint.
+and the workspace. :meth:`Planner.follow`, :meth:`Planner.point_to_point` and
+:meth:`Planner.retarget` return a :class:`~thrustvec_opt.planning.trajectory.Trajectory` that is
+verified (on its path to ``PATH_TOLERANCE_DEG``, within every limit on a dense re-sampling) or
+raise :class:`~thrustvec_opt.planning.limits.PlanningError` naming the waypoint / path point and
+the constraint. Nothing in between: a trajectory that cannot be verified is re-planned, then
+refused.
+
+Pipeline of :meth:`Planner.follow` (``docs/planning.md``):
+
+1. the path and its waypoints are checked against the workspace on a dense grid;
+2. v/a stage: reachability TOPP on ``grid`` segments (:mod:`.reachability`), O(N);
+3. jerk stage: the structured time-domain NLP (:mod:`.jerk`), warm-started from 2;
+4. dense check of the plan at ``dense`` samples per control tick with the exact path
+   derivatives; where a limit is exceeded between two nodes, it is lowered at those nodes by the
+   measured ratio and 3 re-solves (warm), until the plan holds every limit to 1 + 1e-9;
+5. ruckig online pass at the control rate; the emitted ticks must reproduce the plan (attitude
+   within ``PATH_TOLERANCE_DEG``, duration within one tick); else re-plan with finer intervals,
+   then ``PlanningError``.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from .. import attitude
-from ..errors import fmt_attitude
-from .enforce import EnforcedSamples, concatenate, enforce_limits, ruckig_to_rest
-from .limits import ActuatorLimits, PlanningError
+from ..errors import ThrustvecError, WorkspaceError, fmt_attitude
+from .enforce import MAX_SAMPLES, EnforcedSamples, concatenate, enforce_limits, ruckig_motion
+from .jerk import TimeProfile, intervals_for, sample_time_profile, solve_jerk
+from .limits import AXES, ActuatorLimits, PlanningError
 from .path import ChartPath, GreatCirclePath, WaypointPath
-from .timing import sample_profile
-from .topp import ToppResult, solve_jerk_limited, solve_topp
-from .trajectory import Trajectory, Verification, axes_and_euler, forward_attitudes, verify_samples
+from .timing import sample_parameterisation
+from .topp import ToppResult, solve_topp
+from .trajectory import Trajectory, Verification, axes_and_euler, forward_attitudes
 from .workspace import WorkspaceModel
 
-__all__ = ["Planner", "plan_path", "plan_point_to_point"]
+__all__ = ["Planner", "Plan", "StartState", "plan_path", "plan_point_to_point", "path_deviation", "ruckig_margins",
+           "PATH_TOLERANCE_DEG", "LIMIT_TOLERANCE"]
+
+#: A returned trajectory is within this angle of its path and of its plan [deg].
+PATH_TOLERANCE_DEG = 1e-6
+#: ... and within (1 + this) of every limit on the dense re-sampling of its plan.
+LIMIT_TOLERANCE = 1e-9
 
 
-def _nearest_angle(points: np.ndarray, polyline: np.ndarray, chunk: int = 400) -> np.ndarray:
-    """Angle [rad] from unit vectors ``points`` [N, 3] to the polyline of unit vectors [M, 3]
-    (nearest vertex, refined by projection on its two adjacent chords)."""
-    out = np.empty(points.shape[0])
-    m = polyline.shape[0]
-    for lo in range(0, points.shape[0], chunk):
-        p = points[lo:lo + chunk]
-        dots = p @ polyline.T
-        first = np.argmax(dots, axis=1)
-        # a closed path repeats its first vertex at the end: refine around both copies
-        last = m - 1 - np.argmax(dots[:, ::-1], axis=1)
-        best = attitude.angle_between(p, polyline[first])
-        for idx, nb in ((first, first - 1), (first, first + 1), (last, last - 1), (last, last + 1)):
-            ok = (nb >= 0) & (nb < m)
-            nbc = np.clip(nb, 0, m - 1)
-            a, b = polyline[idx], polyline[nbc]
-            seg = b - a
-            L2 = np.maximum(np.sum(seg * seg, axis=1), 1e-300)
-            lam = np.clip(np.sum((p - a) * seg, axis=1) / L2, 0.0, 1.0)
-            q = a + lam[:, None] * seg
-            q /= np.linalg.norm(q, axis=1)[:, None]
-            ang = attitude.angle_between(p, q)
-            best = np.where(ok, np.minimum(best, ang), best)
-        out[lo:lo + chunk] = best
-    return out
+@dataclass(frozen=True)
+class StartState:
+    """A moving start along a path: path speed ``speed`` = s_dot [rad/s] and path acceleration
+    ``acceleration`` = s_ddot [rad/s^2] (s is the thrust direction's travel, see :mod:`.path`)."""
+
+    speed: float = 0.0
+    acceleration: float = 0.0
+
+    def __post_init__(self):
+        for name in ("speed", "acceleration"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
+                raise PlanningError(f"start state {name} must be a finite number, got {v!r}", constraint="start state")
+        if self.speed < 0.0:
+            raise PlanningError(f"start speed must be >= 0 rad/s along the path, got {self.speed!r}",
+                                constraint="start state")
+        object.__setattr__(self, "speed", float(self.speed))
+        object.__setattr__(self, "acceleration", float(self.acceleration))
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The planned time parameterisation of a path before the ruckig pass.
+
+    ``va`` is the v/a optimum (a lower bound on any jerk-limited duration); ``profile`` the
+    jerk-limited plan; ``ratios`` the largest |quantity| / limit of the plan on the dense
+    re-sampling, per limit; ``refinements`` how many times limits were lowered between nodes;
+    ``intervals`` the jerk stage's N; ``solve_time`` the wall time [s] of both stages.
+    """
+
+    bound: object
+    va: ToppResult
+    profile: TimeProfile | ToppResult
+    ratios: dict
+    refinements: int
+    intervals: int
+    solve_time: float
+
+    @property
+    def duration(self) -> float:
+        """Planned duration [s]."""
+        return self.profile.duration
+
+
+def _is_mechanism(obj) -> bool:
+    from ..kinematics import Mechanism  # noqa: PLC0415 - planning is imported by kinematics users only
+
+    return isinstance(obj, Mechanism)
 
 
 class Planner:
@@ -64,47 +109,66 @@ class Planner:
     constraints : object, optional
         Workspace constraints (a ``ConstraintSet``); see :class:`WorkspaceModel`.
     rate : float
-        Control rate of the emitted samples [Hz] (default 1 kHz).
+        Control rate of the emitted samples [Hz] (default 1 kHz, 1-20 kHz).
     grid : int
-        Number of path segments of the v/a TOPP discretisation (stage 1).
+        Number of path segments of the v/a stage (default 400, 10-100000).
     intervals : int, optional
-        Number of time intervals of the jerk-limited stage 2. Default: one per fifth of the
-        shortest jerk phase a_max / j_max of the v/a optimum's duration, clipped to [100, 600]
-        (the limits hold at the nodes; intervals much longer than a jerk phase let the profile
-        overshoot between them, and ruckig then lags: see ``docs/planning.md``).
+        Time intervals of the jerk stage; default :func:`.jerk.intervals_for` the v/a duration.
     dense : int
-        Re-sampling factor of the verification (sub-steps per control tick).
-    margin : float
-        The jerk-limited stage plans with limits scaled by (1 - margin) so that ruckig can
-        track it exactly (a plan at 100 % of the limits, bounded only at its nodes, makes
-        ruckig lag, and a lag at v_max is never recovered); ruckig enforces the full limits.
+        Samples per control tick of the dense verification of the plan (default 10).
+    scheme : str
+        Discretisation of the v/a stage, ``"collocation"`` (default) or ``"interpolation"``.
+    max_samples : int
+        Largest number of control ticks of a trajectory; longer ones are refused up front.
+
+    Raises
+    ------
+    PlanningError
+        A non-mechanism, limits that are not an :class:`ActuatorLimits`, or values out of range.
     """
 
     def __init__(self, mechanism, limits: ActuatorLimits, *, constraints=None, rate: float = 1000.0,
-                 grid: int = 400, intervals: int | None = None, dense: int = 10, margin: float = 0.01):
+                 grid: int = 400, intervals: int | None = None, dense: int = 10, scheme: str = "collocation",
+                 max_samples: int = MAX_SAMPLES):
+        if not _is_mechanism(mechanism):
+            raise PlanningError(f"mechanism must be a thrustvec_opt.Mechanism, got {type(mechanism).__name__}",
+                                constraint="mechanism")
         if not isinstance(limits, ActuatorLimits):
-            raise TypeError(f"limits must be an ActuatorLimits, got {type(limits).__name__}")
-        if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
-            raise PlanningError(f"control rate must be finite and > 0 Hz, got {rate!r}", constraint="rate")
-        if int(grid) < 10:
-            raise ValueError(f"grid must be >= 10 segments, got {grid!r}")
+            raise PlanningError(f"limits must be an ActuatorLimits, got {type(limits).__name__}", constraint="limits")
+        if isinstance(rate, bool) or not (isinstance(rate, (int, float)) and math.isfinite(rate) and 1.0 <= rate <= 20000.0):
+            raise PlanningError(f"control rate must be in [1, 20000] Hz, got {rate!r}", constraint="rate")
+        for name, val, lo, hi in (("grid", grid, 10, 100_000), ("dense", dense, 1, 100),
+                                  ("max_samples", max_samples, 10, 10**8)):
+            if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or not lo <= val <= hi:
+                raise PlanningError(f"{name} must be an integer in [{lo}, {hi}], got {val!r}", constraint=name)
+        if intervals is not None and (isinstance(intervals, bool) or not isinstance(intervals, (int, np.integer))
+                                      or not 10 <= intervals <= 4000):
+            raise PlanningError(f"intervals must be an integer in [10, 4000], got {intervals!r}", constraint="intervals")
+        if scheme not in ("collocation", "interpolation"):
+            raise PlanningError(f"scheme must be 'collocation' or 'interpolation', got {scheme!r}", constraint="scheme")
         self.mechanism = mechanism
         self.limits = limits
+        self.constraints = constraints
         self.workspace = WorkspaceModel(mechanism, constraints)
         self.rate = float(rate)
         self.dt = 1.0 / self.rate
         self.grid = int(grid)
         self.intervals = None if intervals is None else int(intervals)
-        if not (0.0 <= margin < 0.5):
-            raise PlanningError(f"planning margin must be in [0, 0.5), got {margin!r}", constraint="margin")
-        self.margin = float(margin)
-        f = 1.0 - self.margin
-        self._plan_limits = ActuatorLimits(*(tuple(x * f for x in limits.field(k)) for k in ("v_max", "a_max", "j_max")))
-        self.dense = max(int(dense), 1)
+        self.dense = int(dense)
+        self.scheme = scheme
+        self.max_samples = int(max_samples)
+        self.plan_limits = ruckig_margins(limits, self.dt)
+
+    def __repr__(self) -> str:
+        return f"Planner({self.mechanism!r}, {self.limits!r}, rate={self.rate:g})"
 
     # ------------------------------------------------------------------ checks
     def check_attitude(self, alpha: float, beta: float, label: str, index: int | None = None) -> np.ndarray:
         """Chart point of (alpha, beta) [rad]; PlanningError naming ``label`` and the constraint if infeasible."""
+        for name, v in (("alpha", alpha), ("beta", beta)):
+            if isinstance(v, (bool, str)) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise PlanningError(f"{label}: {name} must be a number [rad], got {v!r}", waypoint=index,
+                                    constraint="finite")
         if not (np.isfinite(alpha) and np.isfinite(beta)):
             raise PlanningError(f"{label} ({alpha!r}, {beta!r}) is not finite", waypoint=index, constraint="finite")
         if not abs(beta) < np.pi / 2:
@@ -120,13 +184,16 @@ class Planner:
         return u
 
     def check_path(self, path: ChartPath) -> None:
-        """Raise PlanningError at the first waypoint, then path point, that violates a constraint."""
+        """Waypoints and a dense grid of ``path`` against the workspace; PlanningError at the first failure."""
+        if not isinstance(path, ChartPath):
+            raise PlanningError(f"path must be a ChartPath (WaypointPath, GreatCirclePath, ConingPath, ...), "
+                                f"got {type(path).__name__}", constraint="path")
         wps = getattr(path, "waypoints", None)
         if wps is not None:
             for i, (a, b) in enumerate(np.asarray(wps)):
                 self.check_attitude(float(a), float(b), f"waypoint {i} of path {path.name!r}", i)
         s = np.linspace(0.0, path.length, self.grid * self.dense + 1)
-        u = path.chart(s)[0]
+        u = path.jets(s)[0]
         bad = self.workspace.first_violation(u)
         if bad is not None:
             i, name, val = bad
@@ -135,63 +202,214 @@ class Planner:
                                 f"{name} is violated (margin {val:.6g} < 0)", constraint=name, s=float(s[i]),
                                 attitude=(float(a), float(b)))
 
-    # ------------------------------------------------------------------ path following
-    def parameterise(self, path: ChartPath, *, jerk: bool = True, start_speed: float = 0.0):
-        """(bound path, stage-1 TOPP result, final TOPP result) for ``path``; see :mod:`.topp`.
+    def _start_state(self, start_state, start_speed) -> StartState:
+        if start_state is None:
+            return StartState(0.0 if start_speed is None else start_speed, 0.0)
+        if start_speed is not None:
+            raise PlanningError("give either start_state or start_speed, not both", constraint="start state")
+        if isinstance(start_state, StartState):
+            return start_state
+        try:
+            sd, sdd = start_state
+        except (TypeError, ValueError):
+            raise PlanningError(f"start_state must be a StartState or a pair (s_dot [rad/s], s_ddot [rad/s^2]), "
+                                f"got {start_state!r}", constraint="start state") from None
+        return StartState(sd, sdd)
 
-        ``start_speed`` is s_dot at the start [rad/s] (0: from rest); the path ends at rest.
+    # ------------------------------------------------------------------ planning
+    def parameterise(self, path: ChartPath, *, jerk: bool = True, start_state=None, start_speed=None) -> Plan:
+        """The verified time parameterisation of ``path`` before the ruckig pass.
+
+        ``jerk=False`` stops after the v/a stage: the v/a optimum (a lower bound of any
+        jerk-limited duration), its limits held between the nodes on a dense s-grid. The plan
+        ends at rest; ``start_state`` (a :class:`StartState` or (s_dot, s_ddot)) starts it moving.
+
+        Raises
+        ------
+        PlanningError
+            Infeasible path or limits (names the point and the constraint), or a plan that
+            would need more than ``max_samples`` control ticks.
         """
         self.check_path(path)
+        st = self._start_state(start_state, start_speed)
         bound = path.bind(self.mechanism)
         samples = bound.sample(np.linspace(0.0, path.length, self.grid + 1))
-        b0 = float(start_speed) ** 2
-        r1 = solve_topp(samples, self.limits, b_start=b0, describe=path.describe)
+        va = solve_topp(samples, self.limits, b_start=st.speed**2, scheme=self.scheme, describe=path.describe)
+        ticks = va.duration / self.dt
+        if ticks > self.max_samples:
+            raise PlanningError(f"{path.describe(0.0)}: even the v/a optimum takes {va.duration:.6g} s, "
+                                f"{ticks:.0f} ticks at {self.rate:g} Hz (more than {self.max_samples}): raise the "
+                                "limits or lower the control rate", constraint="samples")
         if not jerk:
-            return bound, r1, r1
-        intervals = self.intervals
-        if intervals is None:
-            phase = min(a / j for a, j in zip(self.limits.a_max, self.limits.j_max))
-            intervals = int(np.clip(math.ceil(r1.duration / (0.2 * phase)), 100, 600))
-        rj = solve_jerk_limited(bound, self._plan_limits, r1, intervals=intervals, sd_start=float(start_speed),
-                                describe=path.describe)
-        return bound, r1, rj
+            va, ratios, refinements = self._va_between_nodes(bound, samples, va, st, path)
+            return Plan(bound, va, va, ratios, refinements, 0, va.solve_time)
+        return self._jerk_plan(path, bound, va, st)
 
-    def _planned_verification(self, bound, profile) -> Verification:
-        """Limits of the plan itself, re-sampled in time ``dense`` times per control tick."""
-        t = np.linspace(0.0, profile.duration, int(math.ceil(profile.duration / self.dt)) * self.dense + 1)
-        s, sd, sdd, sddd = sample_profile(profile, t)
+    def _va_between_nodes(self, bound, samples, va, st, path, sub: int = 8, rounds: int = 12):
+        """Lower v/a limits at nodes until the profile holds them at ``sub`` points per segment."""
+        n = samples.s.size - 1
+        kv = np.ones(n + 1)
+        ka = np.ones(n + 1)
+        lim_v = np.asarray(self.limits.v_max)
+        lim_a = np.asarray(self.limits.a_max)
+        frac = np.arange(sub + 1) / sub
+        for it in range(rounds + 1):
+            seg = np.repeat(np.arange(n), sub + 1)
+            s = samples.s[seg] + np.tile(frac, n) * np.diff(samples.s)[seg]
+            P = bound.sample(s)
+            b = np.maximum(va.b[seg] + 2.0 * va.a[seg] * (s - samples.s[seg]), 0.0)
+            vel = np.abs(P.dd) * np.sqrt(b)[:, None] / lim_v
+            acc = np.abs(P.dd * va.a[seg][:, None] + P.ddd * b[:, None]) / lim_a
+            rv = np.max(vel.reshape(n, sub + 1, 2), axis=(1, 2))
+            ra = np.max(acc.reshape(n, sub + 1, 2), axis=(1, 2))
+            worst = max(float(rv.max()), float(ra.max()))
+            ratios = {"v_max": float(rv.max()), "a_max": float(ra.max())}
+            if worst <= 1.0 + LIMIT_TOLERANCE or it == rounds:
+                break
+            for r, scale in ((rv, kv), (ra, ka)):
+                over = np.flatnonzero(r > 1.0 + LIMIT_TOLERANCE)
+                f = 1.0 / (r[over] * (1.0 + 1e-6))
+                np.minimum.at(scale, over, scale[over] * f)
+                np.minimum.at(scale, over + 1, scale[over + 1] * f)
+            va = solve_topp(samples, self.limits, b_start=st.speed**2, scheme=self.scheme, describe=path.describe,
+                            v_scale=kv, a_scale=ka)
+        if worst > 1.0 + LIMIT_TOLERANCE:
+            raise PlanningError(f"{path.describe(0.0)}: the v/a profile exceeds its limits between the nodes by "
+                                f"{worst - 1:.3g} after {rounds} refinements (raise grid)", constraint="between nodes")
+        return va, ratios, it
+
+    def _dense_check(self, bound, profile, limits):
+        """Largest |v|, |a|, |j| / ``limits`` per interval of ``profile`` at ``dense`` samples per tick."""
+        n = profile.t.size - 1
+        m = max(int(math.ceil(profile.duration / self.dt)) * self.dense, n * 4) + 1
+        t = np.linspace(0.0, profile.duration, m)
+        s, sd, sdd, sddd = sample_time_profile(profile, t)
         P = bound.sample(s)
         vel = P.dd * sd[:, None]
         acc = P.dd * sdd[:, None] + P.ddd * (sd**2)[:, None]
-        jerk = None
-        if profile.jerk_limited:
-            jerk = (P.dd * sddd[:, None] + 3 * P.ddd * (sd * sdd)[:, None] + P.dddd * (sd**3)[:, None])
-        return verify_samples(t, vel, acc, jerk, P.d, P.u, self.limits, self.mechanism.geometry, self.workspace)
+        jer = P.dd * sddd[:, None] + 3 * P.ddd * (sd * sdd)[:, None] + P.dddd * (sd**3)[:, None]
+        k = np.clip(np.searchsorted(profile.t, t, side="right") - 1, 0, n - 1)
+        out = {}
+        for name, q in (("v_max", vel), ("a_max", acc), ("j_max", jer)):
+            r = np.abs(q) / np.asarray(limits.field(name))[None, :]
+            per = np.zeros((n, 2))
+            np.maximum.at(per, k, r)
+            # a sample on a node belongs to both intervals
+            on_node = np.isclose(t, profile.t[np.minimum(k + 1, n)], rtol=0, atol=1e-12) & (k + 1 < n)
+            np.maximum.at(per, (k + 1)[on_node], r[on_node])
+            out[name] = per
+        return out, t, P
 
-    def _planned_ticks(self, bound, topp: ToppResult):
-        n = int(math.ceil(topp.duration / self.dt - 1e-9)) + 1
+    def _jerk_plan(self, path, bound, va, st, intervals=None, max_rounds: int = 10) -> Plan:
+        n = intervals or self.intervals or intervals_for(va.duration, self.limits)
+        T0 = va.duration * 1.05
+
+        def warm(t):
+            s, sd, sdd, _ = sample_parameterisation(va, t * va.duration / T0)
+            c = va.duration / T0
+            return s, sd * c, sdd * c * c
+        warm.duration = T0
+
+        def jets(s):
+            P = bound.sample(np.clip(s, 0.0, path.length))
+            return P.dd, P.ddd, P.dddd
+
+        scales = [np.ones((n + 1, 2)) for _ in range(3)]
+        plim = self.plan_limits
+        prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
+                          sdd_start=st.acceleration, describe=path.describe)
+        solve_time = va.solve_time + prof.solve_time
+        for rnd in range(max_rounds + 1):
+            per, _, _ = self._dense_check(bound, prof, plim)
+            worst = max(float(per[name].max()) for name in per)
+            if worst <= 1.0 + LIMIT_TOLERANCE:
+                # report against the actuators' limits (the plan keeps ruckig's margins below them)
+                true, _, _ = self._dense_check(bound, prof, self.limits)
+                ratios = {f"{name}[{ax}]": float(true[name][:, j].max()) for name in true for j, ax in enumerate(AXES)}
+                return Plan(bound, va, prof, ratios, rnd, n, solve_time)
+            if rnd == max_rounds:
+                break
+            for q, name in enumerate(("v_max", "a_max", "j_max")):
+                r = per[name]
+                over = r > 1.0 + LIMIT_TOLERANCE
+                if not np.any(over):
+                    continue
+                # lower the limit at both nodes of an offending interval by twice the measured excess:
+                # the re-solve saturates the new node limit again, and the excess between the
+                # nodes shrinks with the profile's curvature there, not to zero in one step
+                f = np.where(over, 1.0 / (1.0 + 2.0 * (r - 1.0) + 1e-9), 1.0)
+                scales[q][:-1] = np.minimum(scales[q][:-1], scales[q][:-1] * f)
+                scales[q][1:] = np.minimum(scales[q][1:], scales[q][1:] * f)
+            prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
+                              sdd_start=st.acceleration, scales=scales, previous=prof, describe=path.describe)
+            solve_time += prof.solve_time
+        raise PlanningError(f"{path.describe(0.0)}: the jerk-limited plan still exceeds its limits between its "
+                            f"nodes by {worst - 1:.3g} after {max_rounds} refinements", constraint="between nodes")
+
+    # ------------------------------------------------------------------ path following
+    def _ticks_of(self, plan: Plan):
+        prof = plan.profile
+        n = int(math.ceil(prof.duration / self.dt - 1e-9)) + 1
         t = np.arange(n) * self.dt
-        s, sd, sdd, sddd = sample_profile(topp, t)
-        P = bound.sample(s)
+        s, sd, sdd, _ = sample_time_profile(prof, t)
+        P = plan.bound.sample(s)
         vel = P.dd * sd[:, None]
         acc = P.dd * sdd[:, None] + P.ddd * (sd**2)[:, None]
-        return t, P.d, vel, acc, P.u
+        return t, s, P.d, vel, acc, P.u
 
-    def _follow_raw(self, path: ChartPath, jerk: bool, start_speed: float):
-        bound, r1, rf = self.parameterise(path, jerk=jerk, start_speed=start_speed)
-        t, pos, vel, acc, u_plan = self._planned_ticks(bound, rf)
-        initial = (pos[0], vel[0], np.zeros(2)) if start_speed == 0.0 else None
-        enforced = enforce_limits(pos, vel, acc, self.limits, self.dt, dense=self.dense, initial=initial)
-        return enforced, u_plan, rf, self._planned_verification(bound, rf)
+    def follow(self, path: ChartPath, *, start_state=None, start_speed=None, jerk: bool = True) -> Trajectory:
+        """Traverse ``path`` in minimum time under the v/a/j limits, from ``start_state``
+        (:class:`StartState` or (s_dot [rad/s], s_ddot [rad/s^2]); default: at rest) to rest.
 
-    def follow(self, path: ChartPath, *, jerk: bool = True, start_speed: float = 0.0) -> Trajectory:
-        """Traverse ``path`` in minimum time under the limits (jerk-limited unless ``jerk=False``),
-        from ``start_speed`` [rad/s of s] to rest, then enforce the limits with ruckig at the
-        control rate. See :mod:`thrustvec_opt.planning.topp` for the formulation."""
-        enforced, u_plan, rf, pver = self._follow_raw(path, jerk, start_speed)
-        route = "path (TOPP jerk-limited)" if jerk else "path (TOPP v/a)"
-        return self._build(enforced, u_plan, path, planned_duration=rf.duration, planned_verification=pver,
-                           route=route, notes=(), solve_time=rf.solve_time, track=True)
+        The returned trajectory reproduces its plan: every emitted attitude lies within
+        ``PATH_TOLERANCE_DEG`` of the path and of the plan at the same time, its duration is
+        within one control tick of the plan, and the plan holds every limit to 1 + 1e-9 on a
+        re-sampling ``dense`` times per tick. ``notes`` record re-plans.
+
+        Raises
+        ------
+        PlanningError
+            Infeasible request, or a plan ruckig cannot reproduce even after re-planning.
+        KeyboardInterrupt
+            On SIGINT / SIGTERM during a solve (never reported as infeasibility).
+        """
+        if not jerk:
+            raise PlanningError("follow(jerk=False) is not emitted: a v/a-only profile has unbounded jerk and no "
+                                "trajectory through ruckig's jerk limit can reproduce it; use "
+                                "Planner.parameterise(path, jerk=False) for the v/a optimum (a lower bound), or a "
+                                "large j_max", constraint="j_max")
+        st = self._start_state(start_state, start_speed)
+        plan = self.parameterise(path, start_state=st)
+        notes = []
+        if plan.refinements:
+            notes.append(f"limits lowered between plan nodes in {plan.refinements} re-solve(s) so that the plan "
+                         "holds them on the dense re-sampling")
+        for attempt in range(3):
+            t, s, pos, vel, acc, u_plan = self._ticks_of(plan)
+            initial = (pos[0], vel[0], acc[0])
+            enforced = enforce_limits(pos, vel, acc, self.limits, self.dt, initial=initial)
+            failure = self._reproduction_failure(enforced, pos, plan)
+            if failure is None:
+                return self._build(enforced, u_plan, path, plan, notes=notes, s_plan=s, route="path (jerk-limited)")
+            if attempt == 2:
+                break
+            n2 = min(plan.intervals * 2, 4000)
+            notes.append(f"re-planned with {n2} intervals: ruckig did not reproduce the plan ({failure})")
+            plan = self._jerk_plan(path, plan.bound, plan.va, st, intervals=n2)
+        raise PlanningError(f"{path.describe(0.0)}: ruckig does not reproduce the jerk-limited plan: {failure}",
+                            constraint="ruckig tracking")
+
+    def _reproduction_failure(self, enforced: EnforcedSamples, pos, plan: Plan):
+        """None when ruckig's ticks equal the plan's (strokes within 1e-9 m, one tick of time)."""
+        n = pos.shape[0]
+        if enforced.time.size > n + 1:
+            return (f"it needed {enforced.time.size - n} extra ticks "
+                    f"({enforced.time[-1]:.6g} s for a {plan.duration:.6g} s plan)")
+        err = np.max(np.abs(enforced.position[:n] - pos), axis=1)
+        k = int(np.argmax(err))
+        if err[k] > 1e-9:
+            return f"it lagged {err[k]:.3g} m behind at t={enforced.time[k]:.6g} s"
+        return None
 
     # ------------------------------------------------------------------ point to point
     def point_to_point(self, start, goal, *, start_velocity=(0.0, 0.0), start_acceleration=(0.0, 0.0)) -> Trajectory:
@@ -202,45 +420,42 @@ class Planner:
         time-synchronised profile (exact time optimum in stroke space); when it would leave the
         workspace, the planner brakes to rest (if moving) and follows a path through the chart
         (a great circle, else via the home pose), and says so in ``route`` and ``notes``.
+
+        Raises
+        ------
+        PlanningError
+            Unreachable start or goal (waypoint 0 / 1), a start state over the limits, a motion
+            longer than ``max_samples`` ticks, or no detour.
         """
         for k, (label, pair) in enumerate((("start attitude", start), ("goal attitude", goal),
                                            ("start_velocity", start_velocity),
                                            ("start_acceleration", start_acceleration))):
-            if np.shape(pair) != (2,):
+            if isinstance(pair, str) or np.shape(pair) != (2,):
                 raise PlanningError(f"{label} must be a pair, got {pair!r}", waypoint=min(k, 1), constraint="shape")
-        u0 = self.check_attitude(float(start[0]), float(start[1]), "start attitude (waypoint 0)", 0)
-        u1 = self.check_attitude(float(goal[0]), float(goal[1]), "goal attitude (waypoint 1)", 1)
-        v0 = np.asarray(start_velocity, float).reshape(2)
-        a0 = np.asarray(start_acceleration, float).reshape(2)
-        for name, q, lim in (("velocity", v0, self.limits.v_max), ("acceleration", a0, self.limits.a_max)):
-            for k, ax in enumerate(("d2", "d3")):
-                key, unit = ("v_max", "m/s") if name == "velocity" else ("a_max", "m/s^2")
-                if not np.isfinite(q[k]):
-                    raise PlanningError(f"start {name} of {ax} must be finite, got {float(q[k])!r} {unit}",
-                                        waypoint=0, constraint=f"{key}[{ax}]")
-                if abs(q[k]) > lim[k]:
-                    raise PlanningError(f"start {name} of {ax} = {float(q[k]):.6g} {unit} exceeds "
-                                        f"{key}[{ax}] = {lim[k]:.6g} {unit}", waypoint=0, constraint=f"{key}[{ax}]")
+        u0 = self.check_attitude(start[0], start[1], "start attitude (waypoint 0)", 0)
+        u1 = self.check_attitude(goal[0], goal[1], "goal attitude (waypoint 1)", 1)
+        try:
+            v0 = np.asarray(start_velocity, float).reshape(2)
+            a0 = np.asarray(start_acceleration, float).reshape(2)
+        except (TypeError, ValueError):
+            raise PlanningError(f"start_velocity / start_acceleration must be numeric pairs, got "
+                                f"{start_velocity!r}, {start_acceleration!r}", waypoint=0, constraint="shape") from None
         d0 = self.mechanism.inverse_chart(u0)
         d1 = self.mechanism.inverse_chart(u1)
-        direct = ruckig_to_rest(d0, v0, a0, self.limits, self.dt, target=d1, dense=self.dense)
-        problem = self._leaves_workspace(direct, u0, u1)
+        direct = ruckig_motion(d0, v0, a0, self.limits, self.dt, target=d1, dense=self.dense,
+                               max_samples=self.max_samples)
+        problem, u_direct, u_dense = self._leaves_workspace(direct, u0, u1)
         if problem is None:
-            guess = _guess_along(direct.position, u0, u1)
-            return self._build(direct, guess, None, planned_duration=direct.time[-1], planned_verification=None,
-                               route="ruckig direct", notes=(), solve_time=0.0, track=False,
-                               guide_axes=_line_axes(u0, u1, self.mechanism, direct))
+            return self._build_direct(direct, u_direct, u_dense, route="ruckig direct", notes=())
         note = f"the direct stroke-space motion leaves the workspace: {problem}"
         pre = None
         rest_u = u0
         if np.any(v0 != 0.0) or np.any(a0 != 0.0):
-            pre = ruckig_to_rest(d0, v0, a0, self.limits, self.dt, dense=self.dense)
-            try:
-                rest_u = forward_attitudes(self.mechanism, pre.position[-1:], u0[None, :])[0]
-            except PlanningError as exc:
-                raise PlanningError(f"{note}; braking to rest also leaves it: {exc}", constraint=exc.constraint) from None
-            if self._leaves_workspace(pre, u0, rest_u) is not None:
-                raise PlanningError(f"{note}; braking to rest also leaves it", constraint="workspace")
+            pre = ruckig_motion(d0, v0, a0, self.limits, self.dt, dense=self.dense, max_samples=self.max_samples)
+            p_pre, u_pre, _ = self._leaves_workspace(pre, u0, u0)
+            if p_pre is not None:
+                raise PlanningError(f"{note}; braking to rest also leaves it: {p_pre}", constraint="workspace")
+            rest_u = u_pre[-1]
         ra, rb = (float(x) for x in attitude.chart_to_euler(rest_u))
         ga, gb = float(goal[0]), float(goal[1])
         candidates = [("great circle", lambda: GreatCirclePath((ra, rb), (ga, gb), name="detour great circle"))]
@@ -249,82 +464,205 @@ class Planner:
         failures = []
         for label, make in candidates:
             try:
-                path = make()
-                enforced, u_plan, rf, pver = self._follow_raw(path, True, 0.0)
+                detour = self.follow(make())
             except PlanningError as exc:
                 failures.append(f"{label}: {exc}")
                 continue
-            notes = [note, f"planned around it along a {label} path in the chart"]
-            planned = rf.duration
-            if pre is not None:
-                notes.insert(1, f"braked to rest first ({pre.time[-1]:.4g} s)")
-                u_plan = np.vstack([_guess_along(pre.position, u0, rest_u), u_plan[1:]])
-                enforced = concatenate(pre, enforced)
-                planned += pre.time[-1]
-            return self._build(enforced, u_plan, path, planned_duration=planned, planned_verification=pver,
-                               route=f"detour ({label})", notes=tuple(notes), solve_time=rf.solve_time,
-                               track=pre is None)
+            notes = [note, f"planned around it along a {label} path in the chart", *detour.notes]
+            if pre is None:
+                return detour.with_route(f"detour ({label})", tuple(notes))
+            notes.insert(1, f"braked to rest first ({pre.time[-1]:.4g} s)")
+            braking = self._build_direct(pre, u_pre, None, route="braking", notes=())
+            return braking.then(detour, route=f"detour ({label})", notes=tuple(notes))
         raise PlanningError(f"{note}; no detour found ({'; '.join(failures)})", constraint="workspace")
 
     def _leaves_workspace(self, samples: EnforcedSamples, u0, u1):
-        """None if the sampled stroke motion stays feasible, else a description of the first failure."""
-        guess = _guess_along(samples.dense_position, u0, u1)
+        """(None or the first failure, chart points of the ticks, of the dense samples)."""
+        guess = _guess_along(samples.position, u0, u1)
         try:
-            u = self.mechanism.forward(samples.dense_position, guess=guess).chart
-        except Exception as exc:  # WorkspaceError / ConvergenceError: not reachable there
-            return f"forward kinematics fails ({exc})"
-        bad = self.workspace.first_violation(u)
+            u = self.mechanism.forward(samples.position, guess=guess).chart
+            tick = np.clip(np.floor(samples.dense_time / self.dt + 1e-9).astype(int), 0, u.shape[0] - 1)
+            u_dense = self.mechanism.forward(samples.dense_position, guess=u[tick]).chart
+        except (WorkspaceError, ThrustvecError) as exc:
+            return f"forward kinematics fails ({exc})", None, None
+        bad = self.workspace.first_violation(u_dense)
         if bad is None:
-            return None
+            return None, u, u_dense
         i, name, val = bad
-        a, b = attitude.chart_to_euler(u[i])
+        a, b = attitude.chart_to_euler(u_dense[i])
         return (f"constraint {name} violated (margin {val:.3g}) at t={samples.dense_time[i]:.4g} s, "
-                f"{fmt_attitude(float(a), float(b))}")
+                f"{fmt_attitude(float(a), float(b))}"), None, None
+
+    # ------------------------------------------------------------------ re-targeting
+    def retarget(self, trajectory: Trajectory, t: float, goal) -> Trajectory:
+        """Leave ``trajectory`` at the control tick nearest time ``t`` [s] for a new ``goal``,
+        jerk-continuously: the result is ``trajectory`` up to that tick followed by a new plan
+        that starts from its exact stroke state (position, velocity, acceleration).
+
+        ``goal`` is an attitude (alpha, beta) [rad] (point to point from the moving state) or a
+        :class:`ChartPath` that starts at the attitude of that tick, tangent to its motion (the
+        path speed and acceleration are fitted to the stroke velocity and acceleration; a
+        mismatch above 1e-6 of the limits is refused).
+
+        Raises
+        ------
+        PlanningError
+            A time outside the trajectory, a path that does not start at the current state, or
+            an infeasible new plan.
+        """
+        if not isinstance(trajectory, Trajectory):
+            raise PlanningError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}",
+                                constraint="trajectory")
+        if abs(trajectory.rate - self.rate) > 1e-9 * self.rate:
+            raise PlanningError(f"trajectory rate {trajectory.rate:g} Hz differs from the planner's {self.rate:g} Hz",
+                                constraint="rate")
+        if isinstance(t, bool) or not isinstance(t, (int, float, np.floating)) or not (0.0 <= t <= trajectory.duration):
+            raise PlanningError(f"retarget time must be in [0, {trajectory.duration:.6g}] s, got {t!r}", constraint="time")
+        i = int(round(t / self.dt))
+        p, v, a = trajectory.strokes[i], trajectory.velocity[i], trajectory.acceleration[i]
+        u = trajectory.chart[i]
+        if isinstance(goal, ChartPath):
+            new = self.follow(goal, start_state=self._fit_start(goal, u, v, a))
+            if np.max(np.abs(new.strokes[0] - p)) > 1e-9:
+                raise PlanningError("the new path does not start at the trajectory's strokes at the splice "
+                                    f"(off by {np.max(np.abs(new.strokes[0] - p)):.3g} m)", constraint="path start")
+        else:
+            al, be = attitude.chart_to_euler(u)
+            new = self.point_to_point((float(al), float(be)), goal, start_velocity=v, start_acceleration=a)
+        return trajectory.cut(i).then(new, route=f"retarget at t={i * self.dt:.6g} s: {new.route}",
+                                      notes=(f"re-targeted at t={i * self.dt:.6g} s", *new.notes))
+
+    def _fit_start(self, path: ChartPath, u, v, a) -> StartState:
+        """Path speed and acceleration that reproduce stroke velocity v and acceleration a at the
+        start of ``path`` (least squares; refused when the motion is not along the path)."""
+        u0 = path.jets([0.0])[0][0]
+        if np.linalg.norm(u0 - u) > 1e-9:
+            raise PlanningError(f"the new path starts {np.degrees(np.linalg.norm(u0 - u)):.3g} deg (chart) away "
+                                "from the current attitude", constraint="path start")
+        P = path.bind(self.mechanism).sample([0.0])
+        d1, d2 = P.dd[0], P.ddd[0]
+        sd = float(np.dot(d1, v) / np.dot(d1, d1))
+        sdd = float(np.dot(d1, a - d2 * sd * sd) / np.dot(d1, d1))
+        rv = np.abs(d1 * sd - v) / np.asarray(self.limits.v_max)
+        ra = np.abs(d1 * sdd + d2 * sd * sd - a) / np.asarray(self.limits.a_max)
+        if rv.max() > 1e-6 or ra.max() > 1e-6 or sd < 0.0:
+            raise PlanningError("the current stroke motion is not along the new path (velocity mismatch "
+                                f"{rv.max():.3g}, acceleration mismatch {ra.max():.3g} of the limits)",
+                                constraint="path start")
+        return StartState(max(sd, 0.0), sdd)
 
     # ------------------------------------------------------------------ result
-    def _build(self, enforced: EnforcedSamples, u_plan, path, *, planned_duration, planned_verification,
-               route, notes, solve_time, track, guide_axes=None) -> Trajectory:
-        n = enforced.time.size
-        # after the plan ends ruckig may still be settling: keep warm-starting from the plan's end
-        guess = np.vstack([u_plan, np.repeat(u_plan[-1:], max(n - u_plan.shape[0], 0), axis=0)])[:n]
-        u = forward_attitudes(self.mechanism, enforced.position, guess, enforced.time)
-        # dense samples: warm start from the tick before each sub-step
-        tick = np.clip(np.floor(enforced.dense_time / self.dt + 1e-9).astype(int), 0, n - 1)
-        u_dense = forward_attitudes(self.mechanism, enforced.dense_position, u[tick], enforced.dense_time)
-        dt_dense = np.diff(enforced.dense_time)
-        dt_dense = np.where(dt_dense > 0, dt_dense, np.inf)
-        jerk_fd = np.diff(enforced.dense_acceleration, axis=0) / dt_dense[:, None]
-        jerk_all = np.vstack([jerk_fd, enforced.jerk])
-        verification = verify_samples(enforced.dense_time, enforced.dense_velocity, enforced.dense_acceleration,
-                                      None, enforced.dense_position, u_dense, self.limits,
-                                      self.mechanism.geometry, self.workspace)
-        jr = np.max(np.abs(jerk_all), axis=0) / np.asarray(self.limits.j_max)
-        ratios = dict(verification.ratios)
-        ratios["j_max[d2]"], ratios["j_max[d3]"] = float(jr[0]), float(jr[1])
-        verification = Verification(ratios, verification.min_margin, verification.min_margin_constraint,
-                                    verification.min_margin_time, verification.samples)
+    def _verify_ticks(self, enforced: EnforcedSamples, u):
+        dt = self.dt
+        ratios = {}
+        fd = {"v_max": np.diff(enforced.position, axis=0) / dt, "a_max": np.diff(enforced.velocity, axis=0) / dt,
+              "j_max": np.diff(enforced.acceleration, axis=0) / dt}
+        direct = {"v_max": enforced.dense_velocity, "a_max": enforced.dense_acceleration, "j_max": None}
+        for name in ("v_max", "a_max", "j_max"):
+            lim = np.asarray(self.limits.field(name))
+            q = np.abs(fd[name]).max(axis=0, initial=0.0) / lim
+            if direct[name] is not None:
+                q = np.maximum(q, np.abs(direct[name]).max(axis=0, initial=0.0) / lim)
+            for k, ax in enumerate(AXES):
+                ratios[f"{name}[{ax}]"] = float(q[k])
+        g = self.mechanism.geometry
+        for k, ax in enumerate(AXES):
+            ratios[f"stroke[{ax}]"] = float(max(np.max(enforced.position[:, k]) / g.stroke_max,
+                                                np.max(enforced.position[:, k] / g.stroke_min)))
+        val, name, i = self.workspace.minimum(u)
+        return ratios, val, name, float(enforced.time[min(i, enforced.time.size - 1)])
+
+    def _finish(self, enforced, u, *, route, notes, planned_duration, planned_ratios, path_dev, track_dev,
+                solve_time):
+        ratios, val, name, when = self._verify_ticks(enforced, u)
+        if planned_ratios:
+            for key, r in planned_ratios.items():
+                ratios[key] = max(ratios.get(key, 0.0), r)
+        ver = Verification(ratios, val, name, when, int(enforced.time.size))
+        over = {k: r for k, r in ratios.items() if r > 1.0 + 1e-6 and not k.startswith("stroke")}
+        if val < 0.0:
+            raise PlanningError(f"the emitted trajectory violates constraint {name} at t={when:.6g} s "
+                                f"(margin {val:.3g})", constraint=name)
+        if over:
+            k = max(over, key=over.get)
+            raise PlanningError(f"the emitted trajectory exceeds {k} by {over[k] - 1:.3g}", constraint=k)
         axis, al, be = axes_and_euler(u)
-        if path is not None:
-            s_dense = np.linspace(0.0, path.length, max(self.grid * self.dense, 2000) + 1)
-            guide = attitude.chart_to_axis(path.chart(s_dense)[0])
-        else:
-            guide = guide_axes
-        path_dev = float(np.degrees(_nearest_angle(axis, guide).max())) if guide is not None else 0.0
-        if track:
-            track = attitude.angle_between(axis, attitude.chart_to_axis(guess))
-            track_dev = float(np.degrees(track.max()))
-        else:
-            track_dev = 0.0
-        if verification.min_margin < 0.0:
-            raise PlanningError(f"the emitted trajectory violates constraint {verification.min_margin_constraint} "
-                                f"at t={verification.min_margin_time:.6g} s (margin {verification.min_margin:.3g})",
-                                constraint=verification.min_margin_constraint)
         return Trajectory(time=enforced.time, strokes=enforced.position, velocity=enforced.velocity,
                           acceleration=enforced.acceleration, jerk=enforced.jerk, alpha=al, beta=be, axis=axis,
                           chart=u, limits=self.limits, rate=self.rate, planned_duration=float(planned_duration),
-                          verification=verification, planned_verification=planned_verification,
-                          path_deviation_deg=path_dev, tracking_deviation_deg=track_dev, route=route,
+                          verification=ver, planned_verification=None if planned_ratios is None else
+                          Verification(dict(planned_ratios), val, name, when, int(enforced.time.size) * self.dense),
+                          path_deviation_deg=float(path_dev), tracking_deviation_deg=float(track_dev), route=route,
                           notes=tuple(notes), solve_time=float(solve_time), geometry=self.mechanism.geometry)
+
+    def _build(self, enforced, u_plan, path, plan: Plan, *, notes, s_plan, route) -> Trajectory:
+        n = enforced.time.size
+        guess = np.vstack([u_plan, np.repeat(u_plan[-1:], max(n - u_plan.shape[0], 0), axis=0)])[:n]
+        u = forward_attitudes(self.mechanism, enforced.position, guess, enforced.time)
+        axis = attitude.chart_to_axis(u)
+        track = float(np.degrees(attitude.angle_between(axis, attitude.chart_to_axis(guess)).max()))
+        s_all = np.concatenate([s_plan, np.full(max(n - s_plan.size, 0), path.length)])[:n]
+        path_dev = float(np.degrees(path_deviation(path, axis, s_all).max()))
+        if max(track, path_dev) > PATH_TOLERANCE_DEG:
+            raise PlanningError(f"{path.describe(0.0)}: the emitted attitude is {max(track, path_dev):.3g} deg off its "
+                                f"plan (tolerance {PATH_TOLERANCE_DEG:g} deg)", constraint="path deviation")
+        return self._finish(enforced, u, route=route, notes=notes, planned_duration=plan.duration,
+                            planned_ratios=plan.ratios, path_dev=path_dev, track_dev=track,
+                            solve_time=plan.solve_time)
+
+    def _build_direct(self, enforced, u, u_dense, *, route, notes) -> Trajectory:
+        if u_dense is not None:
+            val, name, i = self.workspace.minimum(u_dense)
+            if val < 0.0:
+                raise PlanningError(f"the emitted trajectory violates constraint {name} at "
+                                    f"t={enforced.dense_time[i]:.6g} s (margin {val:.3g})", constraint=name)
+        # a direct ruckig motion is its own geometric path: no deviation to measure
+        return self._finish(enforced, u, route=route, notes=notes, planned_duration=float(enforced.time[-1]),
+                            planned_ratios=None, path_dev=0.0, track_dev=0.0, solve_time=0.0)
+
+
+def ruckig_margins(limits: ActuatorLimits, dt: float) -> ActuatorLimits:
+    """The limits the jerk stage plans with, so that ruckig at tick ``dt`` [s] reproduces the plan.
+
+    ruckig reaches each planned tick state with a profile of its own family (jerk phases at
+    +-j_max); near an active limit that connector overshoots the smooth plan by up to about
+    j_max dt / 2 in acceleration and j_max dt^2 / 2 in velocity, and a tick whose time-optimal
+    connection takes exactly dt can fall in one of ruckig's blocked duration intervals. Planning
+    with a_max - j_max dt / 2 (at most 10 % of a_max), v_max - j_max dt^2 / 2 and
+    j_max (1 - 1e-3) removes both (measured in ``tests/test_planning_exact.py``; without them
+    ruckig lags and never recovers).
+    """
+    v = tuple(max(vm - 0.5 * jm * dt * dt, 0.9 * vm) for vm, jm in zip(limits.v_max, limits.j_max))
+    a = tuple(max(am - 0.5 * jm * dt, 0.9 * am) for am, jm in zip(limits.a_max, limits.j_max))
+    j = tuple(jm * (1.0 - 1e-3) for jm in limits.j_max)
+    return ActuatorLimits(v, a, j)
+
+
+def path_deviation(path: ChartPath, axes: np.ndarray, s_guess: np.ndarray, window: float | None = None) -> np.ndarray:
+    """Angle [rad] from each unit axis [N, 3] to ``path``, near path parameters ``s_guess`` [N].
+
+    Local projection (Newton on the squared chord distance, from the guess, clamped to the path
+    and to +-``window`` rad around the guess), so the cost is linear in N and a closed path's
+    coinciding ends are not confused; exact to rounding where the guess is near the foot point.
+    """
+    s = np.clip(np.asarray(s_guess, float), 0.0, path.length)
+    lo = np.clip(s - (window if window is not None else 0.05 * path.length + 1e-3), 0.0, path.length)
+    hi = np.clip(s + (window if window is not None else 0.05 * path.length + 1e-3), 0.0, path.length)
+    for _ in range(4):
+        u, du, ddu, _ = path.jets(s)
+        n = attitude.chart_to_axis(u)
+        # d/ds of the axis through the chart (n_z = sqrt(1 - |u|^2))
+        nz = n[:, 2]
+        dnz = -np.sum(u * du, axis=1) / nz
+        dn = np.column_stack([du, dnz])
+        ddnz = -(np.sum(du * du, axis=1) + np.sum(u * ddu, axis=1) + dnz**2) / nz
+        ddn = np.column_stack([ddu, ddnz])
+        diff = n - axes
+        g = np.sum(diff * dn, axis=1)
+        hss = np.sum(dn * dn, axis=1) + np.sum(diff * ddn, axis=1)
+        step = np.where(hss > 0.0, -g / np.where(hss > 0.0, hss, 1.0), 0.0)
+        s = np.clip(s + step, lo, hi)
+    return attitude.angle_between(axes, attitude.chart_to_axis(path.jets(s)[0]))
 
 
 def _guess_along(positions, u0, u1):
@@ -337,17 +675,10 @@ def _guess_along(positions, u0, u1):
     return u0[None, :] + frac[:, None] * (u1 - u0)[None, :]
 
 
-def _line_axes(u0, u1, mechanism, samples):
-    """Reference 'geometric path' of a direct motion: the thrust directions of its own dense samples."""
-    guess = _guess_along(samples.dense_position, u0, u1)
-    u = mechanism.forward(samples.dense_position, guess=guess).chart
-    return attitude.chart_to_axis(u)
-
-
 def plan_path(mechanism, path: ChartPath, limits: ActuatorLimits, **options) -> Trajectory:
-    """Shortcut: ``Planner(mechanism, limits, **options).follow(path)``; ``jerk`` and
+    """Shortcut: ``Planner(mechanism, limits, **options).follow(path)``; ``start_state`` and
     ``start_speed`` are passed to :meth:`Planner.follow`."""
-    follow_kw = {k: options.pop(k) for k in ("jerk", "start_speed") if k in options}
+    follow_kw = {k: options.pop(k) for k in ("jerk", "start_speed", "start_state") if k in options}
     return Planner(mechanism, limits, **options).follow(path, **follow_kw)
 
 

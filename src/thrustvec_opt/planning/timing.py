@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .topp import TimeProfile, ToppResult  # noqa: F401
+from .jerk import sample_time_profile
+from .topp import ToppResult
 
 __all__ = ["sample_parameterisation", "sample_profile"]
 
@@ -32,11 +33,4 @@ def sample_profile(profile, t):
     """(s, s_dot, s_ddot, s_dddot) at times t [s] of a ToppResult or a TimeProfile (exact)."""
     if isinstance(profile, ToppResult):
         return sample_parameterisation(profile, t)
-    t = np.clip(np.asarray(t, dtype=float), 0.0, profile.duration)
-    k = np.clip(np.searchsorted(profile.t, t, side="right") - 1, 0, profile.t.size - 2)
-    tau = t - profile.t[k]
-    sg = profile.sigma[k]
-    s = profile.s[k] + profile.sd[k] * tau + profile.sdd[k] * tau**2 / 2 + sg * tau**3 / 6
-    sd = profile.sd[k] + profile.sdd[k] * tau + sg * tau**2 / 2
-    sdd = profile.sdd[k] + sg * tau
-    return np.clip(s, profile.s[0], profile.s[-1]), sd, sdd, sg.copy()
+    return sample_time_profile(profile, t)

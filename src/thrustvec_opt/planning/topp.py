@@ -1,4 +1,10 @@
-"""Time-optimal path parameterisation (TOPP) as CasADi NLPs solved by IPOPT.
+"""Time-optimal path parameterisation (TOPP): the v/a solver and the NLP references.
+
+:func:`solve_topp` is the planner's velocity/acceleration stage: reachability analysis in O(N)
+(:mod:`.reachability`). The two NLPs below are kept as *references* for the tests (and the
+benchmark): :func:`solve_topp_nlp` (convex, IPOPT) is the oracle of :func:`solve_topp` on the
+same grid, and :func:`solve_jerk_limited` (time domain, IPOPT, path function mapped symbolically)
+the slow reference of the fast jerk stage :func:`.jerk.solve_jerk`.
 
 Notation: the path is sampled at s_0 < ... < s_N (steps h_k), d'(s), d''(s), d'''(s) are the
 exact stroke derivatives of :class:`~thrustvec_opt.planning.path.BoundPath`, and the unknowns
@@ -35,10 +41,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..interrupts import solver_guard
+from .jerk import TimeProfile
 from .limits import ActuatorLimits, PlanningError
 from .path import PathSamples
+from .reachability import solve_reachability
 
-__all__ = ["ToppResult", "TimeProfile", "solve_topp", "solve_jerk_limited", "velocity_bound"]
+__all__ = ["ToppResult", "TimeProfile", "solve_topp", "solve_topp_nlp", "solve_jerk_limited", "velocity_bound"]
 
 _IPOPT_QUIET = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
 
@@ -96,7 +105,8 @@ def _solve(nlp, x0, lbx, ubx, lbg, ubg, tol, max_iter, extra=None):
     solver = ca.nlpsol("topp", "ipopt", nlp, {**_IPOPT_QUIET, "ipopt.tol": tol, "ipopt.max_iter": max_iter,
                                               "ipopt.acceptable_tol": tol * 100, **(extra or {})})
     t0 = time.perf_counter()
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    with solver_guard():
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     elapsed = time.perf_counter() - t0
     stats = solver.stats()
     return sol, elapsed, stats["return_status"], bool(stats["success"])
@@ -113,8 +123,60 @@ def _infeasible(samples, limits, g, lbg, ubg, names, status, describe):
 
 
 def solve_topp(samples: PathSamples, limits: ActuatorLimits, *, b_start: float = 0.0, b_end: float = 0.0,
-               tol: float = 1e-10, max_iter: int = 3000, describe=None) -> ToppResult:
-    """Minimum-time s_dot^2 profile along sampled path ``samples`` under v/a ``limits`` (stage 1).
+               scheme: str = "collocation", describe=None, v_scale=None, a_scale=None) -> ToppResult:
+    """Minimum-time s_dot^2 profile along ``samples`` under v/a ``limits`` by reachability, O(N).
+
+    Parameters
+    ----------
+    samples : PathSamples
+        Path nodes [rad] and exact stroke derivatives (``BoundPath.sample``).
+    limits : ActuatorLimits
+        v_max [m/s], a_max [m/s^2] per axis (j_max is not used here).
+    b_start, b_end : float
+        s_dot^2 at the first and last node [rad^2/s^2] (0: at rest).
+    scheme : ``"collocation"`` or ``"interpolation"``
+        Where the acceleration rows of a segment apply (:mod:`.reachability`).
+    describe : callable, optional
+        ``describe(s) -> str`` naming a path point in error messages.
+    v_scale, a_scale : array_like, optional
+        Per-node factors on the limits (see :func:`.reachability.solve_reachability`).
+
+    Returns
+    -------
+    ToppResult
+        ``b`` at the nodes, ``a`` per segment, node times ``t`` [s]; ``status`` names the scheme.
+
+    Raises
+    ------
+    PlanningError
+        Unreachable path points, start/end speed over v_max, or no admissible profile (names
+        the constraint and the path point).
+    """
+    s = np.asarray(samples.s, dtype=float)
+    if s.size < 3:
+        raise PlanningError(f"a path needs at least 3 samples, got {s.size}", constraint="grid")
+    _check_reachable(samples, describe)
+    t0 = time.perf_counter()
+    x, _, _ = solve_reachability(s, samples.dd, samples.ddd, limits, b_start=b_start, b_end=b_end, scheme=scheme,
+                                 v_scale=v_scale, a_scale=a_scale, describe=describe)
+    h = np.diff(s)
+    return ToppResult(s, x, (x[1:] - x[:-1]) / (2 * h), _node_times(s, x), False, time.perf_counter() - t0,
+                      f"reachability ({scheme})")
+
+
+def _check_reachable(samples, describe) -> None:
+    d = np.hstack([samples.dd, samples.ddd, samples.dddd])
+    ok = np.all(np.isfinite(d), axis=1)
+    if not np.all(ok):
+        bad = int(np.flatnonzero(~ok)[0])
+        sv = float(samples.s[bad])
+        where = describe(sv) if describe else f"s={sv:.6g} rad"
+        raise PlanningError(f"the path is not reachable at {where}", constraint="reachable", s=sv)
+
+
+def solve_topp_nlp(samples: PathSamples, limits: ActuatorLimits, *, b_start: float = 0.0, b_end: float = 0.0,
+                   tol: float = 1e-10, max_iter: int = 3000, describe=None) -> ToppResult:
+    """Reference: the same v/a problem (collocation) as a convex NLP solved by IPOPT (slow).
 
     Parameters
     ----------
@@ -180,29 +242,6 @@ def solve_topp(samples: PathSamples, limits: ActuatorLimits, *, b_start: float =
         _infeasible(samples, limits, sol["g"], lbg, ubg, names, status, describe)
     bv = np.concatenate([[b_start], np.maximum(np.asarray(sol["x"]).ravel() * scale, 0.0), [b_end]])
     return ToppResult(s, bv, (bv[1:] - bv[:-1]) / (2 * h), _node_times(s, bv), False, el, status)
-
-
-@dataclass(frozen=True)
-class TimeProfile:
-    """A jerk-limited time parameterisation: piecewise-cubic s(t) on equal intervals.
-
-    ``t`` [N+1] s, ``s`` [rad], ``sd`` [rad/s], ``sdd`` [rad/s^2] at the nodes; ``sigma`` [N]
-    the constant path jerk [rad/s^3] of each interval; ``solve_time`` [s] includes stage 1.
-    """
-
-    t: np.ndarray
-    s: np.ndarray
-    sd: np.ndarray
-    sdd: np.ndarray
-    sigma: np.ndarray
-    solve_time: float
-    status: str
-    jerk_limited: bool = True
-
-    @property
-    def duration(self) -> float:
-        """Traversal time [s]."""
-        return float(self.t[-1])
 
 
 def _stage1_in_time(stage1: ToppResult, t):

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 from dataclasses import dataclass, field
 
@@ -166,6 +167,64 @@ class Trajectory:
             "limits": self.limits.as_dict(),
         }
 
+    # ------------------------------------------------------------------ composition
+    def with_route(self, route: str, notes=()) -> "Trajectory":
+        """The same samples under another ``route`` and ``notes``."""
+        return dataclasses.replace(self, route=route, notes=tuple(notes))
+
+    def cut(self, index: int) -> "Trajectory":
+        """The first ``index + 1`` samples (up to and including tick ``index``)."""
+        if not 0 <= index < self.time.size:
+            raise PlanningError(f"tick {index} is outside the trajectory (0..{self.time.size - 1})", constraint="time")
+        k = index + 1
+        return dataclasses.replace(self, time=self.time[:k], strokes=self.strokes[:k], velocity=self.velocity[:k],
+                                   acceleration=self.acceleration[:k], jerk=self.jerk[:k], alpha=self.alpha[:k],
+                                   beta=self.beta[:k], axis=self.axis[:k], chart=self.chart[:k],
+                                   planned_duration=min(self.planned_duration, float(self.time[index])))
+
+    def then(self, other: "Trajectory", *, route: str, notes=()) -> "Trajectory":
+        """``other`` appended after this trajectory; ``other`` must start at this one's last
+        stroke state (position, velocity, acceleration to 1e-9 SI). The jerk across the splice
+        is checked against the limits (finite difference of the accelerations at the rate)."""
+        if abs(other.rate - self.rate) > 1e-9 * self.rate:
+            raise PlanningError(f"cannot splice trajectories at {self.rate:g} Hz and {other.rate:g} Hz",
+                                constraint="rate")
+        for name in ("strokes", "velocity", "acceleration"):
+            gap = float(np.max(np.abs(getattr(other, name)[0] - getattr(self, name)[-1])))
+            if gap > 1e-9:
+                raise PlanningError(f"cannot splice: the {name} differ by {gap:.3g} (SI) at the junction",
+                                    constraint="splice")
+        dt = 1.0 / self.rate
+        acc = np.vstack([self.acceleration, other.acceleration[1:]])
+        jerk = np.vstack([self.jerk, other.jerk[1:]])
+        k = self.time.size - 1
+        if other.time.size > 1:
+            jerk[k + 1] = (acc[k + 1] - acc[k]) / dt
+        jr = np.abs(jerk[k + 1]) / np.asarray(self.limits.j_max) if other.time.size > 1 else np.zeros(2)
+        if np.max(jr) > 1.0 + 1e-6:
+            raise PlanningError(f"the splice needs jerk {np.max(jr):.4g} x j_max", constraint="j_max")
+        ratios = {key: max(self.verification.ratios.get(key, 0.0), other.verification.ratios.get(key, 0.0))
+                  for key in {**self.verification.ratios, **other.verification.ratios}}
+        for j, ax in enumerate(AXES):
+            ratios[f"j_max[{ax}]"] = max(ratios.get(f"j_max[{ax}]", 0.0), float(jr[j]))
+        first = self.verification.min_margin <= other.verification.min_margin
+        src = self.verification if first else other.verification
+        ver = Verification(ratios, src.min_margin, src.min_margin_constraint,
+                           src.min_margin_time + (0.0 if first else float(self.time[-1])),
+                           self.verification.samples + other.verification.samples)
+        cat = (lambda a, b: np.concatenate([a, b[1:]]))
+        return Trajectory(time=np.arange(self.time.size + other.time.size - 1) * dt,
+                          strokes=cat(self.strokes, other.strokes), velocity=cat(self.velocity, other.velocity),
+                          acceleration=acc, jerk=jerk, alpha=cat(self.alpha, other.alpha),
+                          beta=cat(self.beta, other.beta), axis=cat(self.axis, other.axis),
+                          chart=cat(self.chart, other.chart), limits=self.limits, rate=self.rate,
+                          planned_duration=float(self.time[-1]) + other.planned_duration, verification=ver,
+                          planned_verification=other.planned_verification,
+                          path_deviation_deg=max(self.path_deviation_deg, other.path_deviation_deg),
+                          tracking_deviation_deg=max(self.tracking_deviation_deg, other.tracking_deviation_deg),
+                          route=route, notes=tuple(notes), solve_time=self.solve_time + other.solve_time,
+                          geometry=self.geometry)
+
     def write_csv(self, path) -> None:
         """Write the samples as CSV in mm, mm/s, mm/s^2, mm/s^3 and degrees (atomic write)."""
         buf = io.StringIO()
@@ -180,8 +239,6 @@ class Trajectory:
                                                      *self.jerk[i])),
                         f"{al[i]:.9g}", f"{be[i]:.9g}", *(f"{x:.12g}" for x in self.axis[i])])
         atomic_write_text(path, buf.getvalue())
-
-
 
 
 def axes_and_euler(u):

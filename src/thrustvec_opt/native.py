@@ -1,0 +1,355 @@
+"""Geometry-independent compiled kernels of the planner, built once per machine.
+
+Two kernels sit on the planner's hot path:
+
+* **stroke jets** - the strokes d and their first three derivatives d', d'', d''' along a chart
+  curve, from the curve's jet (u, u', u'', u''') at each point, by CasADi forward-mode AD of the
+  closed-form inverse kinematics (:mod:`thrustvec_opt.symbolic`). The geometry (l1, l2, l3, r, R)
+  is an *input* of the generated code, so one library serves every geometry and a design sweep
+  never waits for a compiler.
+* **reachability passes** of the discretised TOPP (:mod:`thrustvec_opt.planning.reachability`):
+  the backward controllable sets and the greedy forward pass, each step a two-variable LP solved
+  in closed form.
+
+Both are compiled with the system C compiler into one shared library, cached on disk in
+:func:`thrustvec_opt.compiled.cache_directory` under a hash of its source (so a new CasADi or a
+changed kernel rebuilds it) and called through ctypes. Without a compiler the same algorithms
+run in Python (the CasADi VM for the jets, a Python loop for the passes): same results to
+rounding, slower; ``THRUSTVEC_CC=none`` forces that path, and the tests compare the two.
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import sys
+import threading
+
+import casadi as ca
+import numpy as np
+
+from .symbolic import axis_expressions, chart_axis
+
+__all__ = ["jet_function", "stroke_jets", "reach", "native_available", "JET_ORDER"]
+
+#: Highest stroke derivative delivered by :func:`stroke_jets`.
+JET_ORDER = 3
+
+
+@functools.lru_cache(maxsize=1)
+def jet_function() -> ca.Function:
+    """``jets(u, u1, u2, u3, p) -> (d, d1, d2, d3, margins)``: strokes [m] and their derivatives
+    along a chart curve with jet (u, u', u'', u''') per unit of the curve parameter, for the
+    geometry p = (l1, l2, l3, r, R) [m]; margins as in :mod:`thrustvec_opt.symbolic` [m^2]."""
+    u = ca.SX.sym("u", 2)
+    u1 = ca.SX.sym("u1", 2)
+    u2 = ca.SX.sym("u2", 2)
+    u3 = ca.SX.sym("u3", 2)
+    p = ca.SX.sym("p", 5)
+    t = ca.SX.sym("t")
+    # the Taylor curve through u with the given derivatives: d^k/dt^k at t = 0 are the jets
+    curve = u + u1 * t + u2 * (t**2 / 2) + u3 * (t**3 / 6)
+    e = axis_expressions(*chart_axis(curve), [p[i] for i in range(5)])
+    d0 = e["strokes"]
+    d1 = ca.jacobian(d0, t)
+    d2 = ca.jacobian(d1, t)
+    d3 = ca.jacobian(d2, t)
+    outs = [ca.substitute(x, t, 0) for x in (d0, d1, d2, d3, e["margins"])]
+    return ca.Function("tvn_jets", [u, u1, u2, u3, p], outs, ["u", "u1", "u2", "u3", "p"],
+                       ["d", "d1", "d2", "d3", "margins"], {"cse": True})
+
+
+_GLUE_C = r"""/* Batch loops for thrustvec_opt.native (ctypes). */
+#include <math.h>
+#include <stdint.h>
+#include "tvn_kin.h"
+
+/* jets of n points: u, u1, u2, u3 are n x 2 (row-major), p the 5 geometry parameters;
+ * out is n x 11: d(2) d1(2) d2(2) d3(2) margins(3). */
+void tvn_batch_jets(const double *u, const double *u1, const double *u2, const double *u3,
+                    const double *p, int64_t n, double *out)
+{
+    const double *arg[tvn_jets_SZ_ARG + 1];
+    double *res[tvn_jets_SZ_RES + 1];
+    int iw[tvn_jets_SZ_IW + 1];
+    double w[tvn_jets_SZ_W + 1];
+    int64_t i;
+    arg[4] = p;
+    for (i = 0; i < n; ++i) {
+        double *o = out + 11 * i;
+        arg[0] = u + 2 * i; arg[1] = u1 + 2 * i; arg[2] = u2 + 2 * i; arg[3] = u3 + 2 * i;
+        res[0] = o; res[1] = o + 2; res[2] = o + 4; res[3] = o + 6; res[4] = o + 8;
+        tvn_jets(arg, res, iw, w, 0);
+    }
+}
+
+/* Interval of x allowed by rows a u + b x <= c (nr of them) and the next-state rows
+ * lo <= x + 2 h u <= hi, intersected with [0, vmax]. Returns 0 when empty. */
+static int tvn_interval(const double *a, const double *b, const double *c, int nr, double h,
+                        double lo, double hi, double vmax, double tol, double *xl, double *xu)
+{
+    double UB[20], UC[20], LB[20], LC[20];
+    int nu = 0, nl = 0, r, p, q;
+    double l = 0.0, u = vmax;
+    for (r = 0; r < nr; ++r) {
+        if (a[r] > 0.0) { UB[nu] = b[r] / a[r]; UC[nu] = c[r] / a[r]; ++nu; }
+        else if (a[r] < 0.0) { LB[nl] = b[r] / a[r]; LC[nl] = c[r] / a[r]; ++nl; }
+        else if (b[r] > 0.0) { double v = c[r] / b[r]; if (v < u) u = v; }
+        else if (b[r] < 0.0) { double v = c[r] / b[r]; if (v > l) l = v; }
+        else if (c[r] < -tol) return 0;
+    }
+    UB[nu] = 0.5 / h; UC[nu] = hi * 0.5 / h; ++nu;
+    LB[nl] = 0.5 / h; LC[nl] = lo * 0.5 / h; ++nl;
+    for (p = 0; p < nl; ++p) {
+        for (q = 0; q < nu; ++q) {
+            double al = UB[q] - LB[p], be = UC[q] - LC[p];
+            if (al > 0.0) { double v = be / al; if (v < u) u = v; }
+            else if (al < 0.0) { double v = be / al; if (v > l) l = v; }
+            else if (be < -tol) return 0;
+        }
+    }
+    *xl = l; *xu = u;
+    return l <= u + tol;
+}
+
+/* Largest u at state x allowed by the rows and x + 2 h u <= hi. */
+static double tvn_umax(const double *a, const double *b, const double *c, int nr, double h,
+                       double x, double hi)
+{
+    double um = (hi - x) * 0.5 / h;
+    int r;
+    for (r = 0; r < nr; ++r)
+        if (a[r] > 0.0) { double v = (c[r] - b[r] * x) / a[r]; if (v < um) um = v; }
+    return um;
+}
+
+/* Backward controllable sets [lo, hi] and greedy forward pass of the discretised TOPP.
+ * Returns -1 on success, k >= 0 when the controllable set of node k is empty, -2 when the
+ * start value is outside the controllable set of node 0. */
+int64_t tvn_reach(int64_t n, int nr, const double *a, const double *b, const double *c,
+                  const double *vmax, const double *h, double x0, double xn, double tol,
+                  double *lo, double *hi, double *x)
+{
+    int64_t k;
+    double xl, xu;
+    if (xn > vmax[n] + tol) return n;
+    lo[n] = hi[n] = xn;
+    for (k = n - 1; k >= 0; --k) {
+        if (!tvn_interval(a + k * nr, b + k * nr, c + k * nr, nr, h[k], lo[k + 1], hi[k + 1],
+                          vmax[k], tol, &xl, &xu))
+            return k;
+        if (xl > xu) xl = xu;
+        lo[k] = xl; hi[k] = xu;
+    }
+    if (x0 < lo[0] - tol || x0 > hi[0] + tol) return -2;
+    x[0] = x0;
+    for (k = 0; k < n; ++k) {
+        double xk = x[k], nx;
+        if (xk > hi[k]) xk = hi[k];
+        if (xk < lo[k]) xk = lo[k];
+        nx = xk + 2.0 * h[k] * tvn_umax(a + k * nr, b + k * nr, c + k * nr, nr, h[k], xk, hi[k + 1]);
+        if (nx < lo[k + 1]) nx = lo[k + 1];
+        if (nx > hi[k + 1]) nx = hi[k + 1];
+        x[k + 1] = nx;
+    }
+    x[n] = xn;
+    return -1;
+}
+"""
+
+
+def _sources() -> dict[str, str]:
+    from .codegen import casadi_c_source  # the generator shared with thrustvec codegen
+
+    src, hdr = casadi_c_source({"tvn_jets": jet_function()}, "tvn_kin")
+    return {"tvn_kin.c": src, "tvn_kin.h": hdr, "tvn_glue.c": _GLUE_C}
+
+
+_lib = None
+_lib_lock = threading.Lock()
+
+
+def _library():
+    """The loaded native library, or False when there is no compiler (or it failed)."""
+    global _lib
+    if _lib is not None:
+        return _lib
+    with _lib_lock:
+        if _lib is not None:
+            return _lib
+        # deferred: the build helpers live with the per-geometry compiled kinematics
+        from .compiled import _build_library, cache_directory, find_compiler
+
+        compiler = find_compiler()
+        if compiler is None:
+            _lib = False
+            return _lib
+        sources = _sources()
+        h = hashlib.sha256()
+        for part in (ca.__version__, compiler, sys.platform, os.uname().machine if hasattr(os, "uname") else ""):
+            h.update(part.encode() + b"\0")
+        for name in sorted(sources):
+            h.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
+        path = cache_directory() / f"thrustvec_native_{h.hexdigest()[:24]}{'.dll' if os.name == 'nt' else '.so'}"
+        try:
+            if not path.exists():
+                _build_library(sources, compiler, path)
+            lib = ctypes.CDLL(str(path))
+        except OSError:
+            _lib = False
+            return _lib
+        vp, i64 = ctypes.c_void_p, ctypes.c_int64
+        lib.tvn_batch_jets.argtypes = [vp, vp, vp, vp, vp, i64, vp]
+        lib.tvn_batch_jets.restype = None
+        lib.tvn_reach.argtypes = [i64, ctypes.c_int, vp, vp, vp, vp, vp, ctypes.c_double, ctypes.c_double,
+                                  ctypes.c_double, vp, vp, vp]
+        lib.tvn_reach.restype = i64
+        _lib = lib
+        return _lib
+
+
+def native_available() -> bool:
+    """True when the compiled kernels are in use (else the Python fallbacks run)."""
+    return bool(_library())
+
+
+def _c(x) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=np.float64)
+
+
+def stroke_jets(params, u, u1, u2, u3, *, native: bool | None = None):
+    """Strokes and derivatives along a chart curve, vectorised.
+
+    Parameters
+    ----------
+    params : sequence of 5 float
+        Geometry (l1, l2, l3, r, R) [m].
+    u, u1, u2, u3 : array_like, shape (N, 2)
+        Chart points and their first three derivatives with respect to the curve parameter.
+    native : bool, optional
+        Force (True) or avoid (False) the compiled kernel; default: compiled when available.
+
+    Returns
+    -------
+    d, d1, d2, d3 : ndarray, shape (N, 2)
+        Strokes [m] and their derivatives [m per parameter unit^k].
+    margins : ndarray, shape (N, 3)
+        Closure margins [m^2]; a negative one means the strokes there are NaN (unreachable).
+    """
+    u, u1, u2, u3 = (_c(np.reshape(x, (-1, 2))) for x in (u, u1, u2, u3))
+    n = u.shape[0]
+    p = _c(np.asarray(params, dtype=float).reshape(5))
+    lib = _library() if native is not False else False
+    if native and not lib:
+        raise RuntimeError("the native kernels need a C compiler (see thrustvec_opt.compiled)")
+    if lib:
+        out = np.empty((n, 11))
+        if n:
+            lib.tvn_batch_jets(u.ctypes.data, u1.ctypes.data, u2.ctypes.data, u3.ctypes.data, p.ctypes.data,
+                               n, out.ctypes.data)
+        return out[:, 0:2], out[:, 2:4], out[:, 4:6], out[:, 6:8], out[:, 8:11]
+    if n == 0:
+        z = np.empty((0, 2))
+        return z, z, z, z, np.empty((0, 3))
+    res = jet_function()(u.T, u1.T, u2.T, u3.T, np.repeat(p[:, None], n, axis=1))
+    return tuple(np.asarray(r).T for r in res)
+
+
+def _interval_py(a, b, c, h, lo, hi, vmax, tol):
+    ub, uc, lb, lc = [], [], [], []
+    lo_x, hi_x = 0.0, vmax
+    for ar, br, cr in zip(a, b, c):
+        if ar > 0.0:
+            ub.append(br / ar); uc.append(cr / ar)
+        elif ar < 0.0:
+            lb.append(br / ar); lc.append(cr / ar)
+        elif br > 0.0:
+            hi_x = min(hi_x, cr / br)
+        elif br < 0.0:
+            lo_x = max(lo_x, cr / br)
+        elif cr < -tol:
+            return None
+    ub.append(0.5 / h); uc.append(hi * 0.5 / h)
+    lb.append(0.5 / h); lc.append(lo * 0.5 / h)
+    for bp, cp in zip(lb, lc):
+        for bq, cq in zip(ub, uc):
+            al, be = bq - bp, cq - cp
+            if al > 0.0:
+                hi_x = min(hi_x, be / al)
+            elif al < 0.0:
+                lo_x = max(lo_x, be / al)
+            elif be < -tol:
+                return None
+    if lo_x > hi_x + tol:
+        return None
+    return min(lo_x, hi_x), hi_x
+
+
+def reach(a, b, c, vmax, h, x0: float, xn: float, tol: float, *, native: bool | None = None):
+    """Controllable sets and greedy forward pass of a discretised TOPP (see
+    :mod:`thrustvec_opt.planning.reachability` for the rows).
+
+    Parameters
+    ----------
+    a, b, c : ndarray, shape (N, R)
+        Row k, r of the step from node k to k+1: ``a u_k + b x_k <= c`` with x = s_dot^2
+        [rad^2/s^2] and u = s_ddot [rad/s^2] constant on the segment.
+    vmax : ndarray, shape (N+1,)
+        Upper bound of x at each node.
+    h : ndarray, shape (N,)
+        Segment lengths [rad]; x_{k+1} = x_k + 2 h_k u_k.
+    x0, xn : float
+        Fixed x at the first and the last node.
+    tol : float
+        Absolute feasibility tolerance on x.
+
+    Returns
+    -------
+    status : int
+        -1 success; k >= 0: the controllable set of node k is empty; -2: x0 is outside the
+        controllable set of node 0.
+    x, lo, hi : ndarray, shape (N+1,)
+        The greedy profile and the controllable sets [lo, hi].
+    """
+    a, b, c, vmax, h = (_c(x) for x in (a, b, c, vmax, h))
+    n, nr = a.shape
+    if nr > 19:
+        raise ValueError(f"at most 19 rows per step, got {nr}")
+    lo = np.zeros(n + 1)
+    hi = np.zeros(n + 1)
+    x = np.zeros(n + 1)
+    lib = _library() if native is not False else False
+    if lib:
+        status = lib.tvn_reach(n, nr, a.ctypes.data, b.ctypes.data, c.ctypes.data, vmax.ctypes.data,
+                               h.ctypes.data, float(x0), float(xn), float(tol), lo.ctypes.data, hi.ctypes.data,
+                               x.ctypes.data)
+        return int(status), x, lo, hi
+    A, B, C, V, H = a.tolist(), b.tolist(), c.tolist(), vmax.tolist(), h.tolist()
+    LO, HI = [0.0] * (n + 1), [0.0] * (n + 1)
+    if xn > V[n] + tol:
+        return n, x, lo, hi
+    LO[n] = HI[n] = float(xn)
+    for k in range(n - 1, -1, -1):
+        iv = _interval_py(A[k], B[k], C[k], H[k], LO[k + 1], HI[k + 1], V[k], tol)
+        if iv is None:
+            lo[:] = LO; hi[:] = HI
+            return k, x, lo, hi
+        LO[k], HI[k] = iv
+    lo[:] = LO; hi[:] = HI
+    if x0 < LO[0] - tol or x0 > HI[0] + tol:
+        return -2, x, lo, hi
+    X = [0.0] * (n + 1)
+    X[0] = float(x0)
+    for k in range(n):
+        xk = min(max(X[k], LO[k]), HI[k])
+        hk = H[k]
+        um = (HI[k + 1] - xk) * 0.5 / hk
+        for ar, br, cr in zip(A[k], B[k], C[k]):
+            if ar > 0.0:
+                um = min(um, (cr - br * xk) / ar)
+        X[k + 1] = min(max(xk + 2.0 * hk * um, LO[k + 1]), HI[k + 1])
+    X[n] = float(xn)
+    x[:] = X
+    return -1, x, lo, hi
+

@@ -1,0 +1,232 @@
+"""Jerk-limited time parameterisation: a structured time-domain NLP, built once per size.
+
+Formulation (the same as the reference :func:`thrustvec_opt.planning.topp.solve_jerk_limited`):
+N equal time intervals of length tau = T / N, unknowns T and (s, s_dot, s_ddot) at the nodes
+with a constant path jerk sigma_k per interval (exact triple-integrator steps); at every node
+
+    |d' s_dot| <= v_max,  |d' s_ddot + d'' s_dot^2| <= a_max,
+    |d' sigma + 3 d'' s_dot s_ddot + d''' s_dot^3| <= j_max      (sigma of both adjacent intervals)
+
+minimise T. What makes it fast:
+
+* **Built once per N.** The path enters only as *parameters*: at every node a third-order
+  Taylor model of the stroke derivatives about a centre s_bar_k (d'(s) = d'_k + d''_k ds +
+  d'''_k ds^2 / 2, d''(s) = d''_k + d'''_k ds, d'''(s) = d'''_k with ds = s - s_bar_k), taken
+  from the compiled stroke jets. The NLP (a small polynomial per node, exact Hessian, banded)
+  and its IPOPT instance are cached per N and per-process; a new path costs no symbolic work.
+* **Re-centred.** After a solve the centres move to the solution's nodes and IPOPT restarts
+  warm; at convergence ds = 0, so the constraints are the exact ones at the nodes (the models
+  are exact at their centres).
+* **Limits between the nodes.** The caller samples the profile densely and, where it exceeds a
+  limit between two nodes, lowers that limit at those nodes by the measured ratio (per-node
+  scale parameters) and re-solves warm (:func:`solve_jerk`).
+
+The duration is never below the v/a optimum (a relaxation of this problem); the benchmark
+prints the gap.
+"""
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..interrupts import solver_guard
+from .limits import ActuatorLimits, PlanningError
+
+__all__ = ["TimeProfile", "solve_jerk", "sample_time_profile"]
+
+
+@dataclass(frozen=True)
+class TimeProfile:
+    """A jerk-limited time parameterisation: piecewise-cubic s(t) on equal intervals.
+
+    ``t`` [N+1] s, ``s`` [rad], ``sd`` [rad/s], ``sdd`` [rad/s^2] at the nodes; ``sigma`` [N]
+    the constant path jerk [rad/s^3] of each interval; ``solve_time`` [s]; ``status`` IPOPT's;
+    ``iterations`` the IPOPT iterations over all (re-)solves.
+    """
+
+    t: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    sigma: np.ndarray
+    solve_time: float
+    status: str
+    iterations: int = 0
+    jerk_limited: bool = True
+
+    @property
+    def duration(self) -> float:
+        """Traversal time [s]."""
+        return float(self.t[-1])
+
+
+def sample_time_profile(profile: TimeProfile, t):
+    """(s, s_dot, s_ddot, s_dddot) at times t [s] of a :class:`TimeProfile` (exact cubics)."""
+    t = np.clip(np.asarray(t, dtype=float), 0.0, profile.duration)
+    k = np.clip(np.searchsorted(profile.t, t, side="right") - 1, 0, profile.t.size - 2)
+    tau = t - profile.t[k]
+    sg = profile.sigma[k]
+    s = profile.s[k] + profile.sd[k] * tau + profile.sdd[k] * tau**2 / 2 + sg * tau**3 / 6
+    sd = profile.sd[k] + profile.sdd[k] * tau + sg * tau**2 / 2
+    sdd = profile.sdd[k] + sg * tau
+    return np.clip(s, profile.s[0], profile.s[-1]), sd, sdd, sg.copy()
+
+
+_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-8,
+          "ipopt.acceptable_tol": 1e-6, "ipopt.max_iter": 400, "ipopt.mu_strategy": "adaptive",
+          "ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
+          "ipopt.warm_start_mult_bound_push": 1e-9}
+
+
+@functools.lru_cache(maxsize=8)
+def _nlp(n: int):
+    """The parametric NLP and its solver for n intervals (see the module doc), cached."""
+    S, SD, SDD = (ca.SX.sym(nm, n + 1) for nm in ("S", "SD", "SDD"))
+    SG = ca.SX.sym("SG", n)
+    TT = ca.SX.sym("TT")
+    # parameters: centres, jets (2 axes), limit scales, scalings, limits
+    SB = ca.SX.sym("SB", n + 1)
+    J1 = ca.SX.sym("J1", n + 1, 2)
+    J2 = ca.SX.sym("J2", n + 1, 2)
+    J3 = ca.SX.sym("J3", n + 1, 2)
+    KV = ca.SX.sym("KV", n + 1, 2)
+    KA = ca.SX.sym("KA", n + 1, 2)
+    KJ = ca.SX.sym("KJ", n + 1, 2)
+    SC = ca.SX.sym("SC", 4)  # L, T1 (scalings), unused, unused
+    L, T1 = SC[0], SC[1]
+    s_, sd_, sdd_, sg_, T = S * L, SD * (L / T1), SDD * (L / T1**2), SG * (L / T1**3), TT * T1
+    tau = T / n
+    g = [(s_[1:] - (s_[:-1] + sd_[:-1] * tau + sdd_[:-1] * tau**2 / 2 + sg_ * tau**3 / 6)) / L,
+         (sd_[1:] - (sd_[:-1] + sdd_[:-1] * tau + sg_ * tau**2 / 2)) / (L / T1),
+         (sdd_[1:] - (sdd_[:-1] + sg_ * tau)) / (L / T1**2)]
+    sg_after = ca.vertcat(sg_, sg_[-1])
+    sg_before = ca.vertcat(sg_[0], sg_)
+    ds = s_ - SB
+    for j in range(2):
+        d3 = J3[:, j]
+        d2 = J2[:, j] + d3 * ds
+        d1 = J1[:, j] + J2[:, j] * ds + d3 * ds**2 / 2
+        common = 3 * d2 * sd_ * sdd_ + d3 * sd_**3
+        g += [d1 * sd_ / KV[:, j], (d1 * sdd_ + d2 * sd_**2) / KA[:, j],
+              (d1 * sg_after + common) / KJ[:, j], (d1 * sg_before + common) / KJ[:, j]]
+    x = ca.vertcat(S, SD, SDD, SG, TT)
+    p = ca.vertcat(SB, ca.vec(J1), ca.vec(J2), ca.vec(J3), ca.vec(KV), ca.vec(KA), ca.vec(KJ), SC)
+    G = ca.vertcat(*g)
+    solver = ca.nlpsol(f"jerk_{n}", "ipopt", {"x": x, "p": p, "f": TT, "g": G}, _IPOPT)
+    ng = G.numel()
+    lbg = np.concatenate([np.zeros(3 * n), -np.ones(ng - 3 * n)])
+    ubg = np.concatenate([np.zeros(3 * n), np.ones(ng - 3 * n)])
+    return solver, lbg, ubg
+
+
+def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int = 600) -> int:
+    """Default number of time intervals: one per fifth of the shortest jerk phase a_max / j_max
+    over ``duration`` [s], rounded up to a multiple of 20 (fewer distinct cached NLPs)."""
+    phase = min(a / j for a, j in zip(limits.a_max, limits.j_max))
+    n = int(np.clip(math.ceil(duration / (0.2 * phase)), lo, hi))
+    return int(math.ceil(n / 20) * 20)
+
+
+def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: int, sd_start: float = 0.0,
+               sdd_start: float = 0.0, scales=None, previous=None, recentre: int = 3,
+               describe=None) -> TimeProfile:
+    """Minimum-time jerk-limited s(t) along a path (see the module doc).
+
+    Parameters
+    ----------
+    jets : callable
+        ``jets(s [M]) -> (d', d'', d''')`` each [M, 2] (SI per rad^k): the bound path's exact
+        stroke derivatives.
+    limits : ActuatorLimits
+        v_max, a_max, j_max [SI].
+    warm : callable
+        ``warm(t [M]) -> (s, s_dot, s_ddot)`` of a feasible-ish profile over [0, T0] with
+        ``warm.duration`` = T0 [s] (the v/a optimum, stretched by the caller).
+    length : float
+        Path length [rad].
+    intervals : int
+        N.
+    sd_start, sdd_start : float
+        Path speed [rad/s] and acceleration [rad/s^2] at the start (0, 0: from rest); the end is
+        at rest.
+    scales : (kv, ka, kj), optional
+        Per-node limit scales [N+1, 2] each (default 1).
+    previous : TimeProfile, optional
+        Warm start from an earlier solution with the same N (re-solve after tightening).
+    recentre : int
+        Maximum number of re-centring solves.
+
+    Raises
+    ------
+    PlanningError
+        IPOPT finds no feasible profile (names the constraint kind and the path point).
+    KeyboardInterrupt
+        On SIGINT/SIGTERM during a solve.
+    """
+    n = int(intervals)
+    solver, lbg, ubg = _nlp(n)
+    L = float(length)
+    T1 = float(warm.duration if previous is None else previous.duration)
+    ones = np.ones((n + 1, 2))
+    kv, ka, kj = scales if scales is not None else (ones, ones, ones)
+    vmax, amax, jmax = (np.asarray(limits.field(f))[None, :] for f in ("v_max", "a_max", "j_max"))
+    if previous is None:
+        tw = np.linspace(0.0, T1, n + 1)
+        s0, sd0, sdd0 = warm(tw)
+        sg0 = np.diff(sdd0) / (T1 / n)
+    else:
+        s0, sd0, sdd0, sg0 = previous.s, previous.sd, previous.sdd, previous.sigma
+    x0 = np.concatenate([s0 / L, sd0 / (L / T1), sdd0 / (L / T1**2), sg0 / (L / T1**3), [1.0]])
+    inf = np.inf
+    lbx = np.concatenate([np.zeros(n + 1), np.zeros(n + 1), -inf * np.ones(2 * n + 1), [1e-6]])
+    ubx = np.concatenate([np.ones(n + 1), inf * np.ones(n + 1), inf * np.ones(2 * n + 1), [inf]])
+    for idx, val in ((0, 0.0), (n, 1.0), (n + 1, sd_start / (L / T1)), (2 * n + 1, 0.0),
+                     (2 * n + 2, sdd_start / (L / T1**2)), (3 * n + 2, 0.0)):
+        lbx[idx] = ubx[idx] = val
+    x0 = np.clip(x0, lbx, ubx)
+    lam_x = lam_g = None
+    total_iter = 0
+    t_start = time.perf_counter()
+    status = ""
+    centres = np.clip(x0[:n + 1] * L, 0.0, L)
+    for _ in range(max(1, recentre)):
+        d1, d2, d3 = jets(centres)
+        p = np.concatenate([centres, d1.ravel(order="F"), d2.ravel(order="F"), d3.ravel(order="F"),
+                            (vmax * kv).ravel(order="F"), (amax * ka).ravel(order="F"),
+                            (jmax * kj).ravel(order="F"), [L, T1, 0.0, 0.0]])
+        kw = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        if lam_x is not None:
+            kw.update(lam_x0=lam_x, lam_g0=lam_g)
+        with solver_guard():
+            sol = solver(**kw)
+        stats = solver.stats()
+        status = stats["return_status"]
+        total_iter += int(stats.get("iter_count", 0))
+        if not stats["success"]:
+            g = np.asarray(sol["g"]).ravel()
+            viol = np.maximum(lbg - g, g - ubg)
+            k = int(np.argmax(viol))
+            kind = "path dynamics" if k < 3 * n else ("v_max", "a_max", "j_max", "j_max")[((k - 3 * n) // (n + 1)) % 4]
+            node = (k % n) if k < 3 * n else (k - 3 * n) % (n + 1)
+            sv = float(np.clip(np.asarray(sol["x"]).ravel()[node] * L, 0.0, L))
+            where = describe(sv) if describe else f"s={sv:.6g} rad"
+            raise PlanningError(f"no feasible jerk-limited profile ({status}): {kind} cannot be met near {where}",
+                                constraint=kind, s=sv)
+        x0 = np.asarray(sol["x"]).ravel()
+        lam_x = np.asarray(sol["lam_x"]).ravel()
+        lam_g = np.asarray(sol["lam_g"]).ravel()
+        new_c = np.clip(x0[:n + 1] * L, 0.0, L)
+        moved = float(np.max(np.abs(new_c - centres)))
+        centres = new_c
+        if moved <= 1e-9 * L:
+            break
+    xs = x0
+    Tn = float(xs[-1] * T1)
+    return TimeProfile(np.linspace(0.0, Tn, n + 1), xs[:n + 1] * L, xs[n + 1:2 * n + 2] * (L / T1),
+                       xs[2 * n + 2:3 * n + 3] * (L / T1**2), xs[3 * n + 3:4 * n + 3] * (L / T1**3),
+                       time.perf_counter() - t_start, status, total_iter)

@@ -1,0 +1,125 @@
+"""Velocity/acceleration TOPP by reachability analysis: O(N), exact for the discretised problem.
+
+Discretisation (the one of TOPP-RA): nodes s_0 < ... < s_N, x_k = s_dot^2 at node k, the path
+acceleration u_k = s_ddot constant on segment k, so x_{k+1} = x_k + 2 h_k u_k (x linear in s).
+The limits at a node are linear in (u, x):
+
+    d'^2 x <= v_max^2                          (velocity, a bound on x)
+    -a_max <= d' u + d'' x <= a_max             (acceleration, per axis)
+
+Two schemes say where the acceleration rows of step k are imposed:
+
+``"collocation"``
+    at node k only (with u_k); the scheme of TOPP-RA's ``Collocation`` and of the convex NLP
+    :func:`thrustvec_opt.planning.topp.solve_topp_nlp` (the test oracle).
+``"interpolation"``
+    at node k *and* at node k+1, both with the segment's u_k (there x_{k+1} = x_k + 2 h u_k):
+    TOPP-RA's ``Interpolation`` (its default), a little more conservative.
+
+Algorithm: backward, the controllable set K_k = [lo_k, hi_k] of node k is the set of x_k from
+which some admissible u_k lands in K_{k+1}; forward, from the start x_0 the largest admissible
+x_{k+1} in K_{k+1} is taken (greedy). Each step is a two-variable LP: for fixed x the admissible
+u form an interval [max of lower rows, min of upper rows], so K_k is bounded by the pairwise
+intersections of the rows (closed form, no LP solver). Because the time
+T = sum 2 h_k / (sqrt x_k + sqrt x_{k+1}) decreases in every x_k and the greedy profile is the
+pointwise largest feasible one, it is the optimum of the discretised problem (TOPP-RA's
+argument); the tests check it against the NLP to 1e-6 relative.
+
+The passes run in compiled C (:mod:`thrustvec_opt.native`) or, without a compiler, in Python.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import native
+from .limits import ActuatorLimits, PlanningError
+
+__all__ = ["SCHEMES", "rows", "velocity_bound", "solve_reachability"]
+
+SCHEMES = ("collocation", "interpolation")
+
+
+def velocity_bound(dd: np.ndarray, v_max) -> np.ndarray:
+    """Largest x = s_dot^2 [rad^2/s^2] at each node allowed by per-axis speed limits ``v_max``
+    [2] (m/s, may be an array [N, 2] of local limits); +inf where d' = 0 on both axes."""
+    v = np.broadcast_to(np.asarray(v_max, dtype=float), dd.shape)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.where(dd != 0.0, v**2 / (dd * dd), np.inf)
+    return np.min(q, axis=1)
+
+
+def rows(dd: np.ndarray, ddd: np.ndarray, h: np.ndarray, a_max, scheme: str = "collocation"):
+    """The linear rows ``a u_k + b x_k <= c`` of every step (arrays [N, R]).
+
+    ``dd``, ``ddd``: d' [N+1, 2], d'' [N+1, 2]; ``a_max``: [2] or [N+1, 2] m/s^2.
+    """
+    if scheme not in SCHEMES:
+        raise PlanningError(f"unknown discretisation scheme {scheme!r}; use one of {SCHEMES}",
+                            constraint="scheme")
+    amax = np.broadcast_to(np.asarray(a_max, dtype=float), dd.shape)
+    n = h.size
+    A = [dd[:n], -dd[:n]]
+    B = [ddd[:n], -ddd[:n]]
+    C = [amax[:n], amax[:n]]
+    if scheme == "interpolation":
+        a1 = dd[1:] + 2.0 * h[:, None] * ddd[1:]
+        A += [a1, -a1]
+        B += [ddd[1:], -ddd[1:]]
+        C += [amax[1:], amax[1:]]
+    return np.hstack(A), np.hstack(B), np.hstack(C)
+
+
+def solve_reachability(s, dd, ddd, limits: ActuatorLimits, *, b_start: float = 0.0, b_end: float = 0.0,
+                       scheme: str = "collocation", v_scale=None, a_scale=None, describe=None,
+                       native_kernel: bool | None = None):
+    """Time-optimal x = s_dot^2 at the nodes ``s`` [N+1] of a path with stroke derivatives
+    ``dd`` = d' and ``ddd`` = d'' [N+1, 2] under ``limits`` (v_max, a_max).
+
+    ``v_scale``, ``a_scale`` ([N+1] or [N+1, 2], default 1) scale the limits node by node (the
+    planner tightens them where a dense check between the nodes fails).
+
+    Returns ``(x [N+1], lo [N+1], hi [N+1])``: the profile and the controllable sets.
+
+    Raises
+    ------
+    PlanningError
+        The start or end speed exceeds the velocity limit, or no admissible profile exists
+        (names the node where the controllable set became empty and the path point).
+    """
+    s = np.asarray(s, dtype=float)
+    h = np.diff(s)
+    if np.any(~(h > 0.0)):
+        raise PlanningError("path nodes must be strictly increasing", constraint="grid")
+    vmax = np.asarray(limits.v_max, dtype=float)[None, :]
+    amax = np.asarray(limits.a_max, dtype=float)[None, :]
+    if v_scale is not None:
+        vmax = vmax * np.reshape(v_scale, (-1, 1) if np.ndim(v_scale) == 1 else (-1, 2))
+    if a_scale is not None:
+        amax = amax * np.reshape(a_scale, (-1, 1) if np.ndim(a_scale) == 1 else (-1, 2))
+    vb = velocity_bound(dd, vmax)
+    finite = vb[np.isfinite(vb)]
+    scale = float(finite.max()) if finite.size else 1.0
+    vb = np.minimum(vb, 1e12 * scale)
+    A, B, C = rows(dd, ddd, h, amax, scheme)
+    tol = 1e-12 * scale
+    where = (lambda k: describe(float(s[k]))) if describe else (lambda k: f"s={s[k]:.6g} rad")
+    for which, bval, node in (("start", b_start, 0), ("end", b_end, s.size - 1)):
+        if not (np.isfinite(bval) and bval >= 0.0) or bval > vb[node] * (1 + 1e-9):
+            ratio = np.abs(dd[node]) * np.sqrt(max(bval, 0.0)) / np.broadcast_to(vmax, dd.shape)[node]
+            k = int(np.argmax(ratio))
+            raise PlanningError(
+                f"the {which} speed along the path gives |v[d{k + 2}]| = "
+                f"{abs(dd[node, k]) * np.sqrt(max(bval, 0.0)):.6g} m/s > v_max[d{k + 2}] = "
+                f"{np.broadcast_to(vmax, dd.shape)[node, k]:.6g} m/s at {where(node)}",
+                constraint=f"v_max[d{k + 2}]", s=float(s[node]))
+    status, x, lo, hi = native.reach(A, B, C, vb, h, min(b_start, vb[0]), min(b_end, vb[-1]), tol,
+                                     native=native_kernel)
+    if status == -2:
+        raise PlanningError(f"the start speed s_dot^2 = {b_start:.6g} rad^2/s^2 cannot be braked to the end "
+                            f"within a_max (largest feasible {hi[0]:.6g}) at {where(0)}", constraint="a_max",
+                            s=float(s[0]))
+    if status >= 0:
+        raise PlanningError(f"no admissible speed profile: the acceleration limits cannot be met at {where(status)} "
+                            "(even at rest the path curvature needs more than a_max)", constraint="a_max",
+                            s=float(s[status]))
+    return x, lo, hi
