@@ -1,11 +1,16 @@
 """ruckig at the control rate: the last gate of every trajectory (online pass, point to point).
 
-* :func:`enforce_limits` - the online pass. Every tick, ruckig (community edition; no position
-  limits, no intermediate waypoints) receives the *planned* state (position, velocity,
-  acceleration) of the next tick as its target, with ``minimum_duration`` = one tick, and
-  advances one tick. A plan that respects v/a/j between its ticks is reproduced exactly (to
-  rounding); where it asks for more than the limits allow, ruckig lags, and the planner measures
-  and refuses that (``Planner.follow``).
+* :func:`enforce_limits` - the pass at the control rate. Every tick, ruckig (community edition;
+  no position limits, no intermediate waypoints) receives the *planned* state (position,
+  velocity, acceleration) of the next tick as its target, with ``minimum_duration`` = one tick,
+  and advances one tick: each emitted transition is ruckig's own jerk-limited profile. With
+  ``resync=True`` (the planner's choice) ruckig starts every tick from the planned state of the
+  previous tick rather than from its own output: the two agree to ~1e-11 m, but ruckig's
+  fixed-duration profiles sit next to "blocked" duration intervals when the time-optimal
+  connection of a tick takes almost exactly one tick (generic for a smooth plan), and a
+  1e-13 m rounding difference then tips it into a lag it can never recover (measured:
+  0.027 m behind, 0.37 s late). The planner refuses any tick whose emitted state differs from
+  the plan by more than 1e-9 m.
 * :func:`ruckig_motion` - ruckig's own time-optimal, time-synchronised motion to a target state
   (point to point, braking), computed once offline and sampled at the ticks and, for the
   verification, ``dense`` times per tick.
@@ -100,12 +105,12 @@ def _check_state(v0, a0, limits, what="start"):
 
 
 def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt: float, *, initial=None,
-                   max_extra: float = 2.0) -> EnforcedSamples:
+                   max_extra: float = 2.0, resync: bool = False) -> EnforcedSamples:
     """Run planned tick samples ([N, 2] each, SI, one per ``dt`` [s]) through online ruckig.
 
     ``initial`` = (p, v, a) [2] each: the actuators' state at the first tick (default: the first
     planned sample). After the last sample ruckig keeps the last one (at rest) as its target
-    until it arrives.
+    until it arrives. ``resync``: start each tick from the planned state (see the module doc).
 
     Raises
     ------
@@ -138,6 +143,10 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
     k = 1
     while True:
         i = k if k < n else n - 1
+        if resync and k < n:
+            inp.current_position = tp[k - 1]
+            inp.current_velocity = tv[k - 1]
+            inp.current_acceleration = ta[k - 1]
         inp.target_position = tp[i]
         inp.target_velocity = tv[i]
         inp.target_acceleration = ta[i]

@@ -124,11 +124,12 @@ def _nlp(n: int):
     return solver, lbg, ubg
 
 
-def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int = 600) -> int:
-    """Default number of time intervals: one per fifth of the shortest jerk phase a_max / j_max
-    over ``duration`` [s], rounded up to a multiple of 20 (fewer distinct cached NLPs)."""
+def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int = 800) -> int:
+    """Default number of time intervals: one per quarter of the shortest jerk phase a_max / j_max
+    over ``duration`` [s], in [lo, hi], rounded up to a multiple of 20 (fewer distinct cached
+    NLPs). Halving the intervals lengthens the plans measured by 0.2-0.6 % (docs/planning.md)."""
     phase = min(a / j for a, j in zip(limits.a_max, limits.j_max))
-    n = int(np.clip(math.ceil(duration / (0.2 * phase)), lo, hi))
+    n = int(np.clip(math.ceil(duration / (0.25 * phase)), lo, hi))
     return int(math.ceil(n / 20) * 20)
 
 

@@ -316,9 +316,20 @@ class Planner:
 
         scales = [np.ones((n + 1, 2)) for _ in range(3)]
         plim = self.plan_limits
+        solve_time = va.solve_time
+        if n >= 120:
+            # coarse to fine: a solve on a quarter of the intervals is cheap and a much better
+            # start for the fine one than the v/a profile (measured: about half the total time)
+            coarse = solve_jerk(jets, plim, warm, length=path.length, intervals=max(40, int(math.ceil(n / 80)) * 20),
+                                sd_start=st.speed, sdd_start=st.acceleration, describe=path.describe)
+            solve_time += coarse.solve_time
+
+            def warm(t, coarse=coarse):
+                return sample_time_profile(coarse, t)[:3]
+            warm.duration = coarse.duration
         prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
                           sdd_start=st.acceleration, describe=path.describe)
-        solve_time = va.solve_time + prof.solve_time
+        solve_time += prof.solve_time
         for rnd in range(max_rounds + 1):
             per, _, _ = self._dense_check(bound, prof, plim)
             worst = max(float(per[name].max()) for name in per)
@@ -387,7 +398,7 @@ class Planner:
         for attempt in range(3):
             t, s, pos, vel, acc, u_plan = self._ticks_of(plan)
             initial = (pos[0], vel[0], acc[0])
-            enforced = enforce_limits(pos, vel, acc, self.limits, self.dt, initial=initial)
+            enforced = enforce_limits(pos, vel, acc, self.limits, self.dt, initial=initial, resync=True)
             failure = self._reproduction_failure(enforced, pos, plan)
             if failure is None:
                 return self._build(enforced, u_plan, path, plan, notes=notes, s_plan=s, route="path (jerk-limited)")
