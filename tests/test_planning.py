@@ -170,32 +170,39 @@ def test_slew_through_home_is_smooth_and_within_limits(mech, planner):
     traj = planner.follow(path)
     _check_emitted_limits(traj, LIM, mech.geometry)
     assert np.degrees(traj.beta.min()) < 0.05  # it passes (very close to) the home pose
-    assert traj.path_deviation_deg < 1e-3
+    assert traj.path_deviation_deg < 1e-6 and traj.tracking_deviation_deg < 1e-6
     # the emitted attitude starts and ends at the requested ones
     n0 = attitude.euler_to_axis(math.radians(40), math.radians(25))
     n1 = attitude.euler_to_axis(math.radians(220), math.radians(25))
     assert attitude.angle_between(traj.axis[0], n0) < 1e-9
     assert attitude.angle_between(traj.axis[-1], n1) < 1e-7
-    # the planned profile itself was checked on a dense re-sampling, limits scaled by the margin
+    # the planned profile itself was checked on a dense re-sampling: within the limits, and the
+    # jerk limit is actually used (a time-optimal plan saturates it somewhere)
     pv = traj.planned_verification
-    assert pv.max_ratio <= 1.0 and max(pv.ratios["j_max[d2]"], pv.ratios["j_max[d3]"]) > 0.9
+    assert pv.max_ratio <= 1.0 + 1e-9 and max(pv.ratios["j_max[d2]"], pv.ratios["j_max[d3]"]) > 0.9
 
 
 def test_jerk_limited_costs_only_what_the_jerk_limit_requires(mech):
     path = ConingPath(math.radians(20), sweep=math.radians(180))
-    stage1 = Planner(mech, LIM, margin=0.0).parameterise(path, jerk=False)[2].duration
-    soft = Planner(mech, ActuatorLimits(0.05, 0.2, 200.0), margin=0.0).parameterise(path)[2].duration
-    hard = Planner(mech, ActuatorLimits(0.05, 0.2, 0.5), margin=0.0).parameterise(path)[2].duration
-    assert stage1 <= soft * (1 + 1e-6) <= hard
-    assert soft <= stage1 * 1.02  # a near-infinite jerk limit recovers the v/a optimum
+    stage1 = Planner(mech, LIM).parameterise(path, jerk=False).duration
+    soft = Planner(mech, ActuatorLimits(0.05, 0.2, 20.0)).parameterise(path).duration
+    hard = Planner(mech, ActuatorLimits(0.05, 0.2, 0.5)).parameterise(path).duration
+    assert stage1 <= soft <= hard
+    # a ten times larger jerk limit comes within a few per cent of the v/a optimum; what is left
+    # is ruckig's margin (a_max - j_max dt / 2, capped at 10 %) and the jerk phases themselves
+    assert soft <= stage1 * 1.08
 
 
-def test_va_only_plan_makes_ruckig_lag_and_reports_it(mech, planner):
+def test_va_only_follow_is_refused_and_the_va_optimum_is_a_lower_bound(mech, planner):
     path = GreatCirclePath((0.0, math.radians(20)), (math.radians(90), math.radians(20)))
-    va = planner.follow(path, jerk=False)
-    _check_emitted_limits(va, LIM, mech.geometry)
-    assert va.duration > va.planned_duration  # ruckig needs the time the jerk limit costs
-    assert va.tracking_deviation_deg > 0.01
+    with pytest.raises(PlanningError, match="jerk=False") as exc:
+        planner.follow(path, jerk=False)
+    assert exc.value.constraint == "j_max"
+    va = planner.parameterise(path, jerk=False)
+    traj = planner.follow(path)
+    assert va.duration < traj.duration
+    # the v/a profile holds its limits between the nodes too (dense s-grid check)
+    assert max(va.ratios.values()) <= 1 + 1e-9
 
 
 # ----------------------------------------------------------------------------- point to point

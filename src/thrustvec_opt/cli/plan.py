@@ -6,7 +6,9 @@ Modes (one of them):
   --cone BETA [--alpha0 A] [--sweep DEG]   coning circle at constant nutation
   --waypoints A,B A,B ...                  C2 spline through attitude waypoints
 
-Writes ``plan.png`` (strokes, rates, attitude over time) and ``plan.csv`` into ``--out``.
+Writes ``plan.png`` (strokes, rates, attitude over time) and ``plan.csv`` into ``--out`` (checked
+for writing before any planning). Options of another mode (``--from`` without ``--to``,
+``--sweep``/``--alpha0`` without ``--cone``) are refused, not ignored.
 """
 from __future__ import annotations
 
@@ -38,22 +40,50 @@ def configure(parser):
                       help="great-circle slew between two attitudes [deg]")
     mode.add_argument("--cone", type=float, metavar="BETA", help="coning circle at nutation BETA [deg]")
     mode.add_argument("--waypoints", nargs="+", type=_pair, metavar="A,B", help="attitude waypoints [deg]")
-    parser.add_argument("--from", dest="start", nargs=2, type=float, default=(0.0, 0.0), metavar=("ALPHA", "BETA"),
+    parser.add_argument("--from", dest="start", nargs=2, type=float, default=None, metavar=("ALPHA", "BETA"),
                         help="start attitude for --to [deg] (default: home)")
-    parser.add_argument("--alpha0", type=float, default=0.0, metavar="DEG", help="coning start precession [deg]")
-    parser.add_argument("--sweep", type=float, default=360.0, metavar="DEG", help="coning sweep [deg] (default 360)")
+    parser.add_argument("--alpha0", type=float, default=None, metavar="DEG",
+                        help="coning start precession [deg] (--cone only; default 0)")
+    parser.add_argument("--sweep", type=float, default=None, metavar="DEG",
+                        help="coning sweep [deg] (--cone only; default 360)")
     parser.add_argument("--v-max", type=float, default=50.0, metavar="MM_S", help="stroke speed limit [mm/s] (default 50)")
     parser.add_argument("--a-max", type=float, default=200.0, metavar="MM_S2",
                         help="acceleration limit [mm/s^2] (default 200)")
     parser.add_argument("--j-max", type=float, default=2000.0, metavar="MM_S3", help="jerk limit [mm/s^3] (default 2000)")
     parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="control rate [Hz] (default 1000)")
-    parser.add_argument("--no-jerk", action="store_true", help="path modes: v/a limits only before the ruckig pass")
     parser.add_argument("--out", default=".", metavar="DIR", help="output folder (default: .)")
     add_geometry_options(parser)
 
 
+def _check_attitude_deg(label: str, alpha: float, beta: float) -> None:
+    if not (math.isfinite(alpha) and math.isfinite(beta)):
+        raise ValueError(f"{label} must be finite degrees, got ({alpha!r}, {beta!r}) deg")
+    if not 0.0 <= beta < 90.0:
+        raise ValueError(f"{label}: beta must be in [0, 90) deg, got {beta!r} deg")
+
+
 def _check_cli_values(args) -> None:
-    """Reject bad values in the CLI's own units (mm, deg, Hz) before the SI API sees them."""
+    """Reject bad values and conflicting options in the CLI's own units (mm, deg, Hz) before the
+    SI API sees them."""
+    if args.start is not None and args.to is None:
+        raise ValueError("--from applies to --to only (a --slew or --waypoints path names its own start)")
+    if (args.alpha0 is not None or args.sweep is not None) and args.cone is None:
+        raise ValueError("--alpha0 and --sweep apply to --cone only")
+    if args.sweep is None:
+        args.sweep = 360.0
+    if args.alpha0 is None:
+        args.alpha0 = 0.0
+    if not math.isfinite(args.alpha0):
+        raise ValueError(f"--alpha0 must be finite degrees, got {args.alpha0!r} deg")
+    if args.to is not None:
+        _check_attitude_deg("--to", *args.to)
+    if args.start is not None:
+        _check_attitude_deg("--from", *args.start)
+    if args.slew is not None:
+        _check_attitude_deg("--slew start", *args.slew[:2])
+        _check_attitude_deg("--slew goal", *args.slew[2:])
+    for i, wp in enumerate(args.waypoints or ()):
+        _check_attitude_deg(f"--waypoints #{i + 1}", *wp)
     for opt, unit in (("v_max", "mm/s"), ("a_max", "mm/s^2"), ("j_max", "mm/s^3")):
         v = getattr(args, opt)
         if not (math.isfinite(v) and v > 0):
@@ -75,7 +105,8 @@ def build_trajectory(args):
     planner = Planner(mech, limits, rate=args.rate)
     rad = math.radians
     if args.to is not None:
-        traj = planner.point_to_point((rad(args.start[0]), rad(args.start[1])), (rad(args.to[0]), rad(args.to[1])))
+        start = args.start if args.start is not None else (0.0, 0.0)
+        traj = planner.point_to_point((rad(start[0]), rad(start[1])), (rad(args.to[0]), rad(args.to[1])))
     else:
         if args.slew is not None:
             a0, b0, a1, b1 = (rad(x) for x in args.slew)
@@ -84,11 +115,23 @@ def build_trajectory(args):
             path = ConingPath(rad(args.cone), rad(args.alpha0), rad(args.sweep))
         else:
             path = WaypointPath([(rad(a), rad(b)) for a, b in args.waypoints])
-        traj = planner.follow(path, jerk=not args.no_jerk)
+        traj = planner.follow(path)
     return traj
 
 
+def _check_out_dir(out: str) -> None:
+    """Refuse an output folder that cannot be written before any planning starts."""
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise ValueError(f"--out {out!r} exists and is not a folder")
+    parent = out if os.path.isdir(out) else (os.path.dirname(os.path.abspath(out)) or ".")
+    while not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"--out {out!r}: {parent!r} is not writable")
+
+
 def run(args) -> int:
+    _check_out_dir(args.out)
     traj = build_trajectory(args)
     os.makedirs(args.out, exist_ok=True)
     png = os.path.join(args.out, "plan.png")

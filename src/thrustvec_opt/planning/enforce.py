@@ -30,7 +30,7 @@ import ruckig
 from .limits import AXES, ActuatorLimits, PlanningError
 
 __all__ = ["EnforcedSamples", "enforce_limits", "ruckig_motion", "ruckig_to_rest", "concatenate", "ruckig_message",
-           "MAX_SAMPLES"]
+           "MAX_SAMPLES", "sample_ruckig"]
 
 #: Largest number of control ticks a trajectory may have (refused up front beyond).
 MAX_SAMPLES = 1_000_000
@@ -175,11 +175,11 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
 
 
 def ruckig_motion(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None, dense: int = 10,
-                  max_samples: int = MAX_SAMPLES) -> EnforcedSamples:
+                  max_samples: int = MAX_SAMPLES, dense_budget: int = 200_000) -> EnforcedSamples:
     """Time-optimal, time-synchronised jerk-limited motion from (p0, v0, a0) ([2] each, SI) to
     rest at ``target`` [m] (position interface), or to rest anywhere (velocity interface) when
     ``target`` is None. Calculated once (offline), then sampled at the ticks of ``dt`` [s] and
-    ``dense`` times per tick; O(samples).
+    ``dense`` times per tick (fewer when that would exceed ``dense_budget`` samples); O(samples).
 
     Raises
     ------
@@ -216,14 +216,11 @@ def ruckig_motion(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None,
         raise PlanningError(f"the motion takes {T:.6g} s, {n} ticks at {1 / dt:g} Hz (more than {max_samples}): "
                             "raise the limits or lower the control rate", constraint="samples")
     t = np.minimum(np.arange(n) * dt, T)
+    dense = max(1, min(int(dense), dense_budget // max(n, 1)))
     td = np.minimum(np.arange((n - 1) * max(dense, 1) + 1) * (dt / max(dense, 1)), T)
 
     def sample(times):
-        pos = np.empty((times.size, 2)); vel = np.empty((times.size, 2)); acc = np.empty((times.size, 2))
-        for i, tt in enumerate(times.tolist()):
-            p, v, a = tr.at_time(tt)
-            pos[i] = p; vel[i] = v; acc[i] = a
-        return pos, vel, acc
+        return sample_ruckig(tr, times)
 
     P, V, A = sample(t)
     P[-1] = P[-1] if target is None else np.asarray(target, float)
@@ -232,6 +229,35 @@ def ruckig_motion(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None,
     dP, dV, dA = sample(td)
     time = np.arange(n) * dt
     return EnforcedSamples(time, P, V, A, _tick_jerk(A, dt), np.arange(td.size) * (dt / max(dense, 1)), dP, dV, dA)
+
+
+def sample_ruckig(trajectory, times):
+    """(position, velocity, acceleration) [M, n_dof] of a calculated ``ruckig.Trajectory`` at
+    ``times`` [M] s, vectorised from its phase data (each DoF: an optional two-phase brake
+    pre-profile, then seven constant-jerk phases; the final state is held after the end). The
+    same numbers as ``Trajectory.at_time`` (checked in the tests), in O(M) numpy operations."""
+    times = np.asarray(times, dtype=float)
+    dof = trajectory.degrees_of_freedom
+    out = [np.empty((times.size, dof)) for _ in range(3)]
+    for k, prof in enumerate(trajectory.profiles[0]):
+        durs, jerks, starts = [], [], []
+        b = prof.brake
+        if b.duration > 0.0:
+            for i in range(2):
+                if b.t[i] > 0.0:
+                    durs.append(b.t[i]); jerks.append(b.j[i]); starts.append((b.p[i], b.v[i], b.a[i]))
+        for i in range(7):
+            durs.append(prof.t[i]); jerks.append(prof.j[i]); starts.append((prof.p[i], prof.v[i], prof.a[i]))
+        edges = np.concatenate([[0.0], np.cumsum(durs)])
+        p0, v0, a0 = (np.array([st[q] for st in starts]) for q in range(3))
+        j = np.array(jerks)
+        i = np.clip(np.searchsorted(edges, times, side="right") - 1, 0, len(durs) - 1)
+        tau = np.clip(times - edges[i], 0.0, np.array(durs)[i])
+        end = times >= edges[-1]
+        out[0][:, k] = np.where(end, prof.p[7], p0[i] + tau * (v0[i] + tau * (a0[i] / 2 + tau * j[i] / 6)))
+        out[1][:, k] = np.where(end, prof.v[7], v0[i] + tau * (a0[i] + tau * j[i] / 2))
+        out[2][:, k] = np.where(end, prof.a[7], a0[i] + tau * j[i])
+    return tuple(out)
 
 
 def ruckig_to_rest(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None, dense: int = 10,

@@ -1,7 +1,6 @@
 """The planner's result: a sampled stroke trajectory with its attitude and a verification report."""
 from __future__ import annotations
 
-import csv
 import dataclasses
 import io
 from dataclasses import dataclass, field
@@ -227,17 +226,13 @@ class Trajectory:
 
     def write_csv(self, path) -> None:
         """Write the samples as CSV in mm, mm/s, mm/s^2, mm/s^3 and degrees (atomic write)."""
+        header = ["t_s", "d2_mm", "d3_mm", "v2_mm_s", "v3_mm_s", "a2_mm_s2", "a3_mm_s2", "j2_mm_s3", "j3_mm_s3",
+                  "alpha_deg", "beta_deg", "nx", "ny", "nz"]
+        cols = np.column_stack([self.time, 1000 * self.strokes, 1000 * self.velocity, 1000 * self.acceleration,
+                                1000 * self.jerk, np.degrees(self.alpha), np.degrees(self.beta), self.axis])
         buf = io.StringIO()
-        w = csv.writer(buf)
-        w.writerow(["t_s", "d2_mm", "d3_mm", "v2_mm_s", "v3_mm_s", "a2_mm_s2", "a3_mm_s2", "j2_mm_s3", "j3_mm_s3",
-                    "alpha_deg", "beta_deg", "nx", "ny", "nz"])
-        al = np.degrees(self.alpha)
-        be = np.degrees(self.beta)
-        for i in range(self.time.size):
-            w.writerow([f"{self.time[i]:.6f}",
-                        *(f"{x * 1000:.9g}" for x in (*self.strokes[i], *self.velocity[i], *self.acceleration[i],
-                                                     *self.jerk[i])),
-                        f"{al[i]:.9g}", f"{be[i]:.9g}", *(f"{x:.12g}" for x in self.axis[i])])
+        buf.write(",".join(header) + "\n")
+        np.savetxt(buf, cols, delimiter=",", fmt=["%.6f"] + ["%.9g"] * 10 + ["%.12g"] * 3)
         atomic_write_text(path, buf.getvalue())
 
 
