@@ -2,24 +2,30 @@
 
 * :class:`ActuatorLimits` - per-axis v_max, a_max, j_max (validated).
 * Paths in the axis chart: :class:`WaypointPath`, :class:`GreatCirclePath`, :class:`ConingPath`,
-  or any :class:`ChartPath` u(s).
-* :class:`Planner` - ``follow(path)`` (TOPP as CasADi/IPOPT NLPs, then jerk limits) and
-  ``point_to_point(start, goal)`` (ruckig, with a detour through the chart where the direct
-  motion leaves the workspace); every result is run through ruckig at the control rate and
-  verified on a dense re-sampling: a :class:`Trajectory`.
+  or any :class:`ChartPath` u(s); exact stroke derivatives by compiled AD (:mod:`.path`).
+* :class:`Planner` - ``follow(path, start_state=...)`` (v/a stage by reachability, O(N); jerk
+  stage as a structured time-domain NLP; limits verified between the nodes), ``point_to_point``
+  (ruckig, with a detour where the direct motion leaves the workspace) and ``retarget``
+  (leave a running trajectory for a new goal). Every result passes ruckig at the control rate,
+  reproduces its plan and is verified: a :class:`Trajectory`, or a :class:`PlanningError`.
 
 See ``docs/planning.md`` for the formulations and measured figures.
 """
+from .jerk import TimeProfile, solve_jerk
 from .limits import AXES, ActuatorLimits, LimitError, PlanningError
 from .path import BoundPath, ChartPath, ConingPath, GreatCirclePath, PathSamples, WaypointPath
-from .planner import Planner, plan_path, plan_point_to_point
-from .topp import ToppResult, solve_topp
+from .planner import (LIMIT_TOLERANCE, PATH_TOLERANCE_DEG, Plan, Planner, StartState, path_deviation, plan_path,
+                      plan_point_to_point)
+from .reachability import solve_reachability
+from .topp import ToppResult, solve_jerk_limited, solve_topp, solve_topp_nlp
 from .trajectory import Trajectory, Verification
 from .workspace import WorkspaceModel
 
 __all__ = [
     "ActuatorLimits", "LimitError", "PlanningError", "AXES",
     "ChartPath", "WaypointPath", "GreatCirclePath", "ConingPath", "BoundPath", "PathSamples",
-    "Planner", "plan_path", "plan_point_to_point", "ToppResult", "solve_topp",
-    "Trajectory", "Verification", "WorkspaceModel",
+    "Planner", "Plan", "StartState", "plan_path", "plan_point_to_point", "path_deviation",
+    "PATH_TOLERANCE_DEG", "LIMIT_TOLERANCE",
+    "ToppResult", "TimeProfile", "solve_topp", "solve_topp_nlp", "solve_reachability", "solve_jerk",
+    "solve_jerk_limited", "Trajectory", "Verification", "WorkspaceModel",
 ]

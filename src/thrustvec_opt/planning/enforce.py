@@ -104,6 +104,17 @@ def _check_state(v0, a0, limits, what="start"):
                                 f"{limits.a_max[k]:.6g} m/s^2", constraint=f"a_max[{ax}]")
 
 
+def _at_rest(out, target, limits: ActuatorLimits, dt: float) -> bool:
+    """ruckig still 'Working' on a remainder it could drop within this tick's limits counts as
+    arrived. ruckig's profile from a state 1e-11 m and 1e-9 m/s from rest can take a tick longer
+    than the plan's own (seen: 1.05 ms for what the plan does in 0.29 ms); the final sample is then
+    the rest state, and the finite differences into it stay far inside v/a/j (they are verified
+    with every other tick)."""
+    return (max(abs(p - q) for p, q in zip(out.new_position, target)) <= 1e-9
+            and all(abs(v) <= 0.1 * am * dt for v, am in zip(out.new_velocity, limits.a_max))
+            and all(abs(a) <= 0.1 * jm * dt for a, jm in zip(out.new_acceleration, limits.j_max)))
+
+
 def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt: float, *, initial=None,
                    max_extra: float = 2.0, resync: bool = False) -> EnforcedSamples:
     """Run planned tick samples ([N, 2] each, SI, one per ``dt`` [s]) through online ruckig.
@@ -164,12 +175,19 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
         P.append(out.new_position); V.append(out.new_velocity); A.append(out.new_acceleration)
         out.pass_to_input(inp)
         k += 1
-        if k >= n and res == finished:
+        if k >= n and (res == finished or _at_rest(out, tp[-1], limits, dt)):
             break
         if k > limit_steps:
             raise PlanningError(f"ruckig did not reach the final target within {max_extra} x the planned "
                                 f"duration ({n * dt:.6g} s)", constraint="ruckig settling")
     Pa, Va, Aa = np.array(P), np.array(V), np.array(A)
+    # ruckig ends within its own tolerance of the target (seen: 1e-10 m/s) or within what one
+    # tick can drop (_at_rest); the last sample is the target itself, at rest
+    gap = (np.max(np.abs(Pa[-1] - tp[-1])), np.max(np.abs(Va[-1])), np.max(np.abs(Aa[-1])))
+    if gap[0] > 1e-9 or gap[1] > 0.1 * max(limits.a_max) * dt or gap[2] > 0.1 * max(limits.j_max) * dt:
+        raise PlanningError(f"ruckig finished {gap[0]:.3g} m, {gap[1]:.3g} m/s, {gap[2]:.3g} m/s^2 away from the "
+                            "final rest state", constraint="ruckig settling")
+    Pa[-1], Va[-1], Aa[-1] = tp[-1], 0.0, 0.0
     time = np.arange(Pa.shape[0]) * dt
     return EnforcedSamples(time, Pa, Va, Aa, _tick_jerk(Aa, dt), time, Pa, Va, Aa)
 

@@ -175,8 +175,9 @@ def _check_reachable(samples, describe) -> None:
 
 
 def solve_topp_nlp(samples: PathSamples, limits: ActuatorLimits, *, b_start: float = 0.0, b_end: float = 0.0,
-                   tol: float = 1e-10, max_iter: int = 3000, describe=None) -> ToppResult:
-    """Reference: the same v/a problem (collocation) as a convex NLP solved by IPOPT (slow).
+                   tol: float = 1e-10, max_iter: int = 3000, describe=None, scheme: str = "collocation") -> ToppResult:
+    """Reference: the same v/a problem as a convex NLP solved by IPOPT (slow); ``scheme``
+    ``"interpolation"`` adds each segment's acceleration rows at its end node.
 
     Parameters
     ----------
@@ -234,6 +235,10 @@ def solve_topp_nlp(samples: PathSamples, limits: ActuatorLimits, *, b_start: flo
         g.append(acc / amax[j])
         lbg.append(-np.ones(n)); ubg.append(np.ones(n))
         names += [(k, f"a_max[d{j + 2}]") for k in range(n)]
+        if scheme == "interpolation":
+            g.append((ca.DM(d1[1:, j]) * a_seg + ca.DM(d2[1:, j]) * b[1:]) / amax[j])
+            lbg.append(-np.ones(n)); ubg.append(np.ones(n))
+            names += [(k + 1, f"a_max[d{j + 2}]") for k in range(n)]
     G = ca.vertcat(*g)
     lbg, ubg = np.concatenate(lbg), np.concatenate(ubg)
     x0 = 0.5 * np.minimum(ub[1:n], np.min(ub[np.isfinite(ub)]))
