@@ -6,6 +6,7 @@ and every unreachable input rejected with :class:`~thrustvec_opt.errors.Workspac
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -115,11 +116,39 @@ class Mechanism:
             raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
         self.functions = build_functions(self.geometry.parameters)
         self._ck = None  # compiled backend, built on first large batch (None: not tried yet)
+        self._pk = None  # single-point native kernels (None: not tried yet, False: unavailable)
         self._home_det_sign = None
         self._seeds = None
 
     def __repr__(self) -> str:
         return f"Mechanism({self.geometry!r})"
+
+    def _points(self):
+        """The single-point native kernels (geometry-independent library), or False."""
+        if self._pk is None:
+            from .native import PointKernels  # noqa: PLC0415 - native builds on symbolic, imported lazily
+
+            pk = PointKernels(self.geometry.parameters)
+            self._pk = pk if pk.available else False
+        return self._pk
+
+    def _inverse_one(self, alpha, beta, check_range):
+        """Strokes [2] of one attitude by the native kernel, or None: then the reference path
+        runs and raises its own errors (non-numeric, non-finite, unreachable, out of range)."""
+        if type(alpha) not in (float, int) or type(beta) not in (float, int):
+            return None
+        if not (abs(beta) < BETA_LIMIT and math.isfinite(alpha)):
+            return None
+        pk = self._points()
+        if not pk:
+            return None
+        code, d2, d3, *_ = pk.inverse(alpha, beta)
+        if code:
+            return None
+        g = self.geometry
+        if check_range and not (g.stroke_min <= d2 <= g.stroke_max and g.stroke_min <= d3 <= g.stroke_max):
+            return None
+        return np.array((d2, d3))
 
     def compiled(self):
         """The :class:`~thrustvec_opt.compiled.CompiledKinematics` of this geometry, or None
@@ -205,6 +234,9 @@ class Mechanism:
         outside the geometry's [stroke_min, stroke_max] (unless ``check_range=False``), or the
         input is not finite, naming the first such attitude and the branch or limit.
         """
+        one = self._inverse_one(alpha, beta, check_range)
+        if one is not None:
+            return one  # a control loop's single point: the native kernel, same numbers
         a, b, shape = self._euler_inputs(alpha, beta)
         if a.size >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
             return ck.inverse(a, b, check_range=check_range).reshape(*shape, 2)  # same checks, in C
@@ -335,6 +367,10 @@ class Mechanism:
         ConvergenceError
             If the iteration budget is exhausted first; carries the residual [m].
         """
+        if not pose and backend == "auto":
+            one = self._forward_one(d2, d3, guess, tol, max_iter)
+            if one is not None:
+                return one
         g = self.geometry
         if d3 is None:
             d = _as_float("strokes", d2)
@@ -400,6 +436,51 @@ class Mechanism:
         result_pose = self.pose_chart(u.reshape(*shape, 2)) if pose else None
         return ForwardResult(alpha=al.reshape(shape), beta=be.reshape(shape), chart=u.reshape(*shape, 2),
                              iterations=iters, residual=float(resid.max(initial=0.0)), pose=result_pose)
+
+    def _forward_one(self, d2, d3, guess, tol, max_iter):
+        """One stroke pair by the native Newton kernel (the loop of :meth:`_newton`), or None:
+        anything but a clean converged solution on the home side goes to the reference path
+        (which raises, or recovers by multistart, exactly as for a batch)."""
+        if d3 is None:
+            if type(d2) is np.ndarray and d2.shape == (2,) and d2.dtype == np.float64:
+                a, b = float(d2[0]), float(d2[1])
+            elif type(d2) in (tuple, list) and len(d2) == 2 and all(type(x) is float for x in d2):
+                a, b = d2
+            else:
+                return None
+        elif type(d2) is float and type(d3) is float:
+            a, b = d2, d3
+        else:
+            return None
+        if guess is None:
+            u0 = (0.0, 0.0)
+        elif type(guess) is np.ndarray and guess.shape == (2,):
+            u0 = (float(guess[0]), float(guess[1]))
+        else:
+            return None
+        g = self.geometry
+        if not (g.stroke_min <= a <= g.stroke_max and g.stroke_min <= b <= g.stroke_max):
+            return None
+        if type(tol) is not float or not (0.0 <= tol < math.inf) or type(max_iter) is not int or max_iter < 1:
+            return None
+        pk = self._points()
+        if not pk:
+            return None
+        code, x, y, resid, iters, det = pk.forward(a, b, u0, tol, max_iter)
+        if code != 0:
+            return None
+        if self._home_det_sign is None:
+            self._home_side(np.zeros((1, 2)))
+        if math.copysign(1.0, det) != self._home_det_sign:
+            return None
+        # attitude.chart_to_euler on one point, in scalar arithmetic (numpy costs ~50 us here)
+        rho = math.hypot(x, y)
+        beta = math.atan2(rho, math.sqrt(max(1.0 - rho * rho, 0.0)))
+        alpha = math.atan2(y, x) % (2 * math.pi) if rho > 0.0 else 0.0
+        if alpha >= 2 * math.pi:
+            alpha = 0.0
+        return ForwardResult(alpha=np.array(alpha), beta=np.array(beta), chart=np.array((x, y)), iterations=iters,
+                             residual=resid, pose=None)
 
     def _home_side(self, u: np.ndarray) -> np.ndarray:
         """True where det(d strokes / d u) has its home-pose sign: the point lies on the home

@@ -31,7 +31,8 @@ import numpy as np
 
 from .symbolic import axis_expressions, chart_axis
 
-__all__ = ["jet_function", "stroke_jets", "reach", "native_available", "JET_ORDER"]
+__all__ = ["jet_function", "point_functions", "stroke_jets", "reach", "native_available", "PointKernels",
+           "JET_ORDER"]
 
 #: Highest stroke derivative delivered by :func:`stroke_jets`.
 JET_ORDER = 3
@@ -60,10 +61,87 @@ def jet_function() -> ca.Function:
                        ["d", "d1", "d2", "d3", "margins"], {"cse": True})
 
 
+@functools.lru_cache(maxsize=1)
+def point_functions() -> dict[str, ca.Function]:
+    """Single-point kernels with the geometry p = (l1, l2, l3, r, R) [m] as an input:
+    ``tvn_ike(alpha, beta, p) -> (d, margins)``, ``tvn_ikc(u, p) -> (d, margins)``,
+    ``tvn_jacc(u, p) -> d d / d u`` (2x2)."""
+    from .symbolic import euler_axis  # noqa: PLC0415 - same module as chart_axis, kept beside its use
+
+    a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    u = ca.SX.sym("u", 2)
+    p = ca.SX.sym("p", 5)
+    pl = [p[i] for i in range(5)]
+    ee = axis_expressions(*euler_axis(a, b), pl)
+    ec = axis_expressions(*chart_axis(u), pl)
+    opts = {"cse": True}
+    return {"tvn_ike": ca.Function("tvn_ike", [a, b, p], [ee["strokes"], ee["margins"]], opts),
+            "tvn_ikc": ca.Function("tvn_ikc", [u, p], [ec["strokes"], ec["margins"]], opts),
+            "tvn_jacc": ca.Function("tvn_jacc", [u, p], [ca.jacobian(ec["strokes"], u)], opts)}
+
+
 _GLUE_C = r"""/* Batch loops for thrustvec_opt.native (ctypes). */
 #include <math.h>
 #include <stdint.h>
 #include "tvn_kin.h"
+
+#define TVN_CALL(F, ARGS, RESS) do { \
+    const double *arg_[F##_SZ_ARG + 1]; double *res_[F##_SZ_RES + 1]; \
+    int iw_[F##_SZ_IW + 1]; double w_[F##_SZ_W + 1]; \
+    ARGS; RESS; F(arg_, res_, iw_, w_, 0); } while (0)
+
+/* Strokes and margins of one attitude; returns 0 when every bar closes. */
+int tvn_ik_euler(double a, double b, const double *p, double *d, double *m)
+{
+    TVN_CALL(tvn_ike, (arg_[0] = &a, arg_[1] = &b, arg_[2] = p), (res_[0] = d, res_[1] = m));
+    return !(m[0] >= 0.0 && m[1] >= 0.0 && m[2] >= 0.0);
+}
+
+static double tvn_eval(const double *u, const double *p, const double *target, double *d)
+{
+    double m[3];
+    if (!(u[0] * u[0] + u[1] * u[1] < 1.0)) return INFINITY;
+    TVN_CALL(tvn_ikc, (arg_[0] = u, arg_[1] = p), (res_[0] = d, res_[1] = m));
+    if (!(m[0] > 0.0 && m[1] > 0.0 && m[2] > 0.0)) return INFINITY;
+    return fmax(fabs(d[0] - target[0]), fabs(d[1] - target[1]));
+}
+
+/* Damped Newton in the chart for one stroke pair, the loop of Mechanism._newton: the step is
+ * halved until the trial point stays reachable and the residual decreases. Writes u (in/out),
+ * the residual, the iteration count and det(J) at the solution. Returns 0 converged, 1 stalled,
+ * 2 budget exhausted, 3 unreachable start. */
+int tvn_fk(const double *target, const double *p, double tol, int max_iter, double *u, double *resid,
+           int *iters, double *det_out)
+{
+    double d[2], td[2], J[4], trial[2], step[2], r, tr, det;
+    int it = 0, k;
+    r = tvn_eval(u, p, target, d);
+    if (!isfinite(r)) return 3;
+    while (r > tol && it < max_iter) {
+        double lam = 1.0;
+        int ok = 0;
+        ++it;
+        TVN_CALL(tvn_jacc, (arg_[0] = u, arg_[1] = p), (res_[0] = J));
+        /* CasADi stores the 2x2 Jacobian column-major */
+        det = J[0] * J[3] - J[2] * J[1];
+        if (fabs(det) < 1e-300) { *resid = r; *iters = it; return 1; }
+        step[0] = ( J[3] * (target[0] - d[0]) - J[2] * (target[1] - d[1])) / det;
+        step[1] = (-J[1] * (target[0] - d[0]) + J[0] * (target[1] - d[1])) / det;
+        for (k = 0; k < 40; ++k) {
+            trial[0] = u[0] + lam * step[0];
+            trial[1] = u[1] + lam * step[1];
+            tr = tvn_eval(trial, p, target, td);
+            if (tr < r) { ok = 1; break; }
+            lam *= 0.5;
+        }
+        if (!ok) { *resid = r; *iters = it; return 1; }
+        u[0] = trial[0]; u[1] = trial[1]; d[0] = td[0]; d[1] = td[1]; r = tr;
+    }
+    TVN_CALL(tvn_jacc, (arg_[0] = u, arg_[1] = p), (res_[0] = J));
+    *det_out = J[0] * J[3] - J[2] * J[1];
+    *resid = r; *iters = it;
+    return r <= tol ? 0 : 2;
+}
 
 /* jets of n points: u, u1, u2, u3 are n x 2 (row-major), p the 5 geometry parameters;
  * out is n x 11: d(2) d1(2) d2(2) d3(2) margins(3). */
@@ -162,7 +240,7 @@ int64_t tvn_reach(int64_t n, int nr, const double *a, const double *b, const dou
 def _sources() -> dict[str, str]:
     from .codegen import casadi_c_source  # the generator shared with thrustvec codegen
 
-    src, hdr = casadi_c_source({"tvn_jets": jet_function()}, "tvn_kin")
+    src, hdr = casadi_c_source({"tvn_jets": jet_function(), **point_functions()}, "tvn_kin")
     return {"tvn_kin.c": src, "tvn_kin.h": hdr, "tvn_glue.c": _GLUE_C}
 
 
@@ -205,6 +283,11 @@ def _library():
         lib.tvn_reach.argtypes = [i64, ctypes.c_int, vp, vp, vp, vp, vp, ctypes.c_double, ctypes.c_double,
                                   ctypes.c_double, vp, vp, vp]
         lib.tvn_reach.restype = i64
+        dbl = ctypes.c_double
+        lib.tvn_ik_euler.argtypes = [dbl, dbl, vp, vp, vp]
+        lib.tvn_ik_euler.restype = ctypes.c_int
+        lib.tvn_fk.argtypes = [vp, vp, dbl, ctypes.c_int, vp, vp, vp, vp]
+        lib.tvn_fk.restype = ctypes.c_int
         _lib = lib
         return _lib
 
@@ -353,3 +436,43 @@ def reach(a, b, c, vmax, h, x0: float, xn: float, tol: float, *, native: bool | 
     x[:] = X
     return -1, x, lo, hi
 
+
+
+class PointKernels:
+    """Single-point inverse and forward kinematics of one geometry through the native library,
+    with the least Python around them (for a control loop that calls once per tick).
+
+    ``inverse(alpha, beta)`` -> (d2, d3, m1, m2, m3) or None when the library is unavailable;
+    ``forward(d2, d3, u0, tol, max_iter)`` -> (code, u, residual, iterations, det J) as
+    :func:`tvn_fk` of the C source. Callers (``Mechanism``) keep every check and every error
+    message: any result that is not a clean success goes to the reference path.
+    """
+
+    def __init__(self, params):
+        self._lib = _library() or None
+        self._p = (ctypes.c_double * 5)(*[float(x) for x in params])
+        self._d = (ctypes.c_double * 2)()
+        self._m = (ctypes.c_double * 3)()
+        self._u = (ctypes.c_double * 2)()
+        self._t = (ctypes.c_double * 2)()
+        self._r = ctypes.c_double()
+        self._det = ctypes.c_double()
+        self._it = ctypes.c_int()
+
+    @property
+    def available(self) -> bool:
+        """True when the compiled library is loaded."""
+        return self._lib is not None
+
+    def inverse(self, alpha: float, beta: float):
+        """(code, d2, d3, margins...) of one attitude [rad]; code 0 when every bar closes."""
+        code = self._lib.tvn_ik_euler(alpha, beta, self._p, self._d, self._m)
+        return code, self._d[0], self._d[1], self._m[0], self._m[1], self._m[2]
+
+    def forward(self, d2: float, d3: float, u0, tol: float, max_iter: int):
+        """(code, u0, u1, residual [m], iterations, det J) of one stroke pair [m] from chart point u0."""
+        self._t[0], self._t[1] = d2, d3
+        self._u[0], self._u[1] = u0
+        code = self._lib.tvn_fk(self._t, self._p, tol, max_iter, self._u, ctypes.byref(self._r),
+                                ctypes.byref(self._it), ctypes.byref(self._det))
+        return code, self._u[0], self._u[1], self._r.value, self._it.value, self._det.value
