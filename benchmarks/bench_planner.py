@@ -1,34 +1,36 @@
-"""Planner: TOPP durations and solve times against TOPP-RA on the same paths and limits, the
-jerk-limited stage against the v/a optimum, and point-to-point against ruckig alone.
+"""Planner: the v/a stage against TOPP-RA (both discretisation schemes), the whole jerk-limited
+``follow()`` against the first generation's reference NLP, re-targeting, slow limits, and the
+per-tick kinematics calls of an online loop.
 
 TOPP-RA gets the very same geometric path (a ``toppra`` path object that calls the planner's
-exact CasADi stroke derivatives) and the same grid, so any duration difference is the solver's.
-For duration rows ``speedup`` is baseline duration / project duration: the issue's goal
-"durations at most 1.01x TOPP-RA's" is a ratio >= 1/1.01.
+exact stroke derivatives) and the same grid, with the matching discretisation scheme, so a
+duration difference is the solver's and a time difference is the algorithm's. Our v/a time
+includes binding the path to the mechanism and sampling its derivatives.
 """
 from __future__ import annotations
 
 import math
+import statistics
 import time
 
 import numpy as np
 
 from common import Row, best_time
 
-from thrustvec_opt import Geometry, Mechanism
+from thrustvec_opt import Geometry, Mechanism, attitude
 from thrustvec_opt.planning import (ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath,
-                                    solve_topp)
+                                    solve_jerk_limited, solve_topp, solve_topp_nlp)
 
 NAME = "planner"
-DESCRIPTION = "time-optimal path parameterisation vs TOPP-RA; point-to-point vs ruckig alone"
+DESCRIPTION = "v/a stage vs TOPP-RA, jerk-limited follow() end to end, retarget, per-tick kinematics"
 
-GRID = {"tiny": 100, "small": 400, "full": 1000}
-REPEAT = {"tiny": 1, "small": 3, "full": 3}
+GRID = {"tiny": 100, "small": 400, "full": 400}
+REPEAT = {"tiny": 1, "small": 3, "full": 5}
 LIMITS = ActuatorLimits((0.05, 0.04), (0.2, 0.25), 2.0)
+r = math.radians
 
 
-def _paths(size):
-    r = math.radians
+def _va_paths(size):
     paths = [GreatCirclePath((r(40), r(30)), (r(220), r(30)), name="great circle through home")]
     if size != "tiny":
         paths += [ConingPath(r(25), name="coning 25 deg"),
@@ -36,8 +38,21 @@ def _paths(size):
     return paths
 
 
-def _toppra_path(bound, length):
+def _follow_paths(size):
+    """The issue's paths of 1-8 s (table1 geometry, 50 mm/s, 200 mm/s^2, 2000 mm/s^3)."""
+    paths = [WaypointPath([(r(84), r(9)), (r(91), r(15)), (r(140), r(17))], name="short spline (issue repro)")]
+    if size != "tiny":
+        paths += [WaypointPath([(0, 0), (r(90), r(20)), (r(200), r(25))], name="spline from home"),
+                  GreatCirclePath((r(40), r(30)), (r(220), r(30)), name="slew through home"),
+                  ConingPath(r(30.27), alpha0=r(290.0), sweep=r(241.5), name="coning arc 30.27 deg"),
+                  ConingPath(r(20), alpha0=r(10), sweep=2 * math.pi, name="coning circle 20 deg"),
+                  ConingPath(r(36.6), name="coning circle 36.6 deg")]
+    return paths
+
+
+def _toppra(bound, length, grid, scheme):
     import toppra  # noqa: PLC0415 - benchmark-only dependency
+    from toppra import algorithm, constraint  # noqa: PLC0415
 
     class ExactPath(toppra.interpolator.AbstractGeometricPath):
         def __call__(self, path_positions, order=0):
@@ -52,84 +67,126 @@ def _toppra_path(bound, length):
         def path_interval(self):
             return np.array([0.0, length])
 
-    return ExactPath()
-
-
-def _toppra_duration(bound, length, grid):
-    import toppra  # noqa: PLC0415
-    from toppra import algorithm, constraint  # noqa: PLC0415
-
-    toppra.setup_logging("WARNING") if hasattr(toppra, "setup_logging") else None
+    kind = {"collocation": constraint.DiscretizationType.Collocation,
+            "interpolation": constraint.DiscretizationType.Interpolation}[scheme]
     vlim = np.array([[-v, v] for v in LIMITS.v_max])
     alim = np.array([[-a, a] for a in LIMITS.a_max])
-    path = _toppra_path(bound, length)
     gp = np.linspace(0.0, length, grid + 1)
 
     def solve():
-        inst = algorithm.TOPPRA([constraint.JointVelocityConstraint(vlim), constraint.JointAccelerationConstraint(alim)],
-                                path, gridpoints=gp, parametrizer="ParametrizeConstAccel")
+        path = ExactPath()
+        vc = constraint.JointVelocityConstraint(vlim)
+        ac = constraint.JointAccelerationConstraint(alim, discretization_scheme=kind)
+        inst = algorithm.TOPPRA([vc, ac], path, gridpoints=gp, parametrizer="ParametrizeConstAccel")
         return inst.compute_trajectory(0.0, 0.0).duration
 
     return solve
 
 
-def run(size: str) -> list[Row]:
+def _va_rows(size) -> list[Row]:
     try:
         import toppra  # noqa: F401, PLC0415
     except ImportError:
-        return [Row(NAME, "skipped", 0, "-", float("nan"), "toppra not installed (pip install toppra)", float("nan"))]
+        return [Row(NAME, "v/a stage: skipped", 0, "-", float("nan"), "toppra not installed (pip install toppra)",
+                    float("nan"))]
     import logging
     logging.getLogger("toppra").setLevel(logging.WARNING)
     mech = Mechanism(Geometry.paper())
-    grid = GRID[size]
-    rep = REPEAT[size]
+    grid, rep = GRID[size], REPEAT[size]
     rows = []
-    for path in _paths(size):
-        bound = path.bind(mech)
-        S = bound.sample(np.linspace(0.0, path.length, grid + 1))
-        ours = solve_topp(S, LIMITS)
-        tr_solve = _toppra_duration(bound, path.length, grid)
-        theirs = tr_solve()
-        t_ours = best_time(lambda: solve_topp(S, LIMITS), repeat=rep)
-        t_theirs = best_time(tr_solve, repeat=rep)
-        rows.append(Row(NAME, f"{path.name}: TOPP v/a solve, {grid} segments", 1, "solve_topp (CasADi+IPOPT)", t_ours,
-                        "toppra.TOPPRA", t_theirs, note="solve time incl. NLP build"))
-        rows.append(Row(NAME, f"{path.name}: v/a duration", 1, f"{ours.duration:.6f} s", ours.duration,
-                        f"{theirs:.6f} s", theirs, goal=1 / 1.01,
-                        note=f"ratio ours/TOPP-RA = {ours.duration / theirs:.6f}"))
-        planner = Planner(mech, LIMITS, grid=grid, intervals=100 if size == "tiny" else None)
+    for path in _va_paths(size):
+        nodes = np.linspace(0.0, path.length, grid + 1)
+        for scheme in ("collocation", "interpolation"):
+            def ours(path=path, scheme=scheme):
+                S = path.bind(mech).sample(nodes)
+                return solve_topp(S, LIMITS, scheme=scheme)
+
+            res = ours()
+            theirs = _toppra(path.bind(mech), path.length, grid, scheme)
+            d_theirs = theirs()
+            t_ours = best_time(ours, repeat=rep, number=5)
+            t_theirs = best_time(theirs, repeat=rep)
+            note = f"durations ours {res.duration:.6f} s, TOPP-RA {d_theirs:.6f} s (ratio {res.duration / d_theirs:.7f})"
+            if scheme == "collocation":
+                oracle = solve_topp_nlp(path.bind(mech).sample(nodes), LIMITS)
+                note += f"; convex NLP oracle {oracle.duration:.6f} s (rel. diff {res.duration / oracle.duration - 1:.1e})"
+            rows.append(Row(NAME, f"{path.name}: v/a stage ({scheme}), {grid} segments, incl. path binding", 1,
+                            "reachability (solve_topp)", t_ours, f"toppra.TOPPRA ({scheme})", t_theirs, goal=10.0,
+                            note=note))
+    return rows
+
+
+def _follow_rows(size) -> list[Row]:
+    mech = Mechanism(Geometry.table1())
+    lim = ActuatorLimits.from_mm(50, 200, 2000)
+    planner = Planner(mech, lim)
+    rows, times = [], []
+    for path in _follow_paths(size):
+        planner.follow(path)  # builds and caches the jerk NLPs of this size (once per process)
         t0 = time.perf_counter()
         traj = planner.follow(path)
-        t_plan = time.perf_counter() - t0
-        rows.append(Row(NAME, f"{path.name}: jerk-limited + ruckig at 1 kHz, duration", 1,
-                        f"{traj.duration:.4f} s", traj.duration, "v/a optimum (lower bound)", ours.duration,
-                        note=(f"emitted/v-a duration = {traj.duration / ours.duration:.4f} "
-                              f"(j_max {LIMITS.j_max[0]:g} m/s^3, 1 % planning margin); max limit ratio "
-                              f"{traj.verification.max_ratio:.6f}; path deviation {traj.path_deviation_deg:.2g} deg; "
-                              f"follow() wall time {t_plan:.3g} s")))
-    # point to point vs ruckig alone (rest to rest, both strokes synchronised)
-    r = math.radians
-    planner = Planner(mech, LIMITS)
-    for start, goal in [((r(300), r(25)), (r(120), r(30))), ((0.0, 0.0), (r(45), r(35)))][: 1 if size == "tiny" else 2]:
-        d0, d1 = mech.inverse(*start), mech.inverse(*goal)
+        t_follow = time.perf_counter() - t0
+        times.append(t_follow)
+        plan = planner.parameterise(path)
         t0 = time.perf_counter()
-        traj = planner.point_to_point(start, goal)
-        t_p = time.perf_counter() - t0
-        import ruckig  # noqa: PLC0415
-        otg = ruckig.Ruckig(2)
-        inp = ruckig.InputParameter(2)
-        inp.current_position, inp.target_position = list(d0), list(d1)
-        inp.max_velocity, inp.max_acceleration, inp.max_jerk = list(LIMITS.v_max), list(LIMITS.a_max), list(LIMITS.j_max)
-        tr = ruckig.Trajectory(2)
-
-        def alone():
-            otg.calculate(inp, tr)
-
-        t_r = best_time(alone, repeat=rep, number=20)
-        label = f"p2p ({math.degrees(start[0]):.0f},{math.degrees(start[1]):.0f})->({math.degrees(goal[0]):.0f},{math.degrees(goal[1]):.0f}) deg"
-        rows.append(Row(NAME, f"{label}: duration", 1, f"{traj.duration:.4f} s", traj.duration,
-                        f"ruckig alone {tr.duration:.4f} s", tr.duration, goal=1 / 1.01,
-                        note=f"route {traj.route}; ours is rounded up to the 1 ms tick"))
-        rows.append(Row(NAME, f"{label}: time", 1, "Planner.point_to_point", t_p, "ruckig calculate", t_r,
-                        note="project time includes 1 kHz sampling, FK and dense verification"))
+        ref = solve_jerk_limited(path.bind(mech), planner.plan_limits, plan.va, intervals=plan.intervals)
+        t_ref = time.perf_counter() - t0
+        rows.append(Row(NAME, f"{path.name} ({traj.duration:.2f} s): jerk-limited follow(), end to end", 1,
+                        "Planner.follow", t_follow, "first-generation jerk NLP (solve only)", t_ref,
+                        note=(f"plan {plan.duration:.4f} s vs reference NLP {ref.duration:.4f} s "
+                              f"({plan.duration / ref.duration - 1:+.2%}); v/a lower bound {plan.va.duration:.4f} s, "
+                              f"gap {plan.duration / plan.va.duration - 1:+.2%}; path deviation "
+                              f"{traj.path_deviation_deg:.1e} deg; plan limit ratio "
+                              f"{traj.planned_verification.max_ratio:.9f}; {plan.refinements} refinement(s)")))
+    med = statistics.median(times)
+    rows.append(Row(NAME, f"median follow() over the {len(times)} paths above", 1, "Planner.follow (median)", med,
+                    "issue target 150 ms", 0.150, goal=1.0,
+                    note=f"times {', '.join(f'{t * 1e3:.0f} ms' for t in times)}"))
+    # re-targeting a running slew
+    slew = planner.follow(GreatCirclePath((r(40), r(25)), (r(220), r(25))))
+    t_re = best_time(lambda: planner.retarget(slew, 0.4 * slew.duration, (r(100), r(20))), repeat=REPEAT[size])
+    rows.append(Row(NAME, "retarget a running slew to a new attitude", 1, "Planner.retarget", t_re,
+                    "issue target 20 ms", 0.020, goal=1.0, note="jerk-continuous splice, verified"))
+    if size != "tiny":
+        slow = Planner(mech, ActuatorLimits.from_mm(1, 200, 2000))
+        t0 = time.perf_counter()
+        traj = slow.point_to_point((0.0, 0.0), (r(127.5), r(36.6)))
+        t_slow = time.perf_counter() - t0
+        rows.append(Row(NAME, f"point to point at 1 mm/s ({traj.duration:.1f} s, {traj.time.size} ticks)", 1,
+                        "Planner.point_to_point", t_slow, "issue target 2 s", 2.0, goal=1.0,
+                        note="vectorised sampling of ruckig's profile, one workspace evaluation"))
     return rows
+
+
+def _tick_rows(size) -> list[Row]:
+    from scipy.optimize import fsolve  # noqa: PLC0415
+
+    mech = Mechanism(Geometry.table1())
+    a, b = r(127.5), r(36.6)
+    d = mech.inverse(a, b)
+    u = attitude.euler_to_chart(a, b)
+    guess = attitude.euler_to_chart(a + 1e-3, b)
+    n = 2000 if size != "tiny" else 200
+    arr_a, arr_b = np.array([a]), np.array([b])
+    t_ik = best_time(lambda: mech.inverse(a, b), repeat=REPEAT[size], number=n)
+    t_ik_batch = best_time(lambda: mech.inverse(arr_a, arr_b), repeat=REPEAT[size], number=max(n // 10, 20))
+    rows = [Row(NAME, "per tick: Mechanism.inverse(alpha, beta), one point", 1, "native kernel", t_ik,
+                "issue target 10 us", 10e-6, goal=1.0,
+                note=f"the batch path on a 1-element array takes {t_ik_batch * 1e6:.0f} us")]
+    ik, jac = mech.functions.ik_chart, mech.functions.jac_chart
+
+    def scipy_fk():
+        return fsolve(lambda x: np.asarray(ik(x)[0]).ravel() - d, guess, fprime=lambda x: np.asarray(jac(x)),
+                      xtol=1e-13)
+
+    t_fk = best_time(lambda: mech.forward(d, guess=guess), repeat=REPEAT[size], number=n)
+    t_sc = best_time(scipy_fk, repeat=REPEAT[size], number=max(n // 20, 10))
+    assert np.allclose(mech.forward(d, guess=guess).chart, u, atol=1e-12)
+    rows.append(Row(NAME, "per tick: Mechanism.forward(strokes, guess), one warm-started point", 1, "native Newton",
+                    t_fk, "scipy.optimize.fsolve (same closed form)", t_sc,
+                    note=f"issue target 20 us: {'met' if t_fk <= 20e-6 else 'not met'}"))
+    return rows
+
+
+def run(size: str) -> list[Row]:
+    return _va_rows(size) + _follow_rows(size) + _tick_rows(size)

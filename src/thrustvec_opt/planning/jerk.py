@@ -29,7 +29,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -58,6 +58,9 @@ class TimeProfile:
     status: str
     iterations: int = 0
     jerk_limited: bool = True
+    # IPOPT's multipliers, for a warm re-solve with the same N (not part of the result's value)
+    lam_x: np.ndarray | None = field(default=None, repr=False, compare=False)
+    lam_g: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def duration(self) -> float:
@@ -83,8 +86,12 @@ _IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt
           "ipopt.warm_start_mult_bound_push": 1e-9}
 
 
-@functools.lru_cache(maxsize=8)
-def _nlp(n: int):
+_WARM = {**_IPOPT, "ipopt.mu_init": 1e-7, "ipopt.warm_start_slack_bound_push": 1e-9,
+         "ipopt.warm_start_slack_bound_frac": 1e-9, "ipopt.warm_start_bound_frac": 1e-9}
+
+
+@functools.lru_cache(maxsize=16)
+def _nlp(n: int, warm: bool = False):
     """The parametric NLP and its solver for n intervals (see the module doc), cached."""
     S, SD, SDD = (ca.SX.sym(nm, n + 1) for nm in ("S", "SD", "SDD"))
     SG = ca.SX.sym("SG", n)
@@ -117,7 +124,7 @@ def _nlp(n: int):
     x = ca.vertcat(S, SD, SDD, SG, TT)
     p = ca.vertcat(SB, ca.vec(J1), ca.vec(J2), ca.vec(J3), ca.vec(KV), ca.vec(KA), ca.vec(KJ), SC)
     G = ca.vertcat(*g)
-    solver = ca.nlpsol(f"jerk_{n}", "ipopt", {"x": x, "p": p, "f": TT, "g": G}, _IPOPT)
+    solver = ca.nlpsol(f"jerk_{n}", "ipopt", {"x": x, "p": p, "f": TT, "g": G}, _WARM if warm else _IPOPT)
     ng = G.numel()
     lbg = np.concatenate([np.zeros(3 * n), -np.ones(ng - 3 * n)])
     ubg = np.concatenate([np.zeros(3 * n), np.ones(ng - 3 * n)])
@@ -135,7 +142,7 @@ def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int
 
 def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: int, sd_start: float = 0.0,
                sdd_start: float = 0.0, scales=None, previous=None, recentre: int = 3,
-               describe=None) -> TimeProfile:
+               describe=None, near: bool = False) -> TimeProfile:
     """Minimum-time jerk-limited s(t) along a path (see the module doc).
 
     Parameters
@@ -159,6 +166,9 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         Per-node limit scales [N+1, 2] each (default 1).
     previous : TimeProfile, optional
         Warm start from an earlier solution with the same N (re-solve after tightening).
+    near : bool
+        ``warm`` is close to the solution (a coarser jerk-limited one): IPOPT starts with a
+        small barrier parameter.
     recentre : int
         Maximum number of re-centring solves.
 
@@ -171,6 +181,13 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
     """
     n = int(intervals)
     solver, lbg, ubg = _nlp(n)
+    if near and previous is None:
+        # ``warm`` is already a jerk-limited solution (a coarser one): start with a small barrier
+        solver, lbg, ubg = _nlp(n, True)
+    if previous is not None and previous.lam_x is not None:
+        # a re-solve next to a known solution: small barrier parameter, its multipliers, one centring
+        solver, lbg, ubg = _nlp(n, True)
+        recentre = 1
     L = float(length)
     T1 = float(warm.duration if previous is None else previous.duration)
     ones = np.ones((n + 1, 2))
@@ -191,6 +208,8 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         lbx[idx] = ubx[idx] = val
     x0 = np.clip(x0, lbx, ubx)
     lam_x = lam_g = None
+    if previous is not None and previous.lam_x is not None and previous.lam_x.size == x0.size:
+        lam_x, lam_g = previous.lam_x, previous.lam_g
     total_iter = 0
     t_start = time.perf_counter()
     status = ""
@@ -230,4 +249,4 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
     Tn = float(xs[-1] * T1)
     return TimeProfile(np.linspace(0.0, Tn, n + 1), xs[:n + 1] * L, xs[n + 1:2 * n + 2] * (L / T1),
                        xs[2 * n + 2:3 * n + 3] * (L / T1**2), xs[3 * n + 3:4 * n + 3] * (L / T1**3),
-                       time.perf_counter() - t_start, status, total_iter)
+                       time.perf_counter() - t_start, status, total_iter, lam_x=lam_x, lam_g=lam_g)

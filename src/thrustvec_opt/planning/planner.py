@@ -328,7 +328,7 @@ class Planner:
                 return sample_time_profile(coarse, t)[:3]
             warm.duration = coarse.duration
         prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
-                          sdd_start=st.acceleration, describe=path.describe)
+                          sdd_start=st.acceleration, describe=path.describe, near=n >= 120)
         solve_time += prof.solve_time
         for rnd in range(max_rounds + 1):
             per, _, _ = self._dense_check(bound, prof, plim)
