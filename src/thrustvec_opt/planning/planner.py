@@ -487,25 +487,54 @@ class Planner:
             return braking.then(detour, route=f"detour ({label})", notes=tuple(notes))
         raise PlanningError(f"{note}; no detour found ({'; '.join(failures)})", constraint="workspace")
 
-    def _leaves_workspace(self, samples: EnforcedSamples, u0, u1):
-        """(None or the first failure, chart points of the ticks, of the dense samples)."""
+    def _leaves_workspace(self, samples: EnforcedSamples, u0, u1, stride: int = 10):
+        """(None or the first failure, chart points of the ticks, (min margin, its name, its time)).
+
+        The margins are evaluated at every ``stride``-th tick first; every tick and every dense
+        sample is then checked only inside the stretches where some margin comes within twice
+        its largest change between two evaluated points of zero (elsewhere no smooth margin can
+        reach zero in between). A long motion's check stays linear and cheap."""
         guess = _guess_along(samples.position, u0, u1)
         try:
             u = self.mechanism.forward(samples.position, guess=guess).chart
-            tick = np.clip(np.floor(samples.dense_time / self.dt + 1e-9).astype(int), 0, u.shape[0] - 1)
-            u_dense = self.mechanism.forward(samples.dense_position, guess=u[tick]).chart
         except (WorkspaceError, ThrustvecError) as exc:
             return f"forward kinematics fails ({exc})", None, None
-        # one evaluation of every margin serves both the check and the verification's minimum
-        both = np.vstack([u, u_dense])
-        val, name, i = self.workspace.minimum(both)
-        when = float(np.concatenate([samples.time, samples.dense_time])[i])
+        n = u.shape[0]
+        st = np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))
+        G = self.workspace.evaluate(u[st])
+        G = np.where(np.isnan(G), -np.inf, G)
+        best = (float(G.min()), self.workspace.names[int(np.argmin(G.min(axis=0)))],
+                float(samples.time[st[int(np.argmin(G.min(axis=1)))]]))
+        if st.size > 1 and np.all(np.isfinite(G)):
+            change = np.abs(np.diff(G, axis=0)).max(axis=0)
+            close = np.flatnonzero(np.any(np.minimum(G[:-1], G[1:]) < 2.0 * change[None, :], axis=1))
+        else:
+            close = np.arange(max(st.size - 1, 1))
+        if close.size:
+            lo, hi = st[close], st[np.minimum(close + 1, st.size - 1)]
+            ticks = np.unique(np.concatenate([np.arange(a, b + 1) for a, b in zip(lo, hi)]))
+            tick_of = np.clip(np.floor(samples.dense_time / self.dt + 1e-9).astype(int), 0, n - 1)
+            inside = np.zeros(n, dtype=bool)
+            inside[ticks] = True
+            pick = np.flatnonzero(inside[tick_of])
+            try:
+                ud = self.mechanism.forward(samples.dense_position[pick], guess=u[tick_of[pick]]).chart
+            except (WorkspaceError, ThrustvecError) as exc:
+                return f"forward kinematics fails between ticks ({exc})", None, None
+            for pts, times in ((u[ticks], samples.time[ticks]), (ud, samples.dense_time[pick])):
+                if not pts.shape[0]:
+                    continue
+                Gd = self.workspace.evaluate(pts)
+                Gd = np.where(np.isnan(Gd), -np.inf, Gd)
+                if Gd.min() < best[0]:
+                    best = (float(Gd.min()), self.workspace.names[int(np.argmin(Gd.min(axis=0)))],
+                            float(times[int(np.argmin(Gd.min(axis=1)))]))
+        val, name, when = best
         if val >= 0.0:
-            return None, u, (val, name, when)
-        bad = self.workspace.first_violation(u_dense)
-        i, name, val = bad if bad is not None else (i - u.shape[0], name, val)
-        a, b = attitude.chart_to_euler(u_dense[max(i, 0)])
-        return (f"constraint {name} violated (margin {val:.3g}) at t={samples.dense_time[max(i, 0)]:.4g} s, "
+            return None, u, best
+        k = min(int(round(when / self.dt)), n - 1)
+        a, b = attitude.chart_to_euler(u[k])
+        return (f"constraint {name} violated (margin {val:.3g}) near t={when:.4g} s, "
                 f"{fmt_attitude(float(a), float(b))}"), None, None
 
     # ------------------------------------------------------------------ re-targeting
@@ -586,8 +615,31 @@ class Planner:
                                                 np.max(enforced.position[:, k] / g.stroke_min)))
         if margin is not None:
             return (ratios, *margin)
-        val, name, i = self.workspace.minimum(u)
-        return ratios, val, name, float(enforced.time[min(i, enforced.time.size - 1)])
+        return (ratios, *self._scan(u, enforced.time))
+
+    def _scan(self, u, times, stride: int = 10):
+        """(smallest workspace margin, its constraint, its time) over chart points ``u`` [N, 2] at
+        ``times`` [N]: every ``stride``-th point first, then every point of the stretches where a
+        margin comes within twice its largest change between evaluated points of zero."""
+        n = u.shape[0]
+        st = np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))
+        G = self.workspace.evaluate(u[st])
+        G = np.where(np.isnan(G), -np.inf, G)
+        best = (float(G.min()), self.workspace.names[int(np.argmin(G.min(axis=0)))],
+                float(times[st[int(np.argmin(G.min(axis=1)))]]))
+        if st.size > 1 and np.all(np.isfinite(G)):
+            change = np.abs(np.diff(G, axis=0)).max(axis=0)
+            close = np.flatnonzero(np.any(np.minimum(G[:-1], G[1:]) < 2.0 * change[None, :], axis=1))
+        else:
+            close = np.arange(max(st.size - 1, 0))
+        if close.size:
+            idx = np.unique(np.concatenate([np.arange(st[c], st[min(c + 1, st.size - 1)] + 1) for c in close]))
+            Gd = self.workspace.evaluate(u[idx])
+            Gd = np.where(np.isnan(Gd), -np.inf, Gd)
+            if Gd.min() < best[0]:
+                best = (float(Gd.min()), self.workspace.names[int(np.argmin(Gd.min(axis=0)))],
+                        float(times[idx[int(np.argmin(Gd.min(axis=1)))]]))
+        return best
 
     def _finish(self, enforced, u, *, route, notes, planned_duration, planned_ratios, path_dev, track_dev,
                 solve_time, margin=None):
