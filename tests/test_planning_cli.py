@@ -2,8 +2,13 @@
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
+import pytest
 
 from thrustvec_opt.cli import main
 
@@ -24,3 +29,41 @@ def test_plan_bad_limit_is_a_one_line_error(tmp_path, capsys):
     rc = main(["plan", "--to", "10", "10", "--j-max", "0", "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert rc == 2 and "--j-max must be > 0 mm/s^3" in err and err.count("\n") == 1
+
+
+def test_plan_refuses_options_of_another_mode(tmp_path, capsys):
+    for argv in (["--slew", "0", "15", "180", "15", "--from", "1", "1"], ["--to", "10", "10", "--sweep", "90"],
+                 ["--waypoints", "0,5", "90,10", "--alpha0", "3"]):
+        rc = main(["plan", *argv, "--out", str(tmp_path)])
+        err = capsys.readouterr().err
+        assert rc == 2 and err.count("\n") == 1 and ("apply to" in err or "applies to" in err)
+
+
+def test_plan_with_absurd_limits_is_refused_in_one_line(tmp_path, capsys):
+    rc = main(["plan", "--to", "10", "10", "--v-max", "1e-9", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "not a valid Result" not in err and "ruckig" in err
+    rc = main(["plan", "--cone", "20", "--v-max", "1e-3", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "ticks" in err
+    assert not (tmp_path / "plan.csv").exists()
+
+
+def test_plan_checks_the_output_before_planning(tmp_path, capsys):
+    target = tmp_path / "file"
+    target.write_text("x")
+    rc = main(["plan", "--cone", "20", "--out", str(target)])
+    assert rc == 2 and "not a folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_an_interrupted_plan_exits_130_or_143_in_one_line(tmp_path, sig, code):
+    # a long coning manoeuvre keeps the jerk NLP busy for seconds; the signal arrives inside it
+    proc = subprocess.Popen([sys.executable, "-m", "thrustvec_opt", "plan", "--cone", "30", "--sweep", "1440",
+                             "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, (out, err)
+    assert "Traceback" not in err and "feasible" not in err and err.count("\n") <= 1
+    assert not (tmp_path / "plan.csv").exists()
