@@ -225,3 +225,56 @@ def test_stroke_range_errors_like_mechanism(ck):
     u = np.stack([np.cos(a) * np.sin(b), np.sin(a) * np.sin(b)], axis=-1)
     _same_error(lambda: ck.inverse_chart(u), lambda: mech.inverse_chart(u))
     np.testing.assert_array_equal(ck.inverse(a, b, check_range=False), mech.inverse(a, b, check_range=False))
+
+
+def _fk_verdict(fn):
+    try:
+        fn()
+    except WorkspaceError:
+        return "unreachable"
+    except ConvergenceError:
+        return "not converged"
+    return "ok"
+
+
+@needs_cc
+def test_unreachable_strokes_classified_alike_by_both_backends_alone_and_in_batch(ck):
+    mech = ck.mechanism
+    g = np.linspace(-0.1, 0.1, 17)
+    grid = np.array([(a, b) for a in g for b in g])
+    alone = {be: [_fk_verdict(lambda p=p: mech.forward(p, backend=be)) for p in grid] for be in ("casadi", "c")}
+    assert alone["casadi"] == alone["c"]
+    verdicts = np.array(alone["c"])
+    # strokes in range are either solved or unreachable: the budget is no verdict on them
+    assert set(verdicts) == {"ok", "unreachable"}
+    ok = grid[verdicts == "ok"]
+    bad = grid[verdicts == "unreachable"]
+    # the solved ones really give the strokes back (IK of the FK answer)
+    res = mech.forward(ok, backend="casadi")
+    np.testing.assert_allclose(mech.inverse_chart(res.chart, check_range=False), ok, rtol=0, atol=1e-12)
+    # in a batch (the C path of "auto" from COMPILED_FK_MIN points): same verdicts, first bad index
+    big = np.concatenate([np.tile(ok, (1000 // len(ok) + 1, 1)), bad[:1], ok[:3]])
+    for be in ("casadi", "c", "auto"):
+        with pytest.raises(WorkspaceError) as info:
+            mech.forward(big, backend=be)
+        assert info.value.index == len(big) - 4 and info.value.branch == "reachable set"
+
+
+def test_issue_strokes_50_minus_50_are_unreachable_not_unconverged():
+    mech = Mechanism(Geometry.paper())
+    target = np.array([0.05, -0.05])
+    for be in ("casadi",) + (("c",) if CC else ()):
+        with pytest.raises(WorkspaceError, match="not reachable"):
+            mech.forward(target, backend=be)
+        # a larger budget does not change the verdict
+        with pytest.raises(WorkspaceError):
+            mech.forward(target, backend=be, max_iter=500)
+    # independent check: the closest stroke pair of any closing attitude on the home side of the
+    # direct-kinematic singularities (dense IK sampling of the chart disc, no Newton) is far
+    # away (15 mm in the max norm); only beyond a singularity, in another assembly, are they near
+    r, t = np.meshgrid(np.linspace(0, 0.999, 400), np.linspace(0, 2 * np.pi, 721))
+    u = np.stack([r * np.cos(t), r * np.sin(t)], axis=-1).reshape(-1, 2)
+    u = u[np.all(np.asarray(mech.functions.ik_chart(u.T)[1]) >= 0, axis=0)]
+    u = u[mech._home_side(u)]
+    d = mech.inverse_chart(u, check_range=False)
+    assert np.min(np.max(np.abs(d - target), axis=1)) > 0.01

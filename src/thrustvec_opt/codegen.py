@@ -32,7 +32,7 @@ import numpy as np
 from .fileio import atomic_write_text
 from .geometry import Geometry
 # one threshold for C and Python: a stalled solve above it is "unreachable"
-from .kinematics import FK_UNREACHABLE_RESIDUAL
+from .kinematics import FK_HALVINGS, FK_UNREACHABLE_RESIDUAL
 from .symbolic import KinematicFunctions, build_functions
 
 __all__ = ["generate_c", "casadi_c_source", "c_sources", "DEFAULT_PREFIX", "FK_UNREACHABLE_RESIDUAL"]
@@ -163,7 +163,7 @@ typedef struct {
 
 /* Forward kinematics: the attitude of strokes (d2, d3) [m]. Damped Newton in the chart,
  * starting at guess (a chart point; 0 = the home pose), at most max_iter iterations, until
- * the stroke residual is <= tol [m]. A step is halved (up to 40 times) until the trial point
+ * the stroke residual is <= tol [m]. A step is halved (up to ${HALVINGS} times) until the trial point
  * keeps every bar closed and lowers the residual; if none does, the solve stops.
  * Returns ${PU}_OK (converged), ${PU}_ERR_UNREACHABLE (Newton stalled -- no halved step
  * lowers the residual -- with a residual > ${PU}_FK_UNREACHABLE_RESIDUAL: the strokes are not
@@ -192,7 +192,7 @@ _SOURCE = Template(r"""/* ${P}.c -- checks and forward kinematics around the Cas
 #include "${P}_kin.h"
 
 #define ${PU}_PI 3.14159265358979323846
-#define ${PU}_HALVINGS 40
+#define ${PU}_HALVINGS ${HALVINGS_P1} /* trial steps: 1, 1/2, ..., 2^-${HALVINGS} */
 
 /* Work arrays of the generated kernels, sized at generation time (>= 1 for C99). */
 #define ${PU}_SZ_ARG ${SZ_ARG}
@@ -410,6 +410,7 @@ def c_sources(geometry: Geometry, prefix: str = DEFAULT_PREFIX,
                 NAME=geometry.name, L1=repr(geometry.l1), L2=repr(geometry.l2), L3=repr(geometry.l3),
                 r=repr(geometry.r), R=repr(geometry.R), SMIN=repr(geometry.stroke_min),
                 SMAX=repr(geometry.stroke_max), UNREACH=repr(FK_UNREACHABLE_RESIDUAL),
+                HALVINGS=FK_HALVINGS, HALVINGS_P1=FK_HALVINGS + 1,
                 HOME_SIGN=_home_det_sign(functions), **sizes)
     return {
         f"{prefix}.h": _HEADER.substitute(subs),

@@ -21,6 +21,14 @@ __all__ = ["Mechanism", "Pose", "ForwardResult"]
 BETA_LIMIT = np.pi / 2
 #: A Newton solve that stalls with a larger stroke residual [m] is reported as unreachable.
 FK_UNREACHABLE_RESIDUAL = 1e-7
+#: Step halvings tried per Newton iteration (the C code uses the same number). A point whose
+#: Newton step must be cut below 2**-FK_HALVINGS to lower the residual has stalled: the linear
+#: model has lost its meaning there (Newton sits at a fold of the stroke map, where det J changes
+#: sign, or on the closure boundary). Unreachable strokes stall within a few iterations this way
+#: instead of creeping along a fold until the budget runs out, so that the verdict (stalled far
+#: from the target = unreachable) does not depend on ``max_iter`` or on rounding differences
+#: between the CasADi VM and the compiled C loop.
+FK_HALVINGS = 10
 #: Batch sizes from which the compiled C path is used (its one-off load cost is ~7 ms per
 #: process, plus ~0.4 s per machine and geometry to compile; below these the CasADi VM wins).
 COMPILED_IK_MIN = 10_000
@@ -330,8 +338,9 @@ class Mechanism:
         ------
         WorkspaceError
             If strokes are non-finite, outside [stroke_min, stroke_max], or not reachable
-            (the damped Newton stalls, no step lowers the residual, with a residual above
-            ``FK_UNREACHABLE_RESIDUAL``).
+            (the damped Newton stalls -- no step of at least 2**-FK_HALVINGS of the Newton step
+            lowers the residual -- with a residual above ``FK_UNREACHABLE_RESIDUAL``, and the
+            multistart finds no solution either). The same rule in both backends.
         ConvergenceError
             If the iteration budget is exhausted first; carries the residual [m].
         """
@@ -385,7 +394,8 @@ class Mechanism:
         if not np.all(converged):
             i = int(np.flatnonzero(~converged)[0])
             if unreachable[i]:
-                why = (f"the closest reachable strokes differ by {resid[i]:.3g} m" if np.isfinite(resid[i])
+                why = (f"Newton stalls {resid[i]:.3g} m from them, and so from every start of a "
+                       f"grid of starts" if np.isfinite(resid[i])
                        else "they are reached only beyond a direct-kinematic singularity, in another "
                             "assembly mode")
                 raise WorkspaceError(
@@ -444,8 +454,9 @@ class Mechanism:
         return None
 
     def _newton(self, u, target, tol, max_iter):
-        """Damped Newton on d(u) = target, all points at once; the step is halved until the
-        trial point stays reachable and the residual decreases (the set is not convex).
+        """Damped Newton on d(u) = target, all points at once; the step is halved (at most
+        ``FK_HALVINGS`` times) until the trial point stays reachable and the residual decreases
+        (the set is not convex); a point where no such step exists has stalled.
 
         Returns (u, iterations, residual [m], converged, unreachable) — ``unreachable`` marks
         points where no step lowers a residual above ``FK_UNREACHABLE_RESIDUAL``."""
@@ -481,7 +492,7 @@ class Mechanism:
             step[singular] = 0.0
             lam = np.ones(idx.size)
             accepted = np.zeros(idx.size, dtype=bool)
-            for _ in range(40):
+            for _ in range(FK_HALVINGS + 1):
                 trial = u[idx] + lam[:, None] * step
                 td, tr = evaluate(trial, target[idx])
                 good = (tr < resid[idx]) & ~accepted
