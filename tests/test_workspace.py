@@ -217,3 +217,19 @@ def test_cli_bad_name_is_one_line_error(tmp_path, capsys):
     assert main(["workspace", "--out", str(tmp_path), "--disable", "nope"]) == 2
     err = capsys.readouterr().err
     assert "nope" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("geom", [Geometry.paper(), Geometry.table1()], ids=["paper", "table1"])
+def test_boundary_with_zero_assembly_margin_settles_on_a_constraint(geom):
+    # issue 13 item 10: with assembly_margin=0 a root of assembly_bar3 lands at g ~ -2e-17,
+    # where the stroke constraints (square roots of that bar's margin) are NaN
+    limits = DeviceLimits(assembly_margin=0.0).only("stroke")
+    wb = workspace_boundary(geom, limits, resolution=1.0 * DEG)
+    assert "assembly_bar3" in wb.active  # the case that used to loop
+    cs = default_constraints(geom, limits)
+    step = 0.002 * DEG
+    b = np.arange(0.0, 89.0, 0.002) * DEG
+    for i in range(0, wb.alpha.size, 15):
+        g = cs.evaluate(np.full_like(b, wb.alpha[i]), b)
+        first = b[int(np.flatnonzero(~np.all(g >= 0, axis=-1))[0])]  # NaN counts as violated
+        assert first - step <= wb.beta_max[i] <= first + 1e-12

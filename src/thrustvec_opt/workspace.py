@@ -38,7 +38,7 @@ import casadi as ca
 import numpy as np
 
 from .constraints import ConstraintSet, DeviceLimits, default_constraints
-from .errors import ConvergenceError, WorkspaceError
+from .errors import ConvergenceError, InputError, InputTypeError, WorkspaceError
 from .fileio import atomic_write_bytes, atomic_write_csv
 from .geometry import Geometry
 
@@ -47,6 +47,9 @@ __all__ = ["WorkspaceBoundary", "RayFunctions", "ray_functions", "beta_max", "wo
 
 #: Name reported as "active" where no constraint binds below the chart's limit ``beta_limit``.
 BETA_LIMIT_NAME = "beta_limit"
+#: How far below a boundary root [rad] the constraints undefined beyond it are re-checked: well
+#: above the roots' rounding (~1e-16 rad), well below their stated accuracy (~1e-12 rad).
+_RECHECK_INSET = 1e-13
 
 
 class RayFunctions:
@@ -184,14 +187,14 @@ def beta_max(constraints: ConstraintSet, alpha, *, bracket_step: float = math.ra
     (beta_max [rad], active) : (ndarray, ndarray of str), both of alpha's shape.
     """
     if not isinstance(constraints, ConstraintSet):
-        raise TypeError(f"constraints must be a ConstraintSet, got {type(constraints).__name__}")
+        raise InputTypeError(f"constraints must be a ConstraintSet, got {type(constraints).__name__}")
     a = np.asarray(alpha, dtype=float)
     if not np.all(np.isfinite(a)):
         raise WorkspaceError("alpha must be finite")
     if not 0.0 < bracket_step <= math.radians(10.0):
-        raise ValueError(f"bracket_step must be in (0, 10 deg], got {math.degrees(bracket_step):.6g} deg")
+        raise InputError(f"bracket_step must be in (0, 10 deg], got {math.degrees(bracket_step):.6g} deg")
     if not 0.0 < beta_limit < math.pi / 2:
-        raise ValueError(f"beta_limit must be in (0, 90 deg), got {math.degrees(beta_limit):.6g} deg")
+        raise InputError(f"beta_limit must be in (0, 90 deg), got {math.degrees(beta_limit):.6g} deg")
     constraints.check_home()
     rf = ray_functions(constraints)
     shape = a.shape
@@ -221,15 +224,19 @@ def beta_max(constraints: ConstraintSet, alpha, *, bracket_step: float = math.ra
         first = order[np.r_[True, cc[order][1:] != cc[order][:-1]]]
         best[cc[first]] = roots[first]
         best_k[cc[first]] = kk[first]
-        # Constraints undefined at hi (bar beyond closure) are defined at the new bound:
-        # re-check them there; any that is negative crosses below it.
+        # Constraints undefined at hi (bar beyond closure) are defined below the new bound:
+        # re-check them just inside it; any that is negative (or still undefined) there
+        # crosses below it. Not at the root itself: a root of an assembly constraint may land
+        # a rounding error outside closure (g = -2e-17), where the constraints built on that
+        # bar's square root are NaN, and re-searching up to the same root would never end.
         undefined = ~np.isfinite(g_hi)
-        (g_new,) = _rows(rf.g, a[todo], best)
+        inside = np.maximum(best - _RECHECK_INSET, lo_t)
+        (g_new,) = _rows(rf.g, a[todo], inside)
         again = np.any(undefined & ~(g_new >= 0.0), axis=0)
         done = ~again
         result[todo[done]] = best[done]
         active[todo[done]] = np.asarray(rf.names, dtype=object)[best_k[done]]
-        todo, lo_t, hi_t = todo[again], lo_t[again], best[again]
+        todo, lo_t, hi_t = todo[again], lo_t[again], inside[again]
     if todo.size:
         raise ConvergenceError("the boundary search did not settle on an active constraint", residual=float("nan"),
                                index=int(todo[0]))
@@ -396,7 +403,7 @@ def workspace_boundary(geometry: Geometry, limits: DeviceLimits | None = None, *
     if the home pose violates an enabled constraint.
     """
     if not 0.0 < resolution <= math.radians(10.0):
-        raise ValueError(f"resolution must be in (0, 10 deg], got {math.degrees(resolution):.6g} deg")
+        raise InputError(f"resolution must be in (0, 10 deg], got {math.degrees(resolution):.6g} deg")
     cs = default_constraints(geometry, limits)
     n = int(round(2 * math.pi / resolution))
     alpha = np.arange(n) * (2 * math.pi / n)
