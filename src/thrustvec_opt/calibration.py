@@ -56,7 +56,7 @@ import casadi as ca
 import numpy as np
 
 from . import attitude
-from .errors import ConvergenceError, GeometryError, WorkspaceError
+from .errors import ConvergenceError, GeometryError, InputError, ShapeError, WorkspaceError
 from .geometry import Geometry
 from .kinematics import Mechanism
 from .symbolic import axis_expressions
@@ -217,7 +217,7 @@ class ExtendedModel:
     def _params(p) -> np.ndarray:
         p = np.asarray(p, dtype=float)
         if p.shape != (_NP,):
-            raise ValueError(f"extended parameters must have shape ({_NP},), got {p.shape}")
+            raise ShapeError(f"extended parameters must have shape ({_NP},), got {p.shape}")
         if not np.all(np.isfinite(p)):
             raise GeometryError(f"extended parameters must be finite, got {p.tolist()}")
         bad = np.flatnonzero(p[:5] <= 0)
@@ -231,7 +231,7 @@ class ExtendedModel:
     def _points(name, x) -> tuple[np.ndarray, tuple]:
         x = np.asarray(x, dtype=float)
         if x.shape[-1:] != (2,):
-            raise ValueError(f"{name} must have a last dimension of 2, got shape {x.shape}")
+            raise ShapeError(f"{name} must have a last dimension of 2, got shape {x.shape}")
         if not np.all(np.isfinite(x)):
             raise WorkspaceError(f"{name} must be finite, got {x.tolist()}")
         return np.ascontiguousarray(x).reshape(-1, 2), x.shape[:-1]
@@ -428,25 +428,25 @@ def calibrate(strokes, measured, *, free, p0=None, kind: str = "attitude", sigma
     CalibrationResult
     """
     if kind not in ("attitude", "strokes"):
-        raise ValueError(f"kind must be 'attitude' or 'strokes', got {kind!r}")
+        raise InputError(f"kind must be 'attitude' or 'strokes', got {kind!r}")
     model = model if model is not None else ExtendedModel()
     free = tuple(free)
     unknown = [f for f in free if f not in _IDX]
     if unknown or not free or len(set(free)) != len(free):
-        raise ValueError(f"free must be distinct names from {list(EXTENDED_PARAMETER_NAMES)}, got {list(free)}")
+        raise InputError(f"free must be distinct names from {list(EXTENDED_PARAMETER_NAMES)}, got {list(free)}")
     d = np.asarray(strokes, dtype=float).reshape(-1, 2)
     ab = np.asarray(measured, dtype=float).reshape(-1, 2)
     if d.shape != ab.shape:
-        raise ValueError(f"strokes {d.shape} and measured attitudes {ab.shape} must have the same number of rows")
+        raise ShapeError(f"strokes {d.shape} and measured attitudes {ab.shape} must have the same number of rows")
     if not (np.all(np.isfinite(d)) and np.all(np.isfinite(ab))):
-        raise ValueError("strokes and measured attitudes must be finite")
+        raise InputError("strokes and measured attitudes must be finite")
     n = d.shape[0]
     k = len(free)
     m_res = 2 * n
     if m_res <= k:
-        raise ValueError(f"{n} samples give {m_res} residuals, not more than the {k} free parameters")
+        raise InputError(f"{n} samples give {m_res} residuals, not more than the {k} free parameters")
     if sigma is not None and not sigma > 0:
-        raise ValueError(f"sigma must be > 0, got {sigma!r}")
+        raise InputError(f"sigma must be > 0, got {sigma!r}")
     p_start = model._params(nominal_parameters() if p0 is None else p0)
     idx = [_IDX[f] for f in free]
     scale = np.array([_scale_of(f) for f in free])

@@ -34,6 +34,7 @@ from .geometry import Geometry
 # one threshold for C and Python: a stalled solve above it is "unreachable"
 from .kinematics import FK_HALVINGS, FK_UNREACHABLE_RESIDUAL
 from .symbolic import KinematicFunctions, build_functions
+from .errors import InputError, InputTypeError
 
 __all__ = ["generate_c", "casadi_c_source", "c_sources", "DEFAULT_PREFIX", "FK_UNREACHABLE_RESIDUAL"]
 
@@ -48,7 +49,7 @@ _KERNELS = ("ik_euler", "jac_euler", "ik_chart", "jac_chart")
 
 def _check_prefix(prefix: str) -> str:
     if not isinstance(prefix, str) or not _PREFIX_RE.match(prefix):
-        raise ValueError(f"C prefix {prefix!r} must be a C identifier of at most 31 characters "
+        raise InputError(f"C prefix {prefix!r} must be a C identifier of at most 31 characters "
                          "([A-Za-z_][A-Za-z0-9_]*)")
     return prefix
 
@@ -394,7 +395,7 @@ def c_sources(geometry: Geometry, prefix: str = DEFAULT_PREFIX,
     from . import __version__
 
     if not isinstance(geometry, Geometry):
-        raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+        raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
     prefix = _check_prefix(prefix)
     if functions is None:
         functions = build_functions(geometry.parameters)

@@ -39,9 +39,9 @@ import casadi as ca
 import numpy as np
 
 from .codegen import c_sources
-from .errors import WorkspaceError
+from .errors import BackendError, InputError, InputTypeError, ShapeError, WorkspaceError
 from .geometry import Geometry
-from .kinematics import BETA_LIMIT, ForwardResult, Mechanism
+from .kinematics import BETA_LIMIT, ForwardResult, Mechanism, real_array
 
 __all__ = ["CompiledKinematics", "compiled_inverse", "CompiledFallbackWarning", "find_compiler",
            "cache_directory", "CFLAGS"]
@@ -281,10 +281,10 @@ class CompiledKinematics:
                  mechanism: Mechanism | None = None):
         self.geometry = geometry if geometry is not None else Geometry.paper()
         if not isinstance(self.geometry, Geometry):
-            raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+            raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
         self.mechanism = mechanism if mechanism is not None else Mechanism(self.geometry)
         if self.mechanism.geometry != self.geometry:
-            raise ValueError("mechanism and geometry disagree")
+            raise InputError("mechanism and geometry disagree")
         self.cache_dir = Path(cache_dir) if cache_dir is not None else cache_directory()
         self.compiler = find_compiler() if compiler is CompiledKinematics._AUTO else compiler
         self.library_path: Path | None = None
@@ -334,8 +334,8 @@ class CompiledKinematics:
         the stroke range). ``out``, if given, must be a C-contiguous float64 array of the
         result's shape and is filled in place.
         """
-        a = np.asarray(alpha, dtype=np.float64)
-        b = np.asarray(beta, dtype=np.float64)
+        a = np.asarray(real_array("alpha", alpha), dtype=np.float64)
+        b = np.asarray(real_array("beta", beta), dtype=np.float64)
         if self._lib is None:
             return self._copy_out(self.mechanism.inverse(a, b, check_range=check_range), out)
         if a.shape != b.shape:
@@ -366,11 +366,11 @@ class CompiledKinematics:
     def inverse_chart(self, u, *, out: np.ndarray | None = None, check_range: bool = True) -> np.ndarray:
         """Strokes (d2, d3) [m] of chart points u = (n_x, n_y) ``[..., 2]``, as
         :meth:`Mechanism.inverse_chart`."""
-        u = np.asarray(u, dtype=np.float64)
+        u = np.asarray(real_array("chart point u", u), dtype=np.float64)
         if self._lib is None:
             return self._copy_out(self.mechanism.inverse_chart(u, check_range=check_range), out)
         if u.shape[-1:] != (2,):
-            raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
+            raise ShapeError(f"chart points must have a last dimension of 2, got shape {u.shape}")
         flat = _f64(u).reshape(-1, 2)
         d = self._out(out, (*u.shape[:-1], 2))
         mbad = np.empty(3)
@@ -399,7 +399,7 @@ class CompiledKinematics:
         if out is None:
             return np.empty(shape)
         if out.shape != shape or out.dtype != np.float64 or not out.flags.c_contiguous or not out.flags.writeable:
-            raise ValueError(f"out must be a writeable C-contiguous float64 array of shape {shape}, "
+            raise ShapeError(f"out must be a writeable C-contiguous float64 array of shape {shape}, "
                              f"got {out.dtype} {out.shape}")
         return out
 
@@ -423,7 +423,7 @@ class CompiledKinematics:
         close raises WorkspaceError (branch ``"guess"``).
         """
         if self._lib is None:
-            raise RuntimeError("newton_chart needs the compiled backend; use Mechanism.forward")
+            raise BackendError("newton_chart needs the compiled backend; use Mechanism.forward")
         u0 = _f64(u0).reshape(-1, 2)
         target = _f64(target).reshape(-1, 2)
         n = target.shape[0]
@@ -435,7 +435,7 @@ class CompiledKinematics:
                                u.ctypes.data, resid.ctypes.data, iters.ctypes.data, codes.ctypes.data)
         if np.any(codes == 1) or np.any(codes == 3):
             i = int(np.flatnonzero((codes == 1) | (codes == 3))[0])
-            raise ValueError(f"compiled forward kinematics rejected input {i}: {_FK_CODES[int(codes[i])]}")
+            raise InputError(f"compiled forward kinematics rejected input {i}: {_FK_CODES[int(codes[i])]}")
         guess_bad = np.flatnonzero(codes == 5)
         if guess_bad.size:
             i = int(guess_bad[0])
@@ -464,8 +464,14 @@ class CompiledKinematics:
         """
         if self._lib is None:
             return self.mechanism.forward(d2, d3, guess, tol=tol, max_iter=max_iter)
+        if type(d2) is not float or type(d3) is not float or guess is not None:
+            # anything but two plain floats goes through the reference checks once (strings,
+            # bools and a guess of the wrong shape are refused there, as in forward())
+            if np.ndim(real_array("d2", d2)) or np.ndim(real_array("d3", d3)) or (
+                    guess is not None and np.shape(real_array("guess", guess)) != (2,)):
+                return self.forward(d2, d3, guess, tol=tol, max_iter=max_iter)
         res = _FkResult()
-        g = None if guess is None else (ctypes.c_double * 2)(*np.asarray(guess, dtype=float).reshape(2))
+        g = None if guess is None else (ctypes.c_double * 2)(*np.asarray(guess, dtype=float))
         code = self._lib.tvc_fk(float(d2), float(d3), g, float(tol), int(max_iter), ctypes.byref(res))
         if code != 0:
             return self.forward(d2, d3, guess, tol=tol, max_iter=max_iter)  # raises the reference error

@@ -72,7 +72,7 @@ import casadi as ca
 import numpy as np
 
 from . import attitude
-from .errors import GeometryError
+from .errors import GeometryError, InputError, InputTypeError, ShapeError
 from .geometry import Geometry
 from .kinematics import Mechanism
 from .symbolic import axis_expressions, chart_axis
@@ -276,7 +276,7 @@ def _group_of(name: str) -> str:
     for g in sorted(GROUPS, key=len, reverse=True):
         if name == g or name.startswith(g + "_"):
             return g
-    raise KeyError(name)
+    raise LimitsError(f"constraint {name!r} belongs to no group of {list(GROUPS)}")
 
 
 def constraint_names(limits: DeviceLimits | None = None, *, include_disabled: bool = False) -> tuple[str, ...]:
@@ -327,7 +327,7 @@ PARAMETER_KEYS = ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max")
 def geometry_values(geometry: Geometry) -> dict:
     """The numeric :data:`PARAMETER_KEYS` of ``geometry`` as a dict (metres)."""
     if not isinstance(geometry, Geometry):
-        raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+        raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
     return {k: getattr(geometry, k) for k in PARAMETER_KEYS}
 
 
@@ -355,7 +355,7 @@ def _build_expressions(u, geometry, limits: DeviceLimits, home_dirs=None) -> dic
     values = geometry_values(geometry) if isinstance(geometry, Geometry) else dict(geometry)
     missing = [k for k in PARAMETER_KEYS if k not in values]
     if missing:
-        raise ValueError(f"geometry parameters missing: {missing}; need {list(PARAMETER_KEYS)}")
+        raise InputError(f"geometry parameters missing: {missing}; need {list(PARAMETER_KEYS)}")
     params = tuple(values[k] for k in ("l1", "l2", "l3", "r", "R"))
     lengths = params[:3]
     nx, ny, nz = chart_axis(u)
@@ -420,13 +420,13 @@ def parametric_expressions(u, values, limits: DeviceLimits | None = None) -> ca.
     With numeric ``values`` the result equals :meth:`ConstraintSet.expressions` (to rounding).
     """
     if not isinstance(u, ca.SX) or u.shape != (2, 1):
-        raise ValueError(f"u must be a 2x1 casadi.SX, got {type(u).__name__} {getattr(u, 'shape', '')}")
+        raise ShapeError(f"u must be a 2x1 casadi.SX, got {type(u).__name__} {getattr(u, 'shape', '')}")
     limits = limits if limits is not None else DeviceLimits()
     if not isinstance(limits, DeviceLimits):
-        raise TypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
+        raise InputTypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
     unknown = sorted(set(values) - set(PARAMETER_KEYS))
     if unknown:
-        raise ValueError(f"unknown geometry parameter(s) {unknown}; known: {list(PARAMETER_KEYS)}")
+        raise InputError(f"unknown geometry parameter(s) {unknown}; known: {list(PARAMETER_KEYS)}")
     allg = _build_expressions(u, values, limits)
     return ca.vertcat(*[allg[n] for n in constraint_names(limits)])
 
@@ -456,10 +456,10 @@ class ConstraintSet:
 
     def __init__(self, geometry: Geometry, limits: DeviceLimits | None = None):
         if not isinstance(geometry, Geometry):
-            raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+            raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
         limits = limits if limits is not None else DeviceLimits()
         if not isinstance(limits, DeviceLimits):
-            raise TypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
+            raise InputTypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
         self.geometry = geometry
         self.limits = limits
         self.names = constraint_names(limits)
@@ -481,7 +481,7 @@ class ConstraintSet:
         (for example u of another decision variable); units per name: module docstring.
         """
         if not isinstance(u_sym, ca.SX) or u_sym.shape != (2, 1):
-            raise ValueError(f"u_sym must be a 2x1 casadi.SX, got {type(u_sym).__name__} {getattr(u_sym, 'shape', '')}")
+            raise ShapeError(f"u_sym must be a 2x1 casadi.SX, got {type(u_sym).__name__} {getattr(u_sym, 'shape', '')}")
         return ca.substitute(self._g_sym, self._u_sym, u_sym)
 
     # ------------------------------------------------------------------ numeric evaluation
@@ -493,7 +493,7 @@ class ConstraintSet:
         """
         u = np.asarray(u, dtype=float)
         if u.shape[-1:] != (2,):
-            raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
+            raise ShapeError(f"chart points must have a last dimension of 2, got shape {u.shape}")
         attitude.chart_to_axis(u)  # rejects non-finite points and |u| >= 1
         flat = np.ascontiguousarray(u).reshape(-1, 2)
         g = np.asarray(self.function_chart(flat.T)).T
@@ -547,7 +547,7 @@ def default_constraints(geometry: Geometry, limits: DeviceLimits | None = None, 
     enabled constraint that the home pose violates.
     """
     if not isinstance(geometry, Geometry):
-        raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+        raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
     cs = _cached(geometry, limits if limits is not None else DeviceLimits())
     if check_home:
         cs.check_home()

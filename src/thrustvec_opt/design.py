@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .constraints import DeviceLimits
-from .errors import ThrustvecError
+from .errors import InputError, ThrustvecError
 from .fileio import atomic_write, atomic_write_csv
 from .geometry import Geometry
 from .kinematics import Mechanism
@@ -59,7 +59,7 @@ def stroke_extreme_on_cone(mech: Mechanism, beta: float, slider: int = 2, kind: 
     Returns (stroke [m], alpha [rad] in [0, 2 pi)). ``kind`` is ``"max"`` or ``"min"``.
     """
     if slider not in (2, 3) or kind not in ("max", "min"):
-        raise ValueError(f"slider must be 2 or 3 and kind 'max' or 'min', got {slider!r}, {kind!r}")
+        raise InputError(f"slider must be 2 or 3 and kind 'max' or 'min', got {slider!r}, {kind!r}")
     col, sign = slider - 2, (1.0 if kind == "max" else -1.0)
     step = math.radians(0.1)
     alpha = np.arange(3600) * step
@@ -131,13 +131,13 @@ class _Grid:
 
 def _grid(grid: dict) -> _Grid:
     if not grid:
-        raise ValueError("a sweep needs at least one parameter with values")
+        raise InputError("a sweep needs at least one parameter with values")
     for name, values in grid.items():
         if name not in SWEEPABLE:
-            raise ValueError(f"cannot sweep {name!r}: choose from {SWEEPABLE}")
+            raise InputError(f"cannot sweep {name!r}: choose from {SWEEPABLE}")
         vals = np.atleast_1d(np.asarray(values, dtype=float))
         if vals.size == 0 or not np.all(np.isfinite(vals)):
-            raise ValueError(f"sweep values of {name!r} must be a non-empty list of finite numbers, got {values!r}")
+            raise InputError(f"sweep values of {name!r} must be a non-empty list of finite numbers, got {values!r}")
     names = tuple(grid)
     points = [dict(zip(names, combo)) for combo in
               itertools.product(*(np.atleast_1d(np.asarray(grid[n], dtype=float)).tolist() for n in names))]
@@ -199,7 +199,7 @@ def save_table(table: np.ndarray, path) -> None:
             np.save(fh, table, allow_pickle=False)
         return
     if not path.endswith(".csv"):
-        raise ValueError(f"sweep tables are saved as .csv or .npy, got {path!r}")
+        raise InputError(f"sweep tables are saved as .csv or .npy, got {path!r}")
     units = {"inscribed_cone": "rad", "inscribed_alpha": "rad", "solid_angle": "sr", "required_stroke": "m",
              "max_drift": "m", "worst_singularity": "1", "cone_limit": "rad", "error": ""}
     atomic_write_csv(path, [f"{n} [{units.get(n, 'm')}]" if units.get(n, "m") else n for n in table.dtype.names],

@@ -15,12 +15,63 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from .errors import GeometryError
+from .errors import GeometryError, InputTypeError
 
-__all__ = ["Geometry", "PARAMETER_NAMES", "geometry_of"]
+__all__ = ["Geometry", "PARAMETER_NAMES", "LENGTH_RANGE", "STROKE_RANGE", "geometry_of", "validate_geometry"]
 
 #: The kinematic parameters, in the order used by parametric (CasADi) functions.
 PARAMETER_NAMES = ("l1", "l2", "l3", "r", "R")
+#: Physical range of the bar lengths and joint radii [m]: from a 0.1 mm model to a 10 m
+#: machine. Outside it the closed form overflows or loses every digit (1e200 m overflows the
+#: squares in the symbolic expressions), so such a value is a typo, not a design.
+LENGTH_RANGE = (1e-4, 10.0)
+#: Largest |stroke_min|, |stroke_max| [m] (the travel of a slider, with the same reasoning).
+STROKE_RANGE = 10.0
+_CHECKED = (*PARAMETER_NAMES, "stroke_min", "stroke_max")
+
+
+def validate_geometry(values: dict, *, label=lambda name: f"Geometry.{name}", unit: str = "m",
+                      scale: float = 1.0) -> dict:
+    """Check geometry fields given in metres; return them as floats or raise GeometryError.
+
+    ``values`` maps field names (``l1 ... R``, ``stroke_min``, ``stroke_max``) to metres. The
+    message names the parameter through ``label(name)`` and states values in ``unit`` (``scale``
+    converts metres to it), so that the command line can report in millimetres and option names
+    what the Python API reports in metres and field names.
+    """
+    def q(v):
+        return f"{v * scale:.6g} {unit}"
+
+    out = {}
+    for pname, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise GeometryError(f"{label(pname)} must be a real number in {unit}, got {value!r}")
+        if not math.isfinite(value):
+            raise GeometryError(f"{label(pname)} must be finite, got {value!r}")
+        out[pname] = float(value)
+    lo, hi = LENGTH_RANGE
+    for pname in PARAMETER_NAMES:
+        if pname in out and not lo <= out[pname] <= hi:
+            raise GeometryError(f"{label(pname)} = {q(out[pname])} is outside the physical range "
+                                f"[{q(lo)}, {q(hi)}] of a length")
+    for pname in ("stroke_min", "stroke_max"):
+        if pname in out and abs(out[pname]) > STROKE_RANGE:
+            raise GeometryError(f"{label(pname)} = {q(out[pname])} is outside the physical range "
+                                f"[{q(-STROKE_RANGE)}, {q(STROKE_RANGE)}] of a stroke")
+    if "stroke_min" in out and "stroke_max" in out and not out["stroke_min"] < 0.0 < out["stroke_max"]:
+        raise GeometryError(
+            f"the stroke range must contain the home stroke 0 strictly: got {label('stroke_min')} = "
+            f"{q(out['stroke_min'])}, {label('stroke_max')} = {q(out['stroke_max'])}")
+    if all(p in out for p in PARAMETER_NAMES):
+        # At home every S_i lies at horizontal distance |R - r| from its bulkhead joint, so a
+        # bar closes only if it is longer than that offset.
+        offset = abs(out["R"] - out["r"])
+        for pname in ("l1", "l2", "l3"):
+            if out[pname] <= offset:
+                raise GeometryError(
+                    f"cannot assemble at the home pose: {label(pname)} = {q(out[pname])} must exceed "
+                    f"|R - r| = {q(offset)} ({label('R')} = {q(out['R'])}, {label('r')} = {q(out['r'])})")
+    return out
 
 
 @dataclass(frozen=True)
@@ -53,32 +104,8 @@ class Geometry:
     name: str = field(default="custom", compare=False)
 
     def __post_init__(self) -> None:
-        for pname in (*PARAMETER_NAMES, "stroke_min", "stroke_max"):
-            value = getattr(self, pname)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise GeometryError(f"Geometry.{pname} must be a real number in metres, got {value!r}")
-            if not math.isfinite(value):
-                raise GeometryError(f"Geometry.{pname} must be finite, got {value!r}")
-            object.__setattr__(self, pname, float(value))
-        for pname in PARAMETER_NAMES:
-            value = getattr(self, pname)
-            if value <= 0.0:
-                raise GeometryError(f"Geometry.{pname} must be > 0 m, got {value!r} m")
-        if not self.stroke_min < 0.0 < self.stroke_max:
-            raise GeometryError(
-                "the stroke range must contain the home stroke 0 strictly: got "
-                f"stroke_min={self.stroke_min!r} m, stroke_max={self.stroke_max!r} m"
-            )
-        # At home every S_i lies at horizontal distance |R - r| from its bulkhead joint, so a
-        # bar closes only if it is longer than that offset.
-        offset = abs(self.R - self.r)
-        for pname in ("l1", "l2", "l3"):
-            length = getattr(self, pname)
-            if length <= offset:
-                raise GeometryError(
-                    f"cannot assemble at the home pose: Geometry.{pname}={length!r} m must exceed "
-                    f"|R - r| = {offset!r} m (R={self.R!r} m, r={self.r!r} m)"
-                )
+        for pname, value in validate_geometry({p: getattr(self, p) for p in _CHECKED}).items():
+            object.__setattr__(self, pname, value)
 
     # ------------------------------------------------------------------ presets
     @classmethod
@@ -140,5 +167,5 @@ def geometry_of(obj) -> Geometry:
         return obj
     geom = getattr(obj, "geometry", None)
     if not isinstance(geom, Geometry):
-        raise TypeError(f"expected a Mechanism or Geometry, got {type(obj).__name__}")
+        raise InputTypeError(f"expected a Mechanism or Geometry, got {type(obj).__name__}")
     return geom

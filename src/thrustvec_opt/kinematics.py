@@ -11,7 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import attitude
-from .errors import ConvergenceError, WorkspaceError, fmt_attitude
+from .errors import (BackendError, ConvergenceError, InputError, InputTypeError, ShapeError, WorkspaceError,
+                     fmt_attitude)
 from .geometry import Geometry
 from .symbolic import BRANCHES, POSE_OUTPUTS, build_functions
 
@@ -89,18 +90,62 @@ class ForwardResult:
     pose: Pose | None = None
 
 
+#: Largest |alpha| accepted [rad] (about 1600 turns): beyond it a double keeps fewer than ~12
+#: digits of the angle modulo 2 pi, below the accuracy the kinematics promise.
+ALPHA_LIMIT = 1e4
+
+
+def real_array(name: str, x) -> np.ndarray:
+    """``np.asarray(x)`` if it holds real numbers (ints or floats); else InputTypeError.
+
+    Strings, bytes, bools, None, complex numbers, objects and ragged nestings are refused by
+    name, as :class:`Geometry` refuses them (numpy would turn "0.1" and True into numbers).
+    """
+    arr = None
+    if x is not None and not isinstance(x, (str, bytes)):
+        try:
+            arr = np.asarray(x)
+        except (TypeError, ValueError):
+            raise InputTypeError(f"{name} must be a real number or a regular array of real numbers, "
+                                 f"got {x!r:.60}") from None
+    if arr is None or arr.dtype.kind not in "iuf":
+        kind = type(x).__name__ if arr is None or arr.ndim == 0 else f"an array of {arr.dtype}"
+        raise InputTypeError(f"{name} must be a real number or an array of real numbers, got {kind} {x!r:.60}")
+    return arr
+
+
 def _as_float(name: str, x) -> np.ndarray:
-    if x is None:
-        raise WorkspaceError(f"{name} must be a finite number, got None")
-    try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise WorkspaceError(f"{name} must be numeric, got {x!r}") from None
+    """``x`` as a float array; one rule for every numeric input of the kinematics.
+
+    Real numbers and arrays of them pass; strings, bytes, bools, None, complex and other
+    objects raise InputTypeError (a ValueError and a TypeError), as Geometry does; non-finite
+    values raise WorkspaceError naming the first one.
+    """
+    arr = real_array(name, x).astype(float, copy=False)
     if not np.all(np.isfinite(arr)):
         idx = int(np.flatnonzero(~np.isfinite(arr))[0])
         where = f" at index {idx}" if arr.ndim else ""
         raise WorkspaceError(f"{name} must be a finite number, got {float(arr.flat[idx])!r}{where}", index=idx)
     return arr
+
+
+def _check_option(name: str, value, *, integer: bool = False, minimum: float = 0.0) -> None:
+    """A scalar option (tol, max_iter): a real (or integer) number >= minimum, not a bool."""
+    ok_type = (int, np.integer) if integer else (int, float, np.integer, np.floating)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, ok_type):
+        raise InputTypeError(f"{name} must be {'an integer' if integer else 'a real number'}, got {value!r}")
+    if not (np.isfinite(value) and value >= minimum):
+        raise InputError(f"{name} must be finite and >= {minimum:g}, got {value!r}")
+
+
+def _eval(fn, *cols):
+    """``fn(*cols)`` for column batches, also for zero columns (CasADi would return one)."""
+    if cols[0].shape[1]:
+        return fn(*cols)
+    outs = fn(*[np.zeros((c.shape[0], 1)) for c in cols])
+    if isinstance(outs, (tuple, list)):
+        return [np.asarray(o)[:, :0] for o in outs]
+    return np.asarray(outs)[:, :0]
 
 
 def _unstack(m: np.ndarray, n: int, rows: int, cols: int) -> np.ndarray:
@@ -120,7 +165,7 @@ class Mechanism:
     def __init__(self, geometry: Geometry | None = None):
         self.geometry = geometry if geometry is not None else Geometry.paper()
         if not isinstance(self.geometry, Geometry):
-            raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+            raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
         self.functions = build_functions(self.geometry.parameters)
         self._ck = None  # compiled backend, built on first large batch (None: not tried yet)
         self._home_det_sign = None
@@ -147,6 +192,11 @@ class Mechanism:
         shape = a.shape
         a = np.ascontiguousarray(a).ravel()
         b = np.ascontiguousarray(b).ravel()
+        big = np.flatnonzero(np.abs(a) > ALPHA_LIMIT)
+        if big.size:
+            i = int(big[0])
+            raise InputError(f"alpha = {a[i]:.6g} rad is too large: |alpha| must be <= {ALPHA_LIMIT:g} rad "
+                             f"(reduce it modulo 2 pi)")
         bad = np.flatnonzero(np.abs(b) >= BETA_LIMIT)
         if bad.size:
             i = int(bad[0])
@@ -158,7 +208,7 @@ class Mechanism:
     def _chart_inputs(self, u):
         u = _as_float("chart point u", u)
         if u.shape[-1:] != (2,):
-            raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
+            raise ShapeError(f"chart points must have a last dimension of 2, got shape {u.shape}")
         shape = u.shape[:-1]
         flat = np.ascontiguousarray(u).reshape(-1, 2)
         rho = np.hypot(flat[:, 0], flat[:, 1])
@@ -168,6 +218,19 @@ class Mechanism:
             raise WorkspaceError(f"chart point u={flat[i].tolist()} has |u| >= 1 (beta >= 90 deg)",
                                  branch="hemisphere", index=i)
         return flat, shape
+
+    def _guess_inputs(self, guess, shape) -> np.ndarray:
+        """Start chart points [n, 2] of forward(): home, or ``guess`` broadcast to the strokes."""
+        if guess is None:
+            return np.zeros((int(np.prod(shape)), 2))
+        g = _as_float("guess", guess)
+        try:
+            u = np.array(np.broadcast_to(g, (*shape, 2)), dtype=float).reshape(-1, 2)
+        except ValueError:
+            raise ShapeError(f"guess must be chart points u = (n_x, n_y) of shape (2,) or {(*shape, 2)} "
+                             f"(the strokes' shape + (2,)), got shape {g.shape}") from None
+        self._chart_inputs(u)
+        return u
 
     @staticmethod
     def _check_margins(margins: np.ndarray, describe) -> None:
@@ -214,6 +277,8 @@ class Mechanism:
         input is not finite, naming the first such attitude and the branch or limit.
         """
         a, b, shape = self._euler_inputs(alpha, beta)
+        if a.size == 0:
+            return np.zeros((*shape, 2))
         if a.size >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
             return ck.inverse(a, b, check_range=check_range).reshape(*shape, 2)  # same checks, in C
         d, m = self.functions.ik_euler(a[None, :], b[None, :])
@@ -230,15 +295,17 @@ class Mechanism:
         not the mechanism; use :meth:`jacobian_chart` near the home pose.
         """
         a, b, shape = self._euler_inputs(alpha, beta)
-        _, m = self.functions.ik_euler(a[None, :], b[None, :])
+        _, m = _eval(self.functions.ik_euler, a[None, :], b[None, :])
         self._check_margins(np.asarray(m), self._describe_euler(a, b))
-        J = self.functions.jac_euler(a[None, :], b[None, :])
+        J = _eval(self.functions.jac_euler, a[None, :], b[None, :])
         return _unstack(J, a.size, 2, 2).reshape(*shape, 2, 2)
 
     def inverse_chart(self, u, *, check_range: bool = True) -> np.ndarray:
         """Strokes (d2, d3) [m] of chart points u = (n_x, n_y) [..., 2] (non-singular chart);
         errors as :meth:`inverse`."""
         flat, shape = self._chart_inputs(u)
+        if flat.shape[0] == 0:
+            return np.zeros((*shape, 2))
         if flat.shape[0] >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
             return ck.inverse_chart(flat, check_range=check_range).reshape(*shape, 2)  # same checks, in C
         d, m = self.functions.ik_chart(flat.T)
@@ -251,15 +318,15 @@ class Mechanism:
     def jacobian_chart(self, u) -> np.ndarray:
         """Exact d(d2, d3)/d(n_x, n_y) [m per unit axis component], shape ``[..., 2, 2]``."""
         flat, shape = self._chart_inputs(u)
-        _, m = self.functions.ik_chart(flat.T)
+        _, m = _eval(self.functions.ik_chart, flat.T)
         self._check_margins(np.asarray(m), self._describe_chart(flat))
-        J = self.functions.jac_chart(flat.T)
+        J = _eval(self.functions.jac_chart, flat.T)
         return _unstack(J, flat.shape[0], 2, 2).reshape(*shape, 2, 2)
 
     def margins(self, alpha, beta) -> np.ndarray:
         """Closure margins l_i^2 - offset_i^2 [m^2], shape ``[..., 3]``; never raises on reach."""
         a, b, shape = self._euler_inputs(alpha, beta)
-        _, m = self.functions.ik_euler(a[None, :], b[None, :])
+        _, m = _eval(self.functions.ik_euler, a[None, :], b[None, :])
         return np.asarray(m).T.reshape(*shape, 3)
 
     def is_reachable(self, alpha, beta) -> np.ndarray:
@@ -288,14 +355,14 @@ class Mechanism:
     def pose(self, alpha, beta) -> Pose:
         """Full :class:`Pose` at attitudes (alpha, beta) [rad]; raises WorkspaceError if unreachable."""
         a, b, shape = self._euler_inputs(alpha, beta)
-        outs = self.functions.pose_euler(a[None, :], b[None, :])
+        outs = _eval(self.functions.pose_euler, a[None, :], b[None, :])
         self._check_margins(np.asarray(outs[POSE_OUTPUTS.index("margins")]), self._describe_euler(a, b))
         return self._pose_from(outs, a.size, shape, a, b)
 
     def pose_chart(self, u) -> Pose:
         """Full :class:`Pose` at chart points u = (n_x, n_y) [..., 2]."""
         flat, shape = self._chart_inputs(u)
-        outs = self.functions.pose_chart(flat.T)
+        outs = _eval(self.functions.pose_chart, flat.T)
         self._check_margins(np.asarray(outs[POSE_OUTPUTS.index("margins")]), self._describe_chart(flat))
         al, be = attitude.chart_to_euler(flat)
         return self._pose_from(outs, flat.shape[0], shape, al, be)
@@ -348,7 +415,7 @@ class Mechanism:
         if d3 is None:
             d = _as_float("strokes", d2)
             if d.shape[-1:] != (2,):
-                raise ValueError(f"strokes must have a last dimension of 2, got shape {d.shape}")
+                raise ShapeError(f"strokes must have a last dimension of 2, got shape {d.shape}")
         else:
             s2, s3 = np.broadcast_arrays(_as_float("d2", d2), _as_float("d3", d3))
             d = np.stack([s2, s3], axis=-1)
@@ -362,22 +429,20 @@ class Mechanism:
                 raise WorkspaceError(
                     f"stroke d{k + 2}={target[i, k]:.6g} m at index {i} is outside the stroke range "
                     f"[{lo:.6g}, {hi:.6g}] m", branch=f"stroke range d{k + 2}", index=i, strokes=tuple(target[i]))
-        if guess is None:
-            u = np.zeros((n, 2))
-        else:
-            u = np.array(np.broadcast_to(_as_float("guess", guess), (*shape, 2)), dtype=float).reshape(-1, 2)
-            self._chart_inputs(u)
-        if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol >= 0):
-            raise ValueError(f"tol must be a finite stroke tolerance >= 0 m, got {tol!r}")
-        if not (isinstance(max_iter, (int, np.integer)) and max_iter >= 1):
-            raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+        u = self._guess_inputs(guess, shape)
+        _check_option("tol [m]", tol)
+        _check_option("max_iter", max_iter, integer=True, minimum=1)
+        if n == 0:
+            empty = np.zeros(shape)
+            return ForwardResult(alpha=empty, beta=empty.copy(), chart=np.zeros((*shape, 2)), iterations=0,
+                                 residual=0.0, pose=self.pose_chart(np.zeros((*shape, 2))) if pose else None)
         if backend not in ("auto", "c", "casadi"):
-            raise ValueError(f"backend must be 'auto', 'c' or 'casadi', got {backend!r}")
+            raise InputError(f"backend must be 'auto', 'c' or 'casadi', got {backend!r}")
         ck = None
         if backend == "c" or (backend == "auto" and n >= COMPILED_FK_MIN):
             ck = self.compiled()
             if ck is None and backend == "c":
-                raise RuntimeError("backend='c' needs a C compiler (see thrustvec_opt.compiled)")
+                raise BackendError("backend='c' needs a C compiler (see thrustvec_opt.compiled)")
         newton = ck.newton_chart if ck is not None else self._newton
         u, iters, resid, converged, unreachable = newton(u, target, tol, max_iter)
         # Newton may land on another assembly of the same strokes beyond a direct-kinematic

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .errors import ConvergenceError, WorkspaceError
+from .errors import ConvergenceError, InputError, ShapeError, WorkspaceError
 from .geometry import Geometry
 from .geometry import geometry_of as _geometry_of
 
@@ -168,7 +168,7 @@ def rotation_vector(rotation) -> np.ndarray:
     c = 0.5 * (np.trace(T, axis1=-2, axis2=-1) - 1.0)
     angle = np.arctan2(s, c)
     if np.any(np.pi - angle < 1e-6):
-        raise ValueError("rotation_vector: rotation angle too close to pi (axis ill-defined)")
+        raise InputError("rotation_vector: rotation angle too close to pi (axis ill-defined)")
     # angle / sin(angle) -> 1 as angle -> 0; evaluate safely
     scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 1.0 + angle**2 / 6.0)
     return v * scale[..., None]
@@ -232,7 +232,7 @@ def solve(mechanism, d, guess=None, *, tol: float = 1e-14, max_iter: int = 50,
     fns = loop_closure_functions(geom)
     d = np.asarray(d, dtype=float)
     if d.shape[-1:] != (2,):
-        raise ValueError(f"strokes must have a last dimension of 2, got shape {d.shape}")
+        raise ShapeError(f"strokes must have a last dimension of 2, got shape {d.shape}")
     if not np.all(np.isfinite(d)):
         raise WorkspaceError(f"strokes must be finite, got {d.ravel()[~np.isfinite(d.ravel())][0]!r}")
     shape = d.shape[:-1]

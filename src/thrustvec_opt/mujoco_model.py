@@ -26,7 +26,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .errors import WorkspaceError
+from .errors import InputError, ShapeError, WorkspaceError
 from .fileio import atomic_write_text
 from .geometry import Geometry
 from .kinematics import Mechanism
@@ -51,7 +51,7 @@ def mjcf(geometry: Geometry | None = None, *, kp: float = 2.0e4, damping: float 
     for name, val in (("kp", kp), ("damping", damping), ("timestep", timestep), ("bar_mass", bar_mass),
                       ("platform_mass", platform_mass), ("slider_mass", slider_mass)):
         if not (math.isfinite(val) and val > 0):
-            raise ValueError(f"{name} must be finite and > 0, got {val!r}")
+            raise InputError(f"{name} must be finite and > 0, got {val!r}")
     lengths = (g.l1, g.l2, g.l3)
     r, R = g.r, g.R
     z1 = -math.sqrt(g.l1**2 - (R - r) ** 2)  # platform plane at home (S_i heights)
@@ -126,7 +126,7 @@ def coning_trajectory(mechanism: Mechanism, beta: float, *, ramp: float = 1.0, p
     sampled at ``rate`` [Hz], strokes from :meth:`Mechanism.inverse`."""
     for name, val in (("ramp", ramp), ("period", period), ("revolutions", revolutions), ("rate", rate)):
         if not (math.isfinite(val) and val > 0):
-            raise ValueError(f"{name} must be finite and > 0, got {val!r}")
+            raise InputError(f"{name} must be finite and > 0, got {val!r}")
     if not 0 <= beta < math.pi / 2:
         raise WorkspaceError(f"beta={math.degrees(beta):.6g} deg must be in [0, 90) deg")
     total = ramp + period * revolutions
@@ -160,9 +160,9 @@ def replay(times, strokes, geometry: Geometry | None = None, **options) -> Repla
     t = np.asarray(times, dtype=float)
     d = np.asarray(strokes, dtype=float)
     if t.ndim != 1 or d.shape != (t.size, 2) or t.size < 2:
-        raise ValueError(f"need times [N] and strokes [N, 2] with N >= 2, got {t.shape} and {d.shape}")
+        raise ShapeError(f"need times [N] and strokes [N, 2] with N >= 2, got {t.shape} and {d.shape}")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(d))) or np.any(np.diff(t) <= 0):
-        raise ValueError("times must be finite and strictly increasing and strokes finite")
+        raise InputError("times must be finite and strictly increasing and strokes finite")
     g = geometry if geometry is not None else Geometry.paper()
     if np.any(d < g.stroke_min) or np.any(d > g.stroke_max):
         raise WorkspaceError(f"strokes must lie in [{g.stroke_min}, {g.stroke_max}] m, got "

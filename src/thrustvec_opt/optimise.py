@@ -54,7 +54,7 @@ from .constraints import (
     geometry_values,
     parametric_expressions,
 )
-from .errors import GeometryError
+from .errors import GeometryError, InputError, InputTypeError
 from .geometry import Geometry
 from .workspace import WorkspaceBoundary, beta_max, workspace_boundary
 
@@ -415,16 +415,16 @@ def optimise_design(free: dict, *, objective: str = "cone", geometry: Geometry |
         raise DesignSpaceError(f"unknown objective {objective!r}; choose from {list(OBJECTIVES)}")
     geometry = geometry if geometry is not None else Geometry.paper()
     if not isinstance(geometry, Geometry):
-        raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+        raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
     limits = limits if limits is not None else DeviceLimits()
     if not isinstance(limits, DeviceLimits):
-        raise TypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
+        raise InputTypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
     if not math.radians(0.5) <= alpha_step <= math.radians(60.0):
-        raise ValueError(f"alpha_step must be in [0.5, 60] deg, got {math.degrees(alpha_step):.6g} deg")
+        raise InputError(f"alpha_step must be in [0.5, 60] deg, got {math.degrees(alpha_step):.6g} deg")
     if not tol > 0.0:
-        raise ValueError(f"tol must be > 0 rad, got {tol!r}")
+        raise InputError(f"tol must be > 0 rad, got {tol!r}")
     if not isinstance(max_rounds, int) or max_rounds < 1:
-        raise ValueError(f"max_rounds must be an integer >= 1, got {max_rounds!r}")
+        raise InputError(f"max_rounds must be an integer >= 1, got {max_rounds!r}")
     free = _check_free(free)
     start = _start_geometry(geometry, free, limits)
     wb0 = workspace_boundary(start, limits, resolution=resolution)

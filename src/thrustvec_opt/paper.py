@@ -15,6 +15,7 @@ import numpy as np
 from .geometry import PARAMETER_NAMES, Geometry
 from .kinematics import Mechanism
 from .symbolic import axis_expressions, euler_axis
+from .errors import InputError
 
 __all__ = [
     "TABLE1_PRINTED", "BETA_MAX_DEG", "D_MAX_MM", "D_MAX_ALPHA_DEG", "DRIFT_LIMIT_MM",
@@ -151,7 +152,7 @@ def fit_table1_geometry(free=("l1", "l2", "l3", "r", "R"), start: Geometry | Non
     table = table1_corrected() if table is None else table
     unknown = set(free) - set(PARAMETER_NAMES)
     if unknown:
-        raise ValueError(f"unknown geometry parameter(s) {sorted(unknown)}; choose from {PARAMETER_NAMES}")
+        raise InputError(f"unknown geometry parameter(s) {sorted(unknown)}; choose from {PARAMETER_NAMES}")
     p_sym = ca.SX.sym("p", len(free))
     values = dict(zip(PARAMETER_NAMES, start.parameters))
     params = [p_sym[free.index(n)] * 1e-3 if n in free else values[n] for n in PARAMETER_NAMES]

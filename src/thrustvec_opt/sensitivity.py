@@ -29,7 +29,7 @@ import numpy as np
 
 from . import attitude
 from .calibration import EXTENDED_PARAMETER_NAMES, ExtendedModel, nominal_parameters
-from .errors import ConvergenceError, GeometryError
+from .errors import ConvergenceError, GeometryError, InputError
 from .geometry import Geometry
 from .kinematics import Mechanism
 
@@ -195,7 +195,7 @@ def explain_misses(geometry: Geometry | None = None, tolerances: dict | None = N
     so that the nonlinear model reproduces the misses; ``predicted`` verifies it.
     """
     if method not in ("least-norm", "min-max"):
-        raise ValueError(f"method must be 'least-norm' or 'min-max', got {method!r}")
+        raise InputError(f"method must be 'least-norm' or 'min-max', got {method!r}")
     model = model if model is not None else ExtendedModel()
     g = geometry if geometry is not None else Geometry.paper()
     tol = tolerance_vector(tolerances if tolerances is not None else PLAUSIBLE_TOLERANCES)
@@ -240,7 +240,7 @@ def _solve_scaled(Gs: np.ndarray, err: np.ndarray, x_prev: np.ndarray, method: s
         return x_new - x_prev
     k = Gs.shape[1]
     if k < Gs.shape[0]:
-        raise ValueError(f"method 'min-max' needs at least {Gs.shape[0]} free parameters, got {k}")
+        raise InputError(f"method 'min-max' needs at least {Gs.shape[0]} free parameters, got {k}")
     x = ca.SX.sym("x", k)
     t = ca.SX.sym("t")
     g = ca.vertcat(ca.mtimes(ca.DM(Gs), x) - (err + Gs @ x_prev), x - t, -x - t)

@@ -55,7 +55,7 @@ import casadi as ca
 import numpy as np
 
 from . import attitude, loop_closure
-from .errors import WorkspaceError
+from .errors import InputError, ShapeError, WorkspaceError
 from .fileio import atomic_savefig
 from .geometry import Geometry
 from .geometry import geometry_of as _geometry_of
@@ -104,7 +104,7 @@ def measure_expression(u, params) -> ca.SX:
         constraint mu >= eps therefore also keeps the attitude reachable.
     """
     if u.shape != (2, 1):
-        raise ValueError(f"u must be a 2x1 casadi.SX, got shape {u.shape}")
+        raise ShapeError(f"u must be a 2x1 casadi.SX, got shape {u.shape}")
     l1, l2, l3, r, R = params
     nx, ny, nz = chart_axis(u)
     ex = axis_expressions(nx, ny, nz, params)
@@ -160,7 +160,7 @@ def measure_functions(geometry: Geometry) -> MeasureFunctions:
 def _chart_points(u):
     u = np.asarray(u, dtype=float)
     if u.shape[-1:] != (2,):
-        raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
+        raise ShapeError(f"chart points must have a last dimension of 2, got shape {u.shape}")
     attitude.chart_to_axis(u)  # rejects non-finite and |u| >= 1 with a WorkspaceError
     return np.ascontiguousarray(u).reshape(-1, 2), u.shape[:-1]
 
@@ -324,9 +324,9 @@ def measure_map(mechanism, *, extent: float = math.radians(85.0), n: int = 241) 
     """
     geom = _geometry_of(mechanism)
     if not 0.0 < extent < math.pi / 2:
-        raise ValueError(f"extent must lie in (0, 90) deg, got {math.degrees(extent)!r} deg")
+        raise InputError(f"extent must lie in (0, 90) deg, got {math.degrees(extent)!r} deg")
     if int(n) < 3:
-        raise ValueError(f"n must be >= 3 grid nodes, got {n!r}")
+        raise InputError(f"n must be >= 3 grid nodes, got {n!r}")
     fns = measure_functions(geom)
     from .kinematics import Mechanism
 
@@ -370,7 +370,7 @@ def minimum_in_disc(mechanism, beta_max: float = PAPER_BETA_MAX, *, n_alpha: int
     """
     geom = _geometry_of(mechanism)
     if not 0.0 < beta_max < math.pi / 2:
-        raise ValueError(f"beta_max must lie in (0, 90) deg, got {math.degrees(beta_max)!r} deg")
+        raise InputError(f"beta_max must lie in (0, 90) deg, got {math.degrees(beta_max)!r} deg")
     fns = measure_functions(geom)
     a = np.linspace(0.0, 2 * np.pi, int(n_alpha), endpoint=False)
     b = np.linspace(0.0, beta_max, int(n_beta))
@@ -442,7 +442,7 @@ def nearest_singularity(mechanism, *, n_alpha: int = 720, n_beta: int = 400) -> 
     codes = state(A, Bt)
     hit = np.argmax(codes != 0, axis=1)
     if np.any(hit == 0):
-        raise ValueError("nearest_singularity: some ray meets no singularity below 89 deg")
+        raise InputError("nearest_singularity: some ray meets no singularity below 89 deg")
     lo, hi = b[hit - 1].copy(), b[hit].copy()
     for _ in range(60):
         mid = 0.5 * (lo + hi)

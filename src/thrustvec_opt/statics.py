@@ -33,7 +33,7 @@ import casadi as ca
 import numpy as np
 
 from . import attitude
-from .errors import WorkspaceError
+from .errors import InputError, WorkspaceError
 from .geometry import Geometry
 from .kinematics import Mechanism
 from .symbolic import axis_expressions
@@ -67,7 +67,7 @@ def _functions(geometry: Geometry) -> ca.Function:
 def _check_inputs(name, value):
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise InputError(f"{name} must be finite, got {value!r}")
     return arr
 
 
@@ -143,9 +143,9 @@ def force_map(geometry: Geometry | None = None, *, beta_max: float = np.radians(
     """Slider forces over alpha in [0, 360) deg x beta in [0, ``beta_max``] [rad] (the grid includes
     both ends of beta) for a given thrust [N], torque [N m] and application offset [m]."""
     if not 0 < beta_max < np.pi / 2:
-        raise ValueError(f"beta_max must be in (0, 90) deg, got {np.degrees(beta_max):.6g} deg")
+        raise InputError(f"beta_max must be in (0, 90) deg, got {np.degrees(beta_max):.6g} deg")
     if n_alpha < 1 or n_beta < 2:
-        raise ValueError(f"need n_alpha >= 1 and n_beta >= 2, got {n_alpha}, {n_beta}")
+        raise InputError(f"need n_alpha >= 1 and n_beta >= 2, got {n_alpha}, {n_beta}")
     a = np.linspace(0.0, 2 * np.pi, n_alpha, endpoint=False)
     b = np.linspace(0.0, beta_max, n_beta)
     A, B = np.meshgrid(a, b)

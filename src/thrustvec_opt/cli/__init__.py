@@ -15,7 +15,7 @@ import sys
 import numpy as np
 
 from .. import __version__
-from ..errors import ThrustvecError
+from ..errors import InputError, ThrustvecError
 from ..geometry import Geometry
 
 #: Sub-command modules, in the order ``--help`` lists them.
@@ -38,17 +38,17 @@ def geometry_from_args(args: argparse.Namespace) -> Geometry:
     for k in ("l1", "l2", "l3", "r", "R"):
         v = getattr(args, k, None)
         if v is not None and not (math.isfinite(v) and v > 0):
-            raise ValueError(f"--{k} must be a length > 0 mm, got {v!r} mm")
+            raise InputError(f"--{k} must be a length > 0 mm, got {v!r} mm")
     changes = {k: getattr(args, k) / 1000.0 for k in ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max")
                if getattr(args, k, None) is not None}
     for k in ("stroke_min", "stroke_max"):
         v = getattr(args, k, None)
         if v is not None and not math.isfinite(v):
-            raise ValueError(f"--{k.replace('_', '-')} must be finite, got {v!r} mm")
+            raise InputError(f"--{k.replace('_', '-')} must be finite, got {v!r} mm")
     lo = changes.get("stroke_min", geom.stroke_min)
     hi = changes.get("stroke_max", geom.stroke_max)
     if not lo < 0.0 < hi:
-        raise ValueError(f"the stroke range [{lo * 1000:g}, {hi * 1000:g}] mm must contain the home stroke 0")
+        raise InputError(f"the stroke range [{lo * 1000:g}, {hi * 1000:g}] mm must contain the home stroke 0")
     return geom.replace(**changes, name=geom.name + ("+custom" if changes else "")) if changes else geom
 
 
@@ -70,7 +70,7 @@ def limits_from_args(args: argparse.Namespace):
     for opt in ("enable", "disable"):
         bad = [n for n in getattr(args, opt) if n not in known]
         if bad:
-            raise ValueError(f"--{opt}: unknown constraint(s) {bad}; known groups: {', '.join(GROUPS)}")
+            raise InputError(f"--{opt}: unknown constraint(s) {bad}; known groups: {', '.join(GROUPS)}")
     limits = DeviceLimits()
     if args.enable:
         limits = limits.enabling(*args.enable)

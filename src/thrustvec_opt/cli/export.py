@@ -7,6 +7,7 @@ import os
 from . import print_json
 from . import plan as plan_cmd
 from ..export import AxisDrive, DriveTrain, FORMATS, export_setpoints
+from ..errors import InputError
 
 NAME = "export"
 HELP = ("plan a manoeuvre (same options as plan: deg, mm/s, ...) and export setpoints at the control "
@@ -32,15 +33,15 @@ def run(args) -> int:
     formats = [f.strip().lower() for f in args.format.split(",") if f.strip()]
     bad = [f for f in formats if f".{f}" not in FORMATS]
     if bad or not formats:
-        raise ValueError(f"--format {args.format!r}: choose one or more of csv, json, npz")
+        raise InputError(f"--format {args.format!r}: choose one or more of csv, json, npz")
     if not args.name or os.path.basename(args.name) != args.name or args.name in (".", ".."):
-        raise ValueError(f"--name must be a plain file stem without folders, got {args.name!r}")
+        raise InputError(f"--name must be a plain file stem without folders, got {args.name!r}")
     drive_opts = {"pitch_radius": args.pitch_radius, "lead": args.lead, "gear_ratio": args.gear_ratio,
                   "counts_per_rev": args.counts_per_rev, "invert": args.invert}
     given = [k for k, v in drive_opts.items() if v is not None]
     drive = None
     if not args.drive and given:
-        raise ValueError(f"--{given[0].replace('_', '-')} needs --drive rack or --drive screw")
+        raise InputError(f"--{given[0].replace('_', '-')} needs --drive rack or --drive screw")
     if args.drive:
         invert = args.invert or "none"
 

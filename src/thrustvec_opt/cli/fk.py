@@ -5,6 +5,7 @@ import numpy as np
 
 from . import add_geometry_options, geometry_from_args, print_json
 from ..kinematics import Mechanism
+from ..errors import InputError
 
 NAME = "fk"
 HELP = "forward kinematics: attitude alpha, beta [deg] of strokes d2, d3 [mm]"
@@ -21,7 +22,7 @@ def run(args) -> int:
     for name in ("d2", "d3"):
         v = getattr(args, name)
         if not (geom.stroke_min * 1000 <= v <= geom.stroke_max * 1000):
-            raise ValueError(f"{name} = {v!r} mm is outside the stroke range [{geom.stroke_min * 1000:g}, "
+            raise InputError(f"{name} = {v!r} mm is outside the stroke range [{geom.stroke_min * 1000:g}, "
                              f"{geom.stroke_max * 1000:g}] mm")
     mech = Mechanism(geom)
     res = mech.forward(args.d2 / 1000.0, args.d3 / 1000.0, pose=True)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from ..optimise import FREE_PARAMETERS, OBJECTIVES, DesignSpaceError, optimise_design
+from ..errors import InputError
 from . import add_constraint_options, limits_from_args, add_geometry_options, geometry_from_args, print_json
 
 NAME = "optimise"
@@ -56,7 +57,7 @@ def run(args) -> int:
         free[name] = bounds
     limits = limits_from_args(args)
     if not 0.0 < args.resolution <= 10.0:
-        raise ValueError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
+        raise InputError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
     res = optimise_design(free, objective=args.objective, geometry=geometry_from_args(args), limits=limits,
                           alpha_step=math.radians(args.alpha_step), resolution=math.radians(args.resolution))
     s = res.summary()

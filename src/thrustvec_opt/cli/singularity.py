@@ -8,6 +8,7 @@ import numpy as np
 
 from . import add_geometry_options, geometry_from_args, print_json
 from .. import singularity as sg
+from ..errors import InputError
 
 NAME = "singularity"
 HELP = "singularity map over the thrust-direction disc and the smallest measure inside the paper's workspace"
@@ -27,12 +28,12 @@ def configure(parser):
 def run(args) -> int:
     geom = geometry_from_args(args)
     if not 0.0 < args.beta_max < 90.0:
-        raise ValueError(f"--beta-max must lie in (0, 90) deg, got {args.beta_max!r}")
+        raise InputError(f"--beta-max must lie in (0, 90) deg, got {args.beta_max!r}")
     if args.stroke_limit is not None and not args.stroke_limit > 0.0:
-        raise ValueError(f"--stroke-limit must be > 0 mm, got {args.stroke_limit!r}")
+        raise InputError(f"--stroke-limit must be > 0 mm, got {args.stroke_limit!r}")
     beta_max = math.radians(args.beta_max)
     if not 3 <= args.grid <= 2001:
-        raise ValueError(f"--grid must be in [3, 2001], got {args.grid}")
+        raise InputError(f"--grid must be in [3, 2001], got {args.grid}")
     mmap = sg.measure_map(geom, n=args.grid)
     mn = sg.minimum_in_disc(geom, beta_max)
     near = sg.nearest_singularity(geom)

@@ -8,6 +8,7 @@ import numpy as np
 
 from . import add_geometry_options, geometry_from_args, print_json
 from ..design import SWEEPABLE, save_table, sweep
+from ..errors import InputError
 
 NAME = "sweep"
 HELP = "sweep design parameters: inscribed cone, solid angle, stroke, drift, singularity per point"
@@ -27,11 +28,11 @@ def _to_si(name: str, value: float) -> float:
 def parse_values(text: str) -> tuple[str, list[float]]:
     """Parse ``NAME=v1,v2,...`` or ``NAME=start:stop:step`` (stop included) in mm / deg."""
     if "=" not in text:
-        raise ValueError(f"--vary expects NAME=VALUES, got {text!r}")
+        raise InputError(f"--vary expects NAME=VALUES, got {text!r}")
     name, spec = text.split("=", 1)
     name = name.strip()
     if name not in SWEEPABLE:
-        raise ValueError(f"cannot sweep {name!r}: choose from {', '.join(SWEEPABLE)}")
+        raise InputError(f"cannot sweep {name!r}: choose from {', '.join(SWEEPABLE)}")
     try:
         if ":" in spec:
             start, stop, step = (float(x) for x in spec.split(":"))
@@ -41,7 +42,7 @@ def parse_values(text: str) -> tuple[str, list[float]]:
         else:
             values = [float(x) for x in spec.split(",")]
     except ValueError:
-        raise ValueError(f"bad values for {name}: {spec!r} (use v1,v2,... or start:stop:step with step > 0)") from None
+        raise InputError(f"bad values for {name}: {spec!r} (use v1,v2,... or start:stop:step with step > 0)") from None
     return name, [_to_si(name, v) for v in values]
 
 
@@ -59,12 +60,12 @@ def run(args) -> int:
     names = [n for n, _ in pairs]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
-        raise ValueError(f"--vary {dup[0]} given more than once; list all its values in one --vary")
+        raise InputError(f"--vary {dup[0]} given more than once; list all its values in one --vary")
     grid = dict(pairs)
     if args.out and not args.out.endswith((".csv", ".npy")):
-        raise ValueError(f"--out must end in .csv or .npy, got {args.out!r}")
+        raise InputError(f"--out must end in .csv or .npy, got {args.out!r}")
     if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+        raise InputError(f"--workers must be >= 1, got {args.workers}")
     executor = cf.ProcessPoolExecutor(max_workers=args.workers) if args.workers else None
     try:
         table = sweep(grid, geometry=geometry_from_args(args), executor=executor, progress=not args.json)
