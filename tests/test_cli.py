@@ -60,18 +60,18 @@ def test_parser_builds_with_all_commands():
 
 
 @pytest.mark.parametrize("argv,message", [
-    (["ik", "0", "36", "--r", "-5"], "--r must be a length > 0 mm, got -5.0 mm"),
+    (["ik", "0", "36", "--r", "-5"], "--r = -5 mm is outside the physical range [0.1 mm, 10000 mm]"),
     (["fk", "500", "500"], "d2 = 500.0 mm is outside the stroke range [-100, 100] mm"),
     (["plan", "--to", "10", "20", "--v-max", "-5"], "--v-max must be > 0 mm/s"),
     (["plan", "--to", "10", "20", "--rate", "1e6"], "--rate must be in [1, 20000] Hz"),
     (["plan", "--cone", "0"], "--cone must be a nutation in (0, 90) deg"),
     (["singularity", "--grid", "100000"], "--grid must be in [3, 2001]"),
-    (["workspace", "--enable", "bogus"], "--enable: unknown constraint(s) ['bogus']"),
+    (["workspace", "--enable", "bogus"], "--enable: unknown constraint(s) bogus;"),
     (["sweep", "--vary", "r=60", "--vary", "r=70"], "--vary r given more than once"),
     (["sweep", "--vary", "r=60", "--out", "x.txt"], "--out must end in .csv or .npy"),
     (["export", "--to", "10", "20", "--name", "../escape"], "--name must be a plain file stem"),
     (["export", "--to", "10", "20", "--lead", "5"], "--lead needs --drive"),
-    (["ik", "0", "50"], "outside the actuator range"),
+    (["ik", "0", "50"], "outside the stroke range [-100, 100] mm"),
 ])
 def test_bad_values_are_named_in_cli_units(argv, message, capsys):
     assert main(argv) == 2

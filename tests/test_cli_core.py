@@ -27,7 +27,7 @@ def test_cli_bad_input_is_one_line_and_non_zero(capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "cannot close" in err and "Traceback" not in err
     assert main(["ik", "0", "10", "--r", "-5"]) == 2
-    assert "--r must be a length > 0 mm" in capsys.readouterr().err
+    assert "--r = -5 mm is outside the physical range" in capsys.readouterr().err
 
 
 def test_report_writes_every_file(tmp_path, capsys):

@@ -130,15 +130,15 @@ _warned = False
 _warn_lock = threading.Lock()
 
 
-def _warn_fallback(reason: str) -> None:
+def _warn_fallback(reason: str, advice: str = "Install a C compiler (cc/gcc/clang) or set THRUSTVEC_CC "
+                                               "to enable the compiled path.") -> None:
     global _warned
     with _warn_lock:
         if _warned:
             return
         _warned = True
     warnings.warn(f"thrustvec_opt.compiled: {reason}; using the CasADi virtual machine instead "
-                  "(same results, roughly 30-50x slower for large batches). Install a C compiler "
-                  "(cc/gcc/clang) or set THRUSTVEC_CC to enable the compiled path.",
+                  f"(same results, roughly 30-50x slower for large batches). {advice}",
                   CompiledFallbackWarning, stacklevel=3)
 
 
@@ -194,6 +194,10 @@ def _library_key(sources: dict[str, str], compiler: str, geometry: Geometry) -> 
     return h.hexdigest()[:32]
 
 
+class _CompilerFailed(OSError):
+    """The C compiler ran and failed (as opposed to a cache directory that cannot be written)."""
+
+
 def _build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
     """Compile ``sources`` into ``target`` atomically (build in a private dir, then rename)."""
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -203,10 +207,13 @@ def _build_library(sources: dict[str, str], compiler: str, target: Path) -> None
             (tmp / name).write_text(text)
         out = tmp / target.name
         cfiles = [str(tmp / n) for n in sources if n.endswith(".c")]
-        proc = subprocess.run([compiler, *CFLAGS, "-I", str(tmp), "-o", str(out), *cfiles, "-lm"],
-                              capture_output=True, text=True, timeout=300)
+        try:
+            proc = subprocess.run([compiler, *CFLAGS, "-I", str(tmp), "-o", str(out), *cfiles, "-lm"],
+                                  capture_output=True, text=True, timeout=300)
+        except (OSError, subprocess.SubprocessError) as exc:
+            raise _CompilerFailed(f"cannot run the C compiler {compiler}: {exc}") from None
         if proc.returncode != 0:
-            raise OSError(f"C compiler {compiler} failed (exit {proc.returncode}): "
+            raise _CompilerFailed(f"C compiler {compiler} failed (exit {proc.returncode}): "
                           f"{(proc.stderr or proc.stdout).strip()[:2000]}")
         os.replace(out, target)
     finally:
@@ -301,8 +308,14 @@ class CompiledKinematics:
             if self.mechanism._ck is None:
                 # pair the two so that the mechanism's large batches reuse this library
                 self.mechanism._ck = self
+        except _CompilerFailed as exc:
+            _warn_fallback(f"could not build the compiled library ({exc})",
+                           "Check the compiler, or set THRUSTVEC_CC to another one (THRUSTVEC_CC=none "
+                           "silences this).")
         except OSError as exc:
-            _warn_fallback(f"could not build the compiled library ({exc})")
+            # the compiler is fine; the cache directory is not (read-only, full, not a folder)
+            _warn_fallback(f"cannot use the cache directory {self.cache_dir} ({exc})",
+                           "Set THRUSTVEC_CACHE_DIR to a writable directory.")
 
     def __repr__(self) -> str:
         return f"CompiledKinematics({self.geometry!r}, backend={self.backend!r})"

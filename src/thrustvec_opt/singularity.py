@@ -55,7 +55,7 @@ import casadi as ca
 import numpy as np
 
 from . import attitude, loop_closure
-from .errors import InputError, ShapeError, WorkspaceError
+from .errors import InputError, ShapeError, WorkspaceError, fmt_attitude
 from .fileio import atomic_savefig
 from .geometry import Geometry
 from .geometry import geometry_of as _geometry_of
@@ -171,9 +171,11 @@ def _check_reachable(fns: MeasureFunctions, flat: np.ndarray) -> None:
     if bad.size:
         i = int(bad[0])
         k = int(np.argmin(m[i]))
+        al, be = (float(x) for x in attitude.chart_to_euler(flat[i]))
         raise WorkspaceError(
-            f"chart point u={flat[i].tolist()} at index {i} is not reachable: closure margin of bar "
-            f"{k + 1} is {m[i, k]:.6g} m^2 < 0", branch=f"bar {k + 1}", index=i)
+            f"attitude {fmt_attitude(al, be)} (chart point u={flat[i].tolist()}) is not reachable: bar "
+            f"{k + 1} cannot close there (closure margin {m[i, k]:.6g} m^2 < 0)", branch=f"bar {k + 1}",
+            index=i, attitude=(al, be))
 
 
 def singularity_measure(mechanism, u, *, check: bool = True) -> np.ndarray:

@@ -15,8 +15,8 @@ import sys
 import numpy as np
 
 from .. import __version__
-from ..errors import InputError, ThrustvecError
-from ..geometry import Geometry
+from ..errors import GeometryError, InputError, ThrustvecError
+from ..geometry import Geometry, validate_geometry
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMANDS = ("report", "ik", "fk", "workspace", "singularity", "plan", "export", "codegen", "sweep", "optimise")
@@ -33,23 +33,36 @@ def add_geometry_options(parser: argparse.ArgumentParser) -> None:
 
 
 def geometry_from_args(args: argparse.Namespace) -> Geometry:
-    """The preset named by ``--geometry`` with the mm overrides applied (returns SI)."""
+    """The preset named by ``--geometry`` with the mm overrides applied (returns SI).
+
+    Checked by the same rules as :class:`Geometry` (``validate_geometry``), with messages in
+    millimetres that name the options.
+    """
     geom = Geometry.preset(args.geometry)
-    for k in ("l1", "l2", "l3", "r", "R"):
-        v = getattr(args, k, None)
-        if v is not None and not (math.isfinite(v) and v > 0):
-            raise InputError(f"--{k} must be a length > 0 mm, got {v!r} mm")
-    changes = {k: getattr(args, k) / 1000.0 for k in ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max")
-               if getattr(args, k, None) is not None}
-    for k in ("stroke_min", "stroke_max"):
-        v = getattr(args, k, None)
-        if v is not None and not math.isfinite(v):
-            raise InputError(f"--{k.replace('_', '-')} must be finite, got {v!r} mm")
-    lo = changes.get("stroke_min", geom.stroke_min)
-    hi = changes.get("stroke_max", geom.stroke_max)
-    if not lo < 0.0 < hi:
-        raise InputError(f"the stroke range [{lo * 1000:g}, {hi * 1000:g}] mm must contain the home stroke 0")
-    return geom.replace(**changes, name=geom.name + ("+custom" if changes else "")) if changes else geom
+    fields = ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max")
+    given = {k: getattr(args, k) for k in fields if getattr(args, k, None) is not None}
+    for k, v in given.items():
+        if not math.isfinite(v):
+            raise GeometryError(f"--{k.replace('_', '-')} must be finite, got {v!r} mm")
+    changes = {k: v / 1000.0 for k, v in given.items()}
+
+    def label(name):
+        return f"--{name.replace('_', '-')}" if name in given else f"{name} (preset {args.geometry})"
+
+    validate_geometry({k: changes.get(k, getattr(geom, k)) for k in fields}, label=label, unit="mm", scale=1000.0)
+    return geom.replace(**changes, name=geom.name + "+custom") if changes else geom
+
+
+def positive_option(args: argparse.Namespace, name: str, unit: str, default: float | None = None) -> float | None:
+    """The value of option ``--name`` (a float in ``unit``): None or ``default`` when not given;
+    0, negative and non-finite values are refused (never silently replaced by the default)."""
+    v = getattr(args, name.replace("-", "_"))
+    if v is None:
+        return default
+    if not (math.isfinite(v) and v > 0.0):
+        u = f" {unit}" if unit else ""
+        raise InputError(f"--{name} must be > 0{u}, got {v:g}{u}")
+    return v
 
 
 def add_constraint_options(parser: argparse.ArgumentParser) -> None:
@@ -70,7 +83,7 @@ def limits_from_args(args: argparse.Namespace):
     for opt in ("enable", "disable"):
         bad = [n for n in getattr(args, opt) if n not in known]
         if bad:
-            raise InputError(f"--{opt}: unknown constraint(s) {bad}; known groups: {', '.join(GROUPS)}")
+            raise InputError(f"--{opt}: unknown constraint(s) {', '.join(bad)}; known groups: {', '.join(GROUPS)}")
     limits = DeviceLimits()
     if args.enable:
         limits = limits.enabling(*args.enable)
@@ -99,30 +112,53 @@ def print_json(obj) -> None:
     print(json.dumps(_plain(obj), indent=2, allow_nan=False))
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``thrustvec ik: error: ... (see thrustvec ik --help)``.
+
+    The usage block argparse prints by default is 5-9 lines; the README promises one line.
+    """
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser with every sub-command."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="thrustvec",
         description="RS+2PRS vector-propeller toolkit. Lengths in mm, angles in degrees.")
     parser.add_argument("--version", action="version", version=f"thrustvec_opt {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parser.commands = {}
     for modname in COMMANDS:
         mod = importlib.import_module(f"{__name__}.{modname}")
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
         p.add_argument("--json", action="store_true", help="machine-readable JSON output")
         mod.configure(p)
         p.set_defaults(_run=mod.run)
+        parser.commands[mod.NAME] = p
     return parser
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    """Warnings on the command line: one line, no source location (not a traceback)."""
+    print(f"thrustvec: warning: {message}", file=sys.stderr if file is None else file)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``thrustvec`` console script."""
     import signal
+    import warnings
 
     # SIGTERM as an exception, so that atomic writes in flight remove their temporary files
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        # report stray arguments in the context of the sub-command they were given to
+        parser.commands[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
+    old_show = warnings.showwarning
+    warnings.showwarning = _one_line_warning
     try:
         return int(args._run(args) or 0)
     except BrokenPipeError:
@@ -133,8 +169,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"thrustvec {args.command}: interrupted", file=sys.stderr)
         return 130
     except (ThrustvecError, ValueError, OSError) as exc:
-        print(f"thrustvec {args.command}: error: {exc}", file=sys.stderr)
+        text = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"thrustvec {args.command}: error: {text}", file=sys.stderr)
         return 2
+    finally:
+        warnings.showwarning = old_show
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from . import print_json
+from . import positive_option, print_json
 from . import plan as plan_cmd
 from ..export import AxisDrive, DriveTrain, FORMATS, export_setpoints
 from ..errors import InputError
@@ -44,12 +44,16 @@ def run(args) -> int:
         raise InputError(f"--{given[0].replace('_', '-')} needs --drive rack or --drive screw")
     if args.drive:
         invert = args.invert or "none"
+        # 0 is refused like any other non-positive value, never replaced by the default
+        pitch_radius = positive_option(args, "pitch-radius", "mm", 10.0)
+        lead = positive_option(args, "lead", "mm", 2.0)
+        gear_ratio = positive_option(args, "gear-ratio", "", 1.0)
+        counts = positive_option(args, "counts-per-rev", "", 4096.0)
 
         def axis(name):
             sign = -1 if invert in (name, "both") else 1
-            return AxisDrive(kind=args.drive, pitch_radius=(args.pitch_radius or 10.0) / 1000.0,
-                             lead=(args.lead or 2.0) / 1000.0, gear_ratio=args.gear_ratio or 1.0,
-                             counts_per_rev=args.counts_per_rev or 4096.0, direction=sign)
+            return AxisDrive(kind=args.drive, pitch_radius=pitch_radius / 1000.0, lead=lead / 1000.0,
+                             gear_ratio=gear_ratio, counts_per_rev=counts, direction=sign)
         drive = DriveTrain(d2=axis("d2"), d3=axis("d3"))
     traj = plan_cmd.build_trajectory(args)
     os.makedirs(args.out, exist_ok=True)

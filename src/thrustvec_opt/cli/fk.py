@@ -5,7 +5,7 @@ import numpy as np
 
 from . import add_geometry_options, geometry_from_args, print_json
 from ..kinematics import Mechanism
-from ..errors import InputError
+from ..errors import ConvergenceError, InputError, WorkspaceError
 
 NAME = "fk"
 HELP = "forward kinematics: attitude alpha, beta [deg] of strokes d2, d3 [mm]"
@@ -25,7 +25,20 @@ def run(args) -> int:
             raise InputError(f"{name} = {v!r} mm is outside the stroke range [{geom.stroke_min * 1000:g}, "
                              f"{geom.stroke_max * 1000:g}] mm")
     mech = Mechanism(geom)
-    res = mech.forward(args.d2 / 1000.0, args.d3 / 1000.0, pose=True)
+    try:
+        res = mech.forward(args.d2 / 1000.0, args.d3 / 1000.0, pose=True)
+    except WorkspaceError as exc:
+        if exc.branch != "reachable set":
+            raise
+        raise WorkspaceError(
+            f"strokes d2 = {args.d2:g} mm, d3 = {args.d3:g} mm are not reachable: no attitude on the home "
+            f"side of the direct-kinematic singularities gives them", strokes=exc.strokes,
+            branch=exc.branch) from None
+    except ConvergenceError as exc:
+        raise ConvergenceError(
+            f"forward kinematics of d2 = {args.d2:g} mm, d3 = {args.d3:g} mm did not converge (residual "
+            f"{exc.residual * 1000:.3g} mm): the strokes are within a rounding error of a bar's closure "
+            f"limit", residual=exc.residual) from None
     out = {"d2_mm": args.d2, "d3_mm": args.d3, "alpha_deg": float(np.degrees(res.alpha)),
            "beta_deg": float(np.degrees(res.beta)), "axis": res.pose.axis.tolist(),
            "origin_mm": (res.pose.origin * 1000.0).tolist(), "iterations": res.iterations,

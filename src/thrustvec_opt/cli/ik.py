@@ -1,10 +1,13 @@
 """``thrustvec ik``: strokes of one or more attitudes (degrees in, mm out)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import add_geometry_options, geometry_from_args, print_json
-from ..kinematics import Mechanism
+from ..errors import InputError, WorkspaceError
+from ..kinematics import ALPHA_LIMIT, Mechanism
 
 NAME = "ik"
 HELP = "inverse kinematics: strokes d2, d3 [mm] of attitudes alpha, beta [deg]"
@@ -18,9 +21,31 @@ def configure(parser):
 
 
 def run(args) -> int:
-    mech = Mechanism(geometry_from_args(args))
+    geom = geometry_from_args(args)
+    limit = math.degrees(ALPHA_LIMIT)
+    for name, v, bound in (("alpha", args.alpha, limit), ("beta", args.beta, 90.0)):
+        if not math.isfinite(v):
+            raise InputError(f"{name} must be finite, got {v!r} deg")
+        if name == "alpha" and abs(v) > bound:
+            raise InputError(f"alpha = {v:g} deg is too large: |alpha| must be <= {bound:.6g} deg")
+    mech = Mechanism(geom)
     a, b = np.radians(args.alpha), np.radians(args.beta)
-    d = mech.inverse(a, b) * 1000.0
+    try:
+        d = mech.inverse(a, b) * 1000.0
+    except WorkspaceError as exc:
+        where = f"(alpha={args.alpha:.6g} deg, beta={args.beta:.6g} deg)"
+        if exc.strokes is None:
+            if exc.attitude is None or exc.branch in (None, "hemisphere"):
+                raise
+            raise WorkspaceError(f"attitude {where} is not reachable: "
+                                 f"{exc.branch} cannot close there", attitude=exc.attitude,
+                                 branch=exc.branch) from None
+        k = int(exc.branch[-1]) - 2  # branch "stroke_min d2" / "stroke_max d3"
+        raise WorkspaceError(
+            f"attitude {where} needs stroke d{k + 2} = "
+            f"{exc.strokes[k] * 1000:.6g} mm, outside the stroke range [{geom.stroke_min * 1000:g}, "
+            f"{geom.stroke_max * 1000:g}] mm (widen it with --stroke-min/--stroke-max)",
+            attitude=exc.attitude, branch=exc.branch, strokes=exc.strokes) from None
     out = {"alpha_deg": args.alpha, "beta_deg": args.beta, "d2_mm": float(d[0]), "d3_mm": float(d[1])}
     if args.jacobian:
         out["jacobian_mm_per_deg"] = (mech.jacobian(a, b) * 1000.0 * np.pi / 180.0).tolist()

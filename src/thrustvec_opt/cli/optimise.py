@@ -13,6 +13,7 @@ import math
 
 from ..optimise import FREE_PARAMETERS, OBJECTIVES, DesignSpaceError, optimise_design
 from ..errors import InputError
+from ..geometry import validate_geometry
 from . import add_constraint_options, limits_from_args, add_geometry_options, geometry_from_args, print_json
 
 NAME = "optimise"
@@ -32,6 +33,25 @@ def parse_free(text: str) -> tuple[str, tuple[float, float]]:
     except ValueError:
         raise DesignSpaceError(f"bad bounds for {name}: {spec!r} (use LOWER:UPPER in mm)", parameter=name) from None
     return name, (lo / 1000.0, hi / 1000.0)
+
+
+def _check_free_mm(free: dict, geom) -> None:
+    """The bound checks of optimise_design, stated in mm and option names for the CLI user."""
+    for name, (lo, hi) in free.items():
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise DesignSpaceError(f"--free {name}: bounds must be finite, got {lo * 1000:g}:{hi * 1000:g} mm",
+                                   parameter=name)
+        if not lo < hi:
+            raise DesignSpaceError(f"--free {name}={lo * 1000:g}:{hi * 1000:g}: the lower bound must be below "
+                                   f"the upper bound (mm)", parameter=name)
+        for which, v in (("lower", lo), ("upper", hi)):
+            validate_geometry({name: v}, label=lambda n, w=which: f"--free {n} {w} bound", unit="mm", scale=1000.0)
+    # optimise_design starts from the base geometry with the free values clipped into their bounds
+    start = {k: min(max(getattr(geom, k), lo), hi) for k, (lo, hi) in free.items()}
+    fields = ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max")
+    validate_geometry({k: start.get(k, getattr(geom, k)) for k in fields},
+                      label=lambda n: f"{n} (start value, clipped into --free {n})" if n in free else n,
+                      unit="mm", scale=1000.0)
 
 
 def configure(parser):
@@ -58,7 +78,9 @@ def run(args) -> int:
     limits = limits_from_args(args)
     if not 0.0 < args.resolution <= 10.0:
         raise InputError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
-    res = optimise_design(free, objective=args.objective, geometry=geometry_from_args(args), limits=limits,
+    geom = geometry_from_args(args)
+    _check_free_mm(free, geom)
+    res = optimise_design(free, objective=args.objective, geometry=geom, limits=limits,
                           alpha_step=math.radians(args.alpha_step), resolution=math.radians(args.resolution))
     s = res.summary()
     if args.json:

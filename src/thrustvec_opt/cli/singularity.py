@@ -8,7 +8,7 @@ import numpy as np
 
 from . import add_geometry_options, geometry_from_args, print_json
 from .. import singularity as sg
-from ..errors import InputError
+from ..errors import InputError, WorkspaceError
 
 NAME = "singularity"
 HELP = "singularity map over the thrust-direction disc and the smallest measure inside the paper's workspace"
@@ -35,7 +35,15 @@ def run(args) -> int:
     if not 3 <= args.grid <= 2001:
         raise InputError(f"--grid must be in [3, 2001], got {args.grid}")
     mmap = sg.measure_map(geom, n=args.grid)
-    mn = sg.minimum_in_disc(geom, beta_max)
+    try:
+        mn = sg.minimum_in_disc(geom, beta_max)
+    except WorkspaceError as exc:
+        if exc.attitude is None:
+            raise
+        al, be = (math.degrees(x) for x in exc.attitude)
+        raise WorkspaceError(f"--beta-max {args.beta_max:g} deg takes in attitudes the mechanism cannot reach "
+                             f"({exc.branch} cannot close at alpha = {al:.3f} deg, beta = {be:.3f} deg): "
+                             f"choose a smaller --beta-max", attitude=exc.attitude, branch=exc.branch) from None
     near = sg.nearest_singularity(geom)
     na, nb, nk = near.closest()
     path = os.path.join(args.out, f"singularity_{geom.name}.png")

@@ -91,7 +91,9 @@ def run(args) -> int:
         keys = list(rows[0])
         print("  ".join(f"{k:>18}" for k in keys[:-1]))
         for rec in rows:
-            print("  ".join(f"{rec[k]:18.4f}" for k in keys[:-1]) + (f"  {rec['error']}" if rec["error"] else ""))
+            # a failed point has no values: print a dash, not "nan" (its error follows)
+            print("  ".join(f"{rec[k]:18.4f}" if math.isfinite(rec[k]) else f"{'-':>18}" for k in keys[:-1])
+                  + (f"  {rec['error']}" if rec["error"] else ""))
         if args.out:
             print(f"table written to {args.out}")
     return 0
