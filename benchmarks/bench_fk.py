@@ -11,6 +11,7 @@ from common import Row, best_time
 
 from thrustvec_opt import Geometry
 from thrustvec_opt.compiled import CompiledFallbackWarning, CompiledKinematics
+from thrustvec_opt.kinematics import COMPILED_FK_MIN
 
 NAME = "fk"
 DESCRIPTION = "forward kinematics (d2, d3) -> (alpha, beta)"
@@ -66,9 +67,17 @@ def run(size: str) -> list[Row]:
     t_vm = best_time(lambda: mech.forward(d), 1 if size == "full" else 2)
     res = mech.forward(d)
     assert np.max(np.abs(res.chart - u_true)) < 1e-9
-    rows.append(Row(NAME, f"batch FK, {n:.0e} stroke pairs", n, "Mechanism.forward (CasADi VM)", t_vm / n,
-                    f"fsolve per point ({m} timed)", t_fs, goal=100.0,
+    # From COMPILED_FK_MIN points Mechanism.forward runs the compiled Newton when it can: label
+    # the row by what it measured, and time the VM Newton itself on its own row.
+    hooked = n >= COMPILED_FK_MIN and mech.compiled() is not None
+    rows.append(Row(NAME, f"batch FK, {n:.0e} stroke pairs", n,
+                    "Mechanism.forward (auto: compiled hook)" if hooked else "Mechanism.forward (CasADi VM)",
+                    t_vm / n, f"fsolve per point ({m} timed)", t_fs, goal=100.0,
                     note=f"max chart error: project {np.max(np.abs(res.chart - u_true)):.1e}, fsolve {fs_err:.1e}"))
+    m_vm = min(n, N_FSOLVE[size])
+    t_vm_only = best_time(lambda: mech.forward(d[:m_vm], backend="casadi"), 1 if size == "full" else 2)
+    rows.append(Row(NAME, f"batch FK, {m_vm:.0e} stroke pairs", m_vm, 'Mechanism.forward(backend="casadi")',
+                    t_vm_only / m_vm, f"fsolve per point ({m} timed)", t_fs, note="the CasADi VM Newton"))
     if ck.backend == "c":
         t_c = best_time(lambda: ck.forward(d), 3)
         resc = ck.forward(d)

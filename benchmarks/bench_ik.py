@@ -11,6 +11,7 @@ from common import Row, best_time, build_shared, c_compiler
 
 from thrustvec_opt import Geometry
 from thrustvec_opt.compiled import CompiledFallbackWarning, CompiledKinematics
+from thrustvec_opt.kinematics import COMPILED_IK_MIN
 
 NAME = "ik"
 DESCRIPTION = "batch inverse kinematics (alpha, beta) -> (d2, d3)"
@@ -131,7 +132,9 @@ def run(size: str) -> list[Row]:
         t_c = best_time(c_loop, REPEAT[size])
         rows.append(Row(NAME, f"batch IK, {n:.0e} attitudes", n, "CompiledKinematics.inverse", t_proj / n,
                         "plain C loop (speed of light)", t_c / n, goal=0.5, note=note))
-    m_vm = min(n, 100_000)
+    # Below COMPILED_IK_MIN points Mechanism.inverse stays on the CasADi VM: time it there (a
+    # larger batch would measure the compiled hook under the VM's name).
+    m_vm = min(n, COMPILED_IK_MIN - 1)
     t_vm = best_time(lambda: mech.inverse(a[:m_vm], b[:m_vm]), 1 if size != "full" else 3)
     rows.append(Row(NAME, f"batch IK, {m_vm:.0e} attitudes", m_vm, "Mechanism.inverse (CasADi VM)", t_vm / m_vm,
                     "NumPy closed form", t_np / n, note="the path the compiled hook replaces"))

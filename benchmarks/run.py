@@ -4,11 +4,17 @@
     .venv/bin/python benchmarks/run.py                # full size (the issue's sizes)
     .venv/bin/python benchmarks/run.py --size tiny    # seconds; what the smoke test runs
     .venv/bin/python benchmarks/run.py --only ik fk   # a subset
+    .venv/bin/python benchmarks/run.py --docs-only    # README/docs blocks from results.md
 
 Benchmarks are the modules ``benchmarks/bench_*.py`` (interface in ``benchmarks/common.py``).
 Every row times the project and a baseline in this one process and reports the speedup
 (baseline time / project time). Timings are wall-clock minima over repeats on a shared machine:
 compare ratios, not absolute times, and rerun when the load average is high.
+
+A full run of every benchmark writes ``benchmarks/results.md`` and then rewrites the marked
+benchmark blocks of README.md and docs/ from it (``docs_tables.py``), so the documentation
+quotes exactly the measured figures. Other sizes and subsets write ``results-<size>.md`` (or
+``--out``) and leave the documentation alone.
 """
 from __future__ import annotations
 
@@ -25,6 +31,7 @@ if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
 
 from common import SIZES, Row, atomic_write, fmt_time, machine_info  # noqa: E402
+import docs_tables  # noqa: E402
 
 
 def discover() -> list:
@@ -72,9 +79,20 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--size", choices=SIZES, default="full")
     parser.add_argument("--only", nargs="*", metavar="NAME", help="run only these benchmarks (by NAME)")
-    parser.add_argument("--out", type=Path, default=HERE / "results.md", help="results file (default: %(default)s)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="results file (default: benchmarks/results.md for a full run of everything, "
+                             "else benchmarks/results-<size>.md)")
     parser.add_argument("--no-write", action="store_true", help="print only")
+    parser.add_argument("--docs-only", action="store_true",
+                        help="run nothing: rewrite the README/docs blocks from benchmarks/results.md")
     args = parser.parse_args(argv)
+    official = HERE / "results.md"
+    if args.docs_only:
+        for path in docs_tables.update_docs(official.read_text()):
+            print(f"updated {path}")
+        return 0
+    complete = args.size == "full" and not args.only
+    out = args.out if args.out is not None else (official if complete else HERE / f"results-{args.size}.md")
     mods = discover()
     if args.only:
         unknown = set(args.only) - {m.NAME for m in mods}
@@ -99,8 +117,11 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(text)
     if not args.no_write:
-        atomic_write(args.out, text)
-        print(f"written to {args.out}")
+        atomic_write(out, text)
+        print(f"written to {out}")
+        if complete and not failures and out.resolve() == official.resolve():
+            for path in docs_tables.update_docs(text):
+                print(f"updated {path}")
     return 1 if failures else 0
 
 

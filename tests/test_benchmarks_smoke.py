@@ -43,3 +43,50 @@ def test_runner_writes_table_atomically(tmp_path, capsys):
     assert not list(tmp_path.glob("*.tmp"))
     with pytest.raises(SystemExit):
         run.main(["--only", "no_such_benchmark", "--no-write"])
+
+
+def test_docs_benchmark_blocks_equal_what_results_md_generates():
+    # README.md and docs/codegen.md quote benchmark figures only in generated blocks
+    import docs_tables
+
+    rendered = docs_tables.blocks((BENCH / "results.md").read_text())
+    assert {rel for rel, _ in rendered} == {"README.md", "docs/codegen.md"}
+    for (rel, marker), body in rendered.items():
+        assert docs_tables.read_block(BENCH.parent / rel, marker) == body, f"{rel} is stale: run benchmarks/run.py --docs-only"
+
+
+def test_docs_blocks_follow_a_new_results_file(tmp_path):
+    import shutil
+
+    import docs_tables
+
+    for rel in ("README.md", "docs/codegen.md"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(BENCH.parent / rel, tmp_path / rel)
+    text = (BENCH / "results.md").read_text()
+    facts, rows = docs_tables.parse_results(text)
+    goal_rows = [r for r in rows if r["goal"]]
+    assert goal_rows and any(r["benchmark"] == "fk" for r in goal_rows)
+    # change one measured figure: both documents follow, outside the blocks nothing changes
+    changed = text.replace(f"| {goal_rows[0]['speedup']} |", "| 12345x |", 1)
+    before = (tmp_path / "README.md").read_text()
+    assert set(docs_tables.update_docs(changed, root=tmp_path)) == {tmp_path / "README.md", tmp_path / "docs/codegen.md"}
+    after = (tmp_path / "README.md").read_text()
+    assert "12345x" in docs_tables.read_block(tmp_path / "README.md", "bench")
+    assert after.split("<!-- bench:begin -->")[0] == before.split("<!-- bench:begin -->")[0]
+    assert after.split("<!-- bench:end -->")[1] == before.split("<!-- bench:end -->")[1]
+    assert docs_tables.update_docs(changed, root=tmp_path) == []  # idempotent
+    with pytest.raises(docs_tables.DocsBlockError):
+        docs_tables.parse_results("# no table here")
+
+
+def test_partial_runs_do_not_touch_results_md_or_docs(tmp_path, monkeypatch):
+    import docs_tables
+    import run
+
+    calls = []
+    monkeypatch.setattr(docs_tables, "update_docs", lambda *a, **k: calls.append(a) or [])
+    official = (BENCH / "results.md").read_text()
+    assert run.main(["--size", "tiny", "--only", "ik"]) == 0
+    assert (BENCH / "results.md").read_text() == official and calls == []
+    (BENCH / "results-tiny.md").unlink()

@@ -1,0 +1,131 @@
+"""Tables in README.md and docs/ generated from ``benchmarks/results.md`` (one source).
+
+Documentation quotes benchmark figures only inside marked blocks::
+
+    <!-- bench:begin -->
+    ... generated, do not edit ...
+    <!-- bench:end -->
+
+:func:`blocks` renders every block from the text of a results file; :func:`update_docs` writes
+them into the files (``run.py`` does so after a full run; ``run.py --docs-only`` from the
+existing ``results.md``). ``tests/test_benchmarks_smoke.py`` checks that the committed blocks
+equal what this module renders from the committed ``benchmarks/results.md``, so a figure in
+the docs cannot drift from the measured one.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+COLUMNS = ("benchmark", "case", "project", "project per item", "baseline", "baseline per item",
+           "speedup", "goal", "met", "note")
+
+
+class DocsBlockError(ValueError):
+    """A results file or a documentation file does not have the expected structure."""
+
+
+def parse_results(text: str) -> tuple[dict[str, str], list[dict[str, str]]]:
+    """(header facts, rows) of a results file written by ``run.py``.
+
+    The facts are the command line and the machine list (``cpu``, ``python`` ...); each row
+    maps :data:`COLUMNS` to the cell text.
+    """
+    facts: dict[str, str] = {}
+    m = re.search(r"^Command: `([^`]*)` \(([^,]*), ([^)]*)\)\.", text, flags=re.M)
+    if not m:
+        raise DocsBlockError("results file has no 'Command: ...' line")
+    facts["command"], facts["date"], facts["elapsed"] = m.groups()
+    for key, value in re.findall(r"^- ([^:]+): (.*)$", text, flags=re.M):
+        facts[key.strip()] = value.strip()
+    rows = []
+    in_results = False
+    for line in text.splitlines():
+        if line.startswith("## "):
+            in_results = line.strip() == "## Results"
+            continue
+        if not in_results or not line.startswith("| ") or line.startswith("| benchmark |"):
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split(" | ")]
+        if len(cells) != len(COLUMNS):
+            raise DocsBlockError(f"results row with {len(cells)} cells, expected {len(COLUMNS)}: {line!r}")
+        rows.append(dict(zip(COLUMNS, cells)))
+    if not rows:
+        raise DocsBlockError("results file has no rows under '## Results'")
+    return facts, rows
+
+
+def _machine_line(facts: dict[str, str]) -> str:
+    cc = facts.get("C compiler", "none").split(": ", 1)[-1]
+    return (f"`{facts['command']}` ({facts['elapsed']}) ran on {facts['date']} on {facts.get('cpu', '?')} "
+            f"({facts.get('cores (os.cpu_count)', '?')} cores; Python {facts.get('python', '?')}, numpy "
+            f"{facts.get('numpy', '?')}, casadi {facts.get('casadi', '?')}, {cc}); the full table with the "
+            f"machine description is `benchmarks/results.md`. Ratios are measured in one process on the "
+            f"same inputs; absolute times on a shared machine vary between runs.")
+
+
+def _table(rows: list[dict[str, str]]) -> list[str]:
+    out = ["| benchmark | project | baseline | ratio | goal |", "|---|---|---|---|---|"]
+    for r in rows:
+        goal = f"{r['goal']}, {'met' if r['met'] == 'yes' else 'not met'}" if r["goal"] else ""
+        out.append(f"| {r['benchmark']}: {r['case']} | {r['project']}, {r['project per item']} | "
+                   f"{r['baseline']}, {r['baseline per item']} | {r['speedup']} | {goal} |")
+    return out
+
+
+def readme_block(facts, rows) -> str:
+    """README: the machine line and every row that has a goal (the project's speed targets)."""
+    return "\n".join([_machine_line(facts), "", *_table([r for r in rows if r["goal"]])])
+
+
+def codegen_block(facts, rows) -> str:
+    """docs/codegen.md: the generated-C and compiled-path rows (codegen, ik, fk)."""
+    picked = [r for r in rows if r["benchmark"] in ("codegen", "ik", "fk")]
+    return "\n".join([_machine_line(facts), "", *_table(picked)])
+
+
+#: (file relative to the repository, marker) -> renderer.
+BLOCKS = {("README.md", "bench"): readme_block, ("docs/codegen.md", "bench"): codegen_block}
+
+
+def blocks(results_text: str) -> dict[tuple[str, str], str]:
+    """Every documentation block rendered from the text of a results file."""
+    facts, rows = parse_results(results_text)
+    return {key: render(facts, rows) for key, render in BLOCKS.items()}
+
+
+def _span(text: str, marker: str, path) -> tuple[int, int]:
+    begin, end = f"<!-- {marker}:begin -->\n", f"<!-- {marker}:end -->"
+    i, j = text.find(begin), text.find(end)
+    if i < 0 or j < i or text.count(begin) != 1:
+        raise DocsBlockError(f"{path} needs exactly one '{begin.strip()}' ... '{end}' block")
+    return i + len(begin), j
+
+
+def read_block(path: Path, marker: str) -> str:
+    """The text between the markers of ``path`` (without the trailing newline)."""
+    text = Path(path).read_text()
+    i, j = _span(text, marker, path)
+    return text[i:j].rstrip("\n")
+
+
+def update_docs(results_text: str, root: Path = ROOT) -> list[Path]:
+    """Rewrite every marked block under ``root`` from ``results_text``; returns changed files.
+
+    Every file is checked before any is written, and each is replaced atomically.
+    """
+    from thrustvec_opt.fileio import atomic_write_text
+
+    new_texts = {}
+    for (rel, marker), body in blocks(results_text).items():
+        path = root / rel
+        text = new_texts.get(path, path.read_text())
+        i, j = _span(text, marker, path)
+        new_texts[path] = text[:i] + body + "\n" + text[j:]
+    changed = []
+    for path, text in new_texts.items():
+        if path.read_text() != text:
+            atomic_write_text(path, text)
+            changed.append(path)
+    return changed
