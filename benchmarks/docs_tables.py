@@ -17,13 +17,11 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from thrustvec_opt.docblocks import DocsBlockError, read_block, update_blocks  # noqa: F401 (re-exported)
+
 ROOT = Path(__file__).resolve().parents[1]
 COLUMNS = ("benchmark", "case", "project", "project per item", "baseline", "baseline per item",
            "speedup", "goal", "met", "note")
-
-
-class DocsBlockError(ValueError):
-    """A results file or a documentation file does not have the expected structure."""
 
 
 def parse_results(text: str) -> tuple[dict[str, str], list[dict[str, str]]]:
@@ -95,37 +93,6 @@ def blocks(results_text: str) -> dict[tuple[str, str], str]:
     return {key: render(facts, rows) for key, render in BLOCKS.items()}
 
 
-def _span(text: str, marker: str, path) -> tuple[int, int]:
-    begin, end = f"<!-- {marker}:begin -->\n", f"<!-- {marker}:end -->"
-    i, j = text.find(begin), text.find(end)
-    if i < 0 or j < i or text.count(begin) != 1:
-        raise DocsBlockError(f"{path} needs exactly one '{begin.strip()}' ... '{end}' block")
-    return i + len(begin), j
-
-
-def read_block(path: Path, marker: str) -> str:
-    """The text between the markers of ``path`` (without the trailing newline)."""
-    text = Path(path).read_text()
-    i, j = _span(text, marker, path)
-    return text[i:j].rstrip("\n")
-
-
 def update_docs(results_text: str, root: Path = ROOT) -> list[Path]:
-    """Rewrite every marked block under ``root`` from ``results_text``; returns changed files.
-
-    Every file is checked before any is written, and each is replaced atomically.
-    """
-    from thrustvec_opt.fileio import atomic_write_text
-
-    new_texts = {}
-    for (rel, marker), body in blocks(results_text).items():
-        path = root / rel
-        text = new_texts.get(path, path.read_text())
-        i, j = _span(text, marker, path)
-        new_texts[path] = text[:i] + body + "\n" + text[j:]
-    changed = []
-    for path, text in new_texts.items():
-        if path.read_text() != text:
-            atomic_write_text(path, text)
-            changed.append(path)
-    return changed
+    """Rewrite every benchmark block under ``root`` from ``results_text``; returns changed files."""
+    return update_blocks(blocks(results_text), root)

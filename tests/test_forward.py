@@ -206,3 +206,22 @@ def test_assembly_modes_multistart(tilt_deg):
     fw = mech.forward(d, pose=True)
     match = np.all(np.abs(S.transpose(0, 2, 1) - fw.pose.spherical_joints) < 1e-8, axis=(1, 2))
     assert match.sum() == 1 and np.all(match == (working & home_side))
+
+
+def test_docs_home_stroke_solutions_match():
+    # docs/singularity.md quotes the nutation of the other working-mode solutions of d = 0
+    import pathlib
+
+    text = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "singularity.md").read_text()
+    for name, geom in GEOMS.items():
+        mech = Mechanism(WIDE[name])
+        betas = []
+        for alpha in np.radians([60.0, 180.0, 300.0]):
+            u0 = attitude.euler_to_chart(alpha, np.radians(64.0))[None, :]
+            u, _, resid, conv, _ = mech._newton(u0.copy(), np.zeros((1, 2)), 1e-14, 60)
+            assert conv[0] and resid[0] < 1e-14
+            al, be = attitude.chart_to_euler(u[0])
+            assert abs(np.degrees(al) - np.degrees(alpha)) < 1e-6
+            betas.append(np.degrees(be))
+        assert np.ptp(betas) < 1e-8  # the three-fold symmetry of the mechanism
+        assert f"{betas[0]:.2f} deg" in text, (name, betas[0])

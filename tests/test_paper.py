@@ -140,3 +140,16 @@ def test_claims_summary_is_consistent_with_the_tests():
     assert by_name["max stroke D of slider 2 at beta = 36.6 deg"].reproduced
     assert not by_name["alpha of the min stroke d of slider 2"].reproduced
     assert not {c.name: c for c in paper.check_claims(Geometry.paper())}["Table 1 strokes"].reproduced
+
+
+def test_docs_paper_claims_block_is_generated_from_check_claims():
+    # docs/paper.md quotes the claims table only inside a block rendered by report.docs_blocks
+    import pathlib
+
+    from thrustvec_opt.docblocks import read_block
+    from thrustvec_opt.report import docs_blocks
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    for (rel, marker), body in docs_blocks().items():
+        assert read_block(root / rel, marker) == body, f"{rel} is stale: run python -m thrustvec_opt.report"
+    assert f"| {len(paper.table1_corrected())} rows at 1e-4 mm |" in docs_blocks()[("docs/paper.md", "claims")]

@@ -241,7 +241,7 @@ def check_claims(geometry: Geometry) -> list[Claim]:
     beta = math.radians(BETA_MAX_DEG)
     corrected = table1_corrected()
     err = np.abs(reproduce_table1(geometry, corrected) - corrected[:, 3:5])
-    claims = [Claim("Table 1 strokes", "20 rows at 1e-4 mm", f"max abs error = {err.max():.2e} mm "
+    claims = [Claim("Table 1 strokes", f"{len(corrected)} rows at 1e-4 mm", f"max abs error = {err.max():.2e} mm "
                     f"(row 190 taken as corrected)", bool(err.max() <= 1e-3))]
     for slider, alpha_paper in ((2, D_MAX_ALPHA_DEG), (3, None)):
         D, a = max_stroke(mech, beta, slider)

@@ -22,7 +22,7 @@ from .workspace import workspace_boundary
 MANOEUVRE_DEG = ((40.0, 30.0), (220.0, 30.0))
 MANOEUVRE_LIMITS_MM = (50.0, 200.0, 2000.0)
 
-__all__ = ["write_report"]
+__all__ = ["write_report", "docs_blocks", "update_docs"]
 
 
 def write_report(out_dir, progress=print) -> dict:
@@ -134,17 +134,38 @@ def _manoeuvre(mech: Mechanism, out: Path) -> dict:
             "path_deviation_deg": traj.path_deviation_deg, "route": traj.route, "files": files}
 
 
+def _claims_table(claims: list[dict]) -> list[str]:
+    return ["| claim | paper | ours | reproduced | note |", "|---|---|---|---|---|",
+            *[f"| {c['name']} | {c['paper']} | {c['ours']} | {'yes' if c['reproduced'] else '**no**'} | {c['note']} |"
+              for c in claims]]
+
+
+def docs_blocks() -> dict[tuple[str, str], str]:
+    """Generated blocks of the documentation (``{(file, marker): text}``, see
+    :mod:`thrustvec_opt.docblocks`): the paper's quantitative claims checked on both geometries,
+    as in the report's summary.md (without the workspace claim, which needs the full boundary)."""
+    parts = []
+    for g in (Geometry.table1(), Geometry.paper()):
+        parts += [f"`Geometry.{g.name}()`:", "",
+                  *_claims_table([dataclasses.asdict(c) for c in paper.check_claims(g)]), ""]
+    return {("docs/paper.md", "claims"): "\n".join(parts).rstrip("\n")}
+
+
+def update_docs(root=None) -> list[Path]:
+    """Rewrite the generated blocks of :func:`docs_blocks` in the documentation under ``root``
+    (default: the source checkout); run ``python -m thrustvec_opt.report``."""
+    from .docblocks import update_blocks
+
+    return update_blocks(docs_blocks(), Path(root) if root else Path(__file__).resolve().parents[2])
+
+
 def _markdown(summary: dict) -> str:
     lines = ["# thrustvec_opt: paper reproduction", "",
              f"thrustvec_opt {summary['version']}. Lengths in mm, angles in degrees.", ""]
     for k, claims in summary["claims"].items():
         g = summary["geometries"][k]
         lines += [f"## Geometry `{k}`: l = ({g['l1'] * 1e3:g}, {g['l2'] * 1e3:g}, {g['l3'] * 1e3:g}) mm, "
-                  f"r = {g['r'] * 1e3:g} mm, R = {g['R'] * 1e3:g} mm", "",
-                  "| claim | paper | ours | reproduced | note |", "|---|---|---|---|---|"]
-        lines += [f"| {c['name']} | {c['paper']} | {c['ours']} | {'yes' if c['reproduced'] else '**no**'} | {c['note']} |"
-                  for c in claims]
-        lines.append("")
+                  f"r = {g['r'] * 1e3:g} mm, R = {g['R'] * 1e3:g} mm", "", *_claims_table(claims), ""]
     lines += ["## Table 1 typos found by the table's own symmetries", ""]
     lines += [f"- alpha = {t['alpha_deg']:g} deg, {t['column']}: printed {t['printed_mm']}, implied "
               f"{t['implied_mm']} by rows at alpha = {t['witness_alphas_deg']} deg" for t in summary["table1_typos"]]
@@ -171,3 +192,8 @@ def _markdown(summary: dict) -> str:
                      f"smallest singular value {min(f['singular_values']):.3g}")
     lines.append("")
     return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    for changed in update_docs():
+        print(f"updated {changed}")
