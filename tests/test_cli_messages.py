@@ -114,3 +114,14 @@ def test_cli_warnings_are_one_line(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("thrustvec: warning: ")
+
+
+@pytest.mark.parametrize("argv", [["ik", "-1e-3", "10"], ["fk", "-1.5e1", "-2E+1"], ["ik", "-0.5", "1e1"]])
+def test_negative_numbers_in_scientific_notation_are_positionals(argv, capsys):
+    rc, out, err = run(argv, capsys)
+    assert rc == 0 and err == "", err
+
+
+def test_negative_infinity_is_refused_as_a_value_not_taken_for_an_option(capsys):
+    err = one_line_error(["ik", "-inf", "10"], capsys)
+    assert "alpha must be finite" in err

@@ -41,7 +41,7 @@ import numpy as np
 from .codegen import c_sources
 from .errors import BackendError, InputError, InputTypeError, ShapeError, WorkspaceError
 from .geometry import Geometry
-from .kinematics import BETA_LIMIT, ForwardResult, Mechanism, real_array
+from .kinematics import BETA_LIMIT, ForwardResult, Mechanism, _broadcast, real_array
 
 __all__ = ["CompiledKinematics", "compiled_inverse", "CompiledFallbackWarning", "find_compiler",
            "cache_directory", "CFLAGS"]
@@ -352,7 +352,7 @@ class CompiledKinematics:
         if self._lib is None:
             return self._copy_out(self.mechanism.inverse(a, b, check_range=check_range), out)
         if a.shape != b.shape:
-            a, b = np.broadcast_arrays(a, b)
+            a, b = _broadcast("alpha", a, "beta", b)
         shape = a.shape
         af, bf = _f64(a).reshape(-1), _f64(b).reshape(-1)
         d = self._out(out, (*shape, 2))

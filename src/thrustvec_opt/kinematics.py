@@ -129,6 +129,15 @@ def _as_float(name: str, x) -> np.ndarray:
     return arr
 
 
+def _broadcast(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray):
+    """np.broadcast_arrays(a, b), with a ShapeError naming both inputs when they do not fit."""
+    try:
+        return np.broadcast_arrays(a, b)
+    except ValueError:
+        raise ShapeError(f"{name_a} of shape {a.shape} and {name_b} of shape {b.shape} do not broadcast "
+                         f"together") from None
+
+
 def _check_option(name: str, value, *, integer: bool = False, minimum: float = 0.0) -> None:
     """A scalar option (tol, max_iter): a real (or integer) number >= minimum, not a bool."""
     ok_type = (int, np.integer) if integer else (int, float, np.integer, np.floating)
@@ -188,7 +197,7 @@ class Mechanism:
     def _euler_inputs(self, alpha, beta):
         a = _as_float("alpha", alpha)
         b = _as_float("beta", beta)
-        a, b = np.broadcast_arrays(a, b)
+        a, b = _broadcast("alpha", a, "beta", b)
         shape = a.shape
         a = np.ascontiguousarray(a).ravel()
         b = np.ascontiguousarray(b).ravel()
@@ -417,7 +426,7 @@ class Mechanism:
             if d.shape[-1:] != (2,):
                 raise ShapeError(f"strokes must have a last dimension of 2, got shape {d.shape}")
         else:
-            s2, s3 = np.broadcast_arrays(_as_float("d2", d2), _as_float("d3", d3))
+            s2, s3 = _broadcast("d2", _as_float("d2", d2), "d3", _as_float("d3", d3))
             d = np.stack([s2, s3], axis=-1)
         shape = d.shape[:-1]
         target = np.ascontiguousarray(d).reshape(-1, 2)

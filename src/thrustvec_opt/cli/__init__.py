@@ -10,6 +10,7 @@ import argparse
 import importlib
 import json
 import math
+import re
 import sys
 
 import numpy as np
@@ -117,6 +118,13 @@ class _Parser(argparse.ArgumentParser):
 
     The usage block argparse prints by default is 5-9 lines; the README promises one line.
     """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # argparse takes "-1e-3" or "-inf" for an option (its negative-number pattern has no
+        # exponent): accept every float literal as a negative number (no option looks like one)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$",
+                                                   re.IGNORECASE)
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
