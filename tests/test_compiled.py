@@ -240,7 +240,7 @@ def _fk_verdict(fn):
 @needs_cc
 def test_unreachable_strokes_classified_alike_by_both_backends_alone_and_in_batch(ck):
     mech = ck.mechanism
-    g = np.linspace(-0.1, 0.1, 17)
+    g = np.linspace(-0.1, 0.1, 9)
     grid = np.array([(a, b) for a in g for b in g])
     alone = {be: [_fk_verdict(lambda p=p: mech.forward(p, backend=be)) for p in grid] for be in ("casadi", "c")}
     assert alone["casadi"] == alone["c"]

@@ -358,3 +358,17 @@ def test_single_waypoint_path_is_a_thrustvec_error():
 
     with pytest.raises(ThrustvecError):
         WaypointPath([(0.1, 0.2)])
+
+
+@pytest.mark.xfail(strict=True, reason="planner owner's (issue 13 item 19): plan --to nan 10 reports the "
+                                       "goal as (nan, 0.17453292519943295): radians, without a unit")
+def test_plan_cli_non_finite_target_message_in_degrees(tmp_path):
+    rc, _, err = check_run(["plan", "--to", "nan", "10", "--out", str(tmp_path)])
+    assert rc == 2 and "0.1745" not in err and "deg" in err
+
+
+@pytest.mark.xfail(strict=True, reason="planner owner's (issue 13 item 19): plan --to ... --sweep 90 "
+                                       "silently ignores --sweep (a coning option) instead of refusing it")
+def test_plan_cli_refuses_to_with_sweep(tmp_path):
+    rc, _, _ = check_run(["plan", "--to", "10", "10", "--sweep", "90", "--out", str(tmp_path)])
+    assert rc == 2

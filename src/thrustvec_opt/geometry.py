@@ -92,6 +92,10 @@ class Geometry:
         you set it.
     name : str
         A label used in reports; not part of equality.
+
+    Every length must lie in :data:`LENGTH_RANGE` (0.1 mm to 10 m) and each stroke limit within
+    +-:data:`STROKE_RANGE`; anything else (a string, a bool, NaN, 1e300) raises GeometryError
+    naming the parameter, its value and the range.
     """
 
     l1: float

@@ -20,7 +20,9 @@ def run(args) -> int:
     geom = geometry_from_args(args)
     paths = generate_c(geom, args.out, prefix=args.prefix)
     if args.json:
-        print_json({"files": [str(p) for p in paths], "prefix": args.prefix, "geometry": geom.to_dict()})
+        # the CLI speaks mm: the geometry's lengths converted, under a key that says so
+        geometry_mm = {k: v * 1000.0 if isinstance(v, float) else v for k, v in geom.to_dict().items()}
+        print_json({"files": [str(p) for p in paths], "prefix": args.prefix, "geometry_mm": geometry_mm})
     else:
         for p in paths:
             print(p)
