@@ -125,3 +125,11 @@ def test_negative_numbers_in_scientific_notation_are_positionals(argv, capsys):
 def test_negative_infinity_is_refused_as_a_value_not_taken_for_an_option(capsys):
     err = one_line_error(["ik", "-inf", "10"], capsys)
     assert "alpha must be finite" in err
+
+
+def test_codegen_json_reports_the_geometry_in_mm(tmp_path, capsys):
+    import json
+
+    rc, out, _ = run(["codegen", "--out", str(tmp_path / "c"), "--json", "--r", "70"], capsys)
+    geometry = json.loads(out)["geometry_mm"]
+    assert rc == 0 and geometry["r"] == 70.0 and geometry["l1"] == 140.0 and geometry["stroke_max"] == 100.0
