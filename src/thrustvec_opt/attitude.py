@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import WorkspaceError
+from .errors import InputTypeError, WorkspaceError
 
 __all__ = [
     "euler_to_axis", "axis_to_euler", "axis_to_chart", "chart_to_axis",
@@ -22,8 +22,27 @@ __all__ = [
 ]
 
 
+def real_array(name: str, x) -> np.ndarray:
+    """``np.asarray(x)`` if it holds real numbers (ints or floats); else InputTypeError.
+
+    Strings, bytes, bools, None, complex numbers, objects and ragged nestings are refused by
+    name, as :class:`Geometry` refuses them (numpy would turn "0.1" and True into numbers).
+    """
+    arr = None
+    if x is not None and not isinstance(x, (str, bytes)):
+        try:
+            arr = np.asarray(x)
+        except (TypeError, ValueError):
+            raise InputTypeError(f"{name} must be a real number or a regular array of real numbers, "
+                                 f"got {x!r:.60}") from None
+    if arr is None or arr.dtype.kind not in "iuf":
+        kind = type(x).__name__ if arr is None or arr.ndim == 0 else f"an array of {arr.dtype}"
+        raise InputTypeError(f"{name} must be a real number or an array of real numbers, got {kind} {x!r:.60}")
+    return arr
+
+
 def _finite(name: str, x) -> np.ndarray:
-    arr = np.asarray(x, dtype=float)
+    arr = real_array(name, x).astype(float, copy=False)
     if not np.all(np.isfinite(arr)):
         bad = arr.flat[int(np.flatnonzero(~np.isfinite(arr))[0])]
         raise WorkspaceError(f"{name} must be finite, got {bad!r}")

@@ -72,6 +72,7 @@ import casadi as ca
 import numpy as np
 
 from . import attitude
+from .attitude import real_array
 from .errors import GeometryError, InputError, InputTypeError, ShapeError
 from .geometry import Geometry
 from .kinematics import Mechanism
@@ -491,7 +492,7 @@ class ConstraintSet:
         Where a bar cannot close, constraints whose kinematics are undefined there are
         returned as ``-inf`` (violated); the ``assembly_*`` entries stay finite.
         """
-        u = np.asarray(u, dtype=float)
+        u = real_array("chart points u", u).astype(float, copy=False)
         if u.shape[-1:] != (2,):
             raise ShapeError(f"chart points must have a last dimension of 2, got shape {u.shape}")
         attitude.chart_to_axis(u)  # rejects non-finite points and |u| >= 1

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import attitude
+from .attitude import real_array
 from .errors import (BackendError, ConvergenceError, InputError, InputTypeError, ShapeError, WorkspaceError,
                      fmt_attitude)
 from .geometry import Geometry
@@ -93,25 +94,6 @@ class ForwardResult:
 #: Largest |alpha| accepted [rad] (about 1600 turns): beyond it a double keeps fewer than ~12
 #: digits of the angle modulo 2 pi, below the accuracy the kinematics promise.
 ALPHA_LIMIT = 1e4
-
-
-def real_array(name: str, x) -> np.ndarray:
-    """``np.asarray(x)`` if it holds real numbers (ints or floats); else InputTypeError.
-
-    Strings, bytes, bools, None, complex numbers, objects and ragged nestings are refused by
-    name, as :class:`Geometry` refuses them (numpy would turn "0.1" and True into numbers).
-    """
-    arr = None
-    if x is not None and not isinstance(x, (str, bytes)):
-        try:
-            arr = np.asarray(x)
-        except (TypeError, ValueError):
-            raise InputTypeError(f"{name} must be a real number or a regular array of real numbers, "
-                                 f"got {x!r:.60}") from None
-    if arr is None or arr.dtype.kind not in "iuf":
-        kind = type(x).__name__ if arr is None or arr.ndim == 0 else f"an array of {arr.dtype}"
-        raise InputTypeError(f"{name} must be a real number or an array of real numbers, got {kind} {x!r:.60}")
-    return arr
 
 
 def _as_float(name: str, x) -> np.ndarray:

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .attitude import real_array
 from .errors import ConvergenceError, InputError, ShapeError, WorkspaceError
 from .geometry import Geometry
 from .geometry import geometry_of as _geometry_of
@@ -230,7 +231,7 @@ def solve(mechanism, d, guess=None, *, tol: float = 1e-14, max_iter: int = 50,
     """
     geom = _geometry_of(mechanism)
     fns = loop_closure_functions(geom)
-    d = np.asarray(d, dtype=float)
+    d = real_array("strokes", d).astype(float, copy=False)
     if d.shape[-1:] != (2,):
         raise ShapeError(f"strokes must have a last dimension of 2, got shape {d.shape}")
     if not np.all(np.isfinite(d)):
@@ -241,7 +242,7 @@ def solve(mechanism, d, guess=None, *, tol: float = 1e-14, max_iter: int = 50,
     if guess is None:
         x = np.tile(home_pose(geom), (n, 1))
     else:
-        g = np.asarray(guess, dtype=float)
+        g = real_array("guess", guess).astype(float, copy=False)
         if not np.all(np.isfinite(g)):
             raise WorkspaceError("the guess pose must be finite")
         x = np.array(np.broadcast_to(g, (*shape, 6)), dtype=float).reshape(-1, 6)

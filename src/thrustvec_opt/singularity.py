@@ -55,6 +55,7 @@ import casadi as ca
 import numpy as np
 
 from . import attitude, loop_closure
+from .attitude import real_array
 from .errors import InputError, ShapeError, WorkspaceError, fmt_attitude
 from .fileio import atomic_savefig
 from .geometry import Geometry
@@ -158,7 +159,7 @@ def measure_functions(geometry: Geometry) -> MeasureFunctions:
 
 
 def _chart_points(u):
-    u = np.asarray(u, dtype=float)
+    u = real_array("chart points u", u).astype(float, copy=False)
     if u.shape[-1:] != (2,):
         raise ShapeError(f"chart points must have a last dimension of 2, got shape {u.shape}")
     attitude.chart_to_axis(u)  # rejects non-finite and |u| >= 1 with a WorkspaceError

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .attitude import real_array
 from .constraints import ConstraintSet, DeviceLimits, default_constraints
 from .errors import ConvergenceError, InputError, InputTypeError, WorkspaceError
 from .fileio import atomic_write_bytes, atomic_write_csv
@@ -188,7 +189,7 @@ def beta_max(constraints: ConstraintSet, alpha, *, bracket_step: float = math.ra
     """
     if not isinstance(constraints, ConstraintSet):
         raise InputTypeError(f"constraints must be a ConstraintSet, got {type(constraints).__name__}")
-    a = np.asarray(alpha, dtype=float)
+    a = real_array("alpha", alpha).astype(float, copy=False)
     if not np.all(np.isfinite(a)):
         raise WorkspaceError("alpha must be finite")
     if not 0.0 < bracket_step <= math.radians(10.0):
