@@ -39,9 +39,9 @@ import casadi as ca
 import numpy as np
 
 from .codegen import c_sources
-from .errors import WorkspaceError
+from .errors import BackendError, InputError, InputTypeError, ShapeError, WorkspaceError
 from .geometry import Geometry
-from .kinematics import BETA_LIMIT, ForwardResult, Mechanism
+from .kinematics import BETA_LIMIT, ForwardResult, Mechanism, _broadcast, real_array
 
 __all__ = ["CompiledKinematics", "compiled_inverse", "CompiledFallbackWarning", "find_compiler",
            "cache_directory", "CFLAGS"]
@@ -130,15 +130,15 @@ _warned = False
 _warn_lock = threading.Lock()
 
 
-def _warn_fallback(reason: str) -> None:
+def _warn_fallback(reason: str, advice: str = "Install a C compiler (cc/gcc/clang) or set THRUSTVEC_CC "
+                                               "to enable the compiled path.") -> None:
     global _warned
     with _warn_lock:
         if _warned:
             return
         _warned = True
     warnings.warn(f"thrustvec_opt.compiled: {reason}; using the CasADi virtual machine instead "
-                  "(same results, roughly 30-50x slower for large batches). Install a C compiler "
-                  "(cc/gcc/clang) or set THRUSTVEC_CC to enable the compiled path.",
+                  f"(same results, roughly 30-50x slower for large batches). {advice}",
                   CompiledFallbackWarning, stacklevel=3)
 
 
@@ -194,6 +194,10 @@ def _library_key(sources: dict[str, str], compiler: str, geometry: Geometry) -> 
     return h.hexdigest()[:32]
 
 
+class _CompilerFailed(OSError):
+    """The C compiler ran and failed (as opposed to a cache directory that cannot be written)."""
+
+
 def _build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
     """Compile ``sources`` into ``target`` atomically (build in a private dir, then rename)."""
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -203,10 +207,13 @@ def _build_library(sources: dict[str, str], compiler: str, target: Path) -> None
             (tmp / name).write_text(text)
         out = tmp / target.name
         cfiles = [str(tmp / n) for n in sources if n.endswith(".c")]
-        proc = subprocess.run([compiler, *CFLAGS, "-I", str(tmp), "-o", str(out), *cfiles, "-lm"],
-                              capture_output=True, text=True, timeout=300)
+        try:
+            proc = subprocess.run([compiler, *CFLAGS, "-I", str(tmp), "-o", str(out), *cfiles, "-lm"],
+                                  capture_output=True, text=True, timeout=300)
+        except (OSError, subprocess.SubprocessError) as exc:
+            raise _CompilerFailed(f"cannot run the C compiler {compiler}: {exc}") from None
         if proc.returncode != 0:
-            raise OSError(f"C compiler {compiler} failed (exit {proc.returncode}): "
+            raise _CompilerFailed(f"C compiler {compiler} failed (exit {proc.returncode}): "
                           f"{(proc.stderr or proc.stdout).strip()[:2000]}")
         os.replace(out, target)
     finally:
@@ -281,10 +288,10 @@ class CompiledKinematics:
                  mechanism: Mechanism | None = None):
         self.geometry = geometry if geometry is not None else Geometry.paper()
         if not isinstance(self.geometry, Geometry):
-            raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+            raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
         self.mechanism = mechanism if mechanism is not None else Mechanism(self.geometry)
         if self.mechanism.geometry != self.geometry:
-            raise ValueError("mechanism and geometry disagree")
+            raise InputError("mechanism and geometry disagree")
         self.cache_dir = Path(cache_dir) if cache_dir is not None else cache_directory()
         self.compiler = find_compiler() if compiler is CompiledKinematics._AUTO else compiler
         self.library_path: Path | None = None
@@ -301,8 +308,14 @@ class CompiledKinematics:
             if self.mechanism._ck is None:
                 # pair the two so that the mechanism's large batches reuse this library
                 self.mechanism._ck = self
+        except _CompilerFailed as exc:
+            _warn_fallback(f"could not build the compiled library ({exc})",
+                           "Check the compiler, or set THRUSTVEC_CC to another one (THRUSTVEC_CC=none "
+                           "silences this).")
         except OSError as exc:
-            _warn_fallback(f"could not build the compiled library ({exc})")
+            # the compiler is fine; the cache directory is not (read-only, full, not a folder)
+            _warn_fallback(f"cannot use the cache directory {self.cache_dir} ({exc})",
+                           "Set THRUSTVEC_CACHE_DIR to a writable directory.")
 
     def __repr__(self) -> str:
         return f"CompiledKinematics({self.geometry!r}, backend={self.backend!r})"
@@ -334,12 +347,12 @@ class CompiledKinematics:
         the stroke range). ``out``, if given, must be a C-contiguous float64 array of the
         result's shape and is filled in place.
         """
-        a = np.asarray(alpha, dtype=np.float64)
-        b = np.asarray(beta, dtype=np.float64)
+        a = np.asarray(real_array("alpha", alpha), dtype=np.float64)
+        b = np.asarray(real_array("beta", beta), dtype=np.float64)
         if self._lib is None:
             return self._copy_out(self.mechanism.inverse(a, b, check_range=check_range), out)
         if a.shape != b.shape:
-            a, b = np.broadcast_arrays(a, b)
+            a, b = _broadcast("alpha", a, "beta", b)
         shape = a.shape
         af, bf = _f64(a).reshape(-1), _f64(b).reshape(-1)
         d = self._out(out, (*shape, 2))
@@ -366,11 +379,11 @@ class CompiledKinematics:
     def inverse_chart(self, u, *, out: np.ndarray | None = None, check_range: bool = True) -> np.ndarray:
         """Strokes (d2, d3) [m] of chart points u = (n_x, n_y) ``[..., 2]``, as
         :meth:`Mechanism.inverse_chart`."""
-        u = np.asarray(u, dtype=np.float64)
+        u = np.asarray(real_array("chart point u", u), dtype=np.float64)
         if self._lib is None:
             return self._copy_out(self.mechanism.inverse_chart(u, check_range=check_range), out)
         if u.shape[-1:] != (2,):
-            raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
+            raise ShapeError(f"chart points must have a last dimension of 2, got shape {u.shape}")
         flat = _f64(u).reshape(-1, 2)
         d = self._out(out, (*u.shape[:-1], 2))
         mbad = np.empty(3)
@@ -399,7 +412,7 @@ class CompiledKinematics:
         if out is None:
             return np.empty(shape)
         if out.shape != shape or out.dtype != np.float64 or not out.flags.c_contiguous or not out.flags.writeable:
-            raise ValueError(f"out must be a writeable C-contiguous float64 array of shape {shape}, "
+            raise ShapeError(f"out must be a writeable C-contiguous float64 array of shape {shape}, "
                              f"got {out.dtype} {out.shape}")
         return out
 
@@ -423,7 +436,7 @@ class CompiledKinematics:
         close raises WorkspaceError (branch ``"guess"``).
         """
         if self._lib is None:
-            raise RuntimeError("newton_chart needs the compiled backend; use Mechanism.forward")
+            raise BackendError("newton_chart needs the compiled backend; use Mechanism.forward")
         u0 = _f64(u0).reshape(-1, 2)
         target = _f64(target).reshape(-1, 2)
         n = target.shape[0]
@@ -435,7 +448,7 @@ class CompiledKinematics:
                                u.ctypes.data, resid.ctypes.data, iters.ctypes.data, codes.ctypes.data)
         if np.any(codes == 1) or np.any(codes == 3):
             i = int(np.flatnonzero((codes == 1) | (codes == 3))[0])
-            raise ValueError(f"compiled forward kinematics rejected input {i}: {_FK_CODES[int(codes[i])]}")
+            raise InputError(f"compiled forward kinematics rejected input {i}: {_FK_CODES[int(codes[i])]}")
         guess_bad = np.flatnonzero(codes == 5)
         if guess_bad.size:
             i = int(guess_bad[0])
@@ -464,8 +477,14 @@ class CompiledKinematics:
         """
         if self._lib is None:
             return self.mechanism.forward(d2, d3, guess, tol=tol, max_iter=max_iter)
+        if type(d2) is not float or type(d3) is not float or guess is not None:
+            # anything but two plain floats goes through the reference checks once (strings,
+            # bools and a guess of the wrong shape are refused there, as in forward())
+            if np.ndim(real_array("d2", d2)) or np.ndim(real_array("d3", d3)) or (
+                    guess is not None and np.shape(real_array("guess", guess)) != (2,)):
+                return self.forward(d2, d3, guess, tol=tol, max_iter=max_iter)
         res = _FkResult()
-        g = None if guess is None else (ctypes.c_double * 2)(*np.asarray(guess, dtype=float).reshape(2))
+        g = None if guess is None else (ctypes.c_double * 2)(*np.asarray(guess, dtype=float))
         code = self._lib.tvc_fk(float(d2), float(d3), g, float(tol), int(max_iter), ctypes.byref(res))
         if code != 0:
             return self.forward(d2, d3, guess, tol=tol, max_iter=max_iter)  # raises the reference error

@@ -12,7 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import attitude
-from .errors import ConvergenceError, WorkspaceError, fmt_attitude
+from .attitude import real_array
+from .errors import (BackendError, ConvergenceError, InputError, InputTypeError, ShapeError, WorkspaceError,
+                     fmt_attitude)
 from .geometry import Geometry
 from .symbolic import BRANCHES, POSE_OUTPUTS, build_functions
 
@@ -22,6 +24,14 @@ __all__ = ["Mechanism", "Pose", "ForwardResult"]
 BETA_LIMIT = np.pi / 2
 #: A Newton solve that stalls with a larger stroke residual [m] is reported as unreachable.
 FK_UNREACHABLE_RESIDUAL = 1e-7
+#: Step halvings tried per Newton iteration (the C code uses the same number). A point whose
+#: Newton step must be cut below 2**-FK_HALVINGS to lower the residual has stalled: the linear
+#: model has lost its meaning there (Newton sits at a fold of the stroke map, where det J changes
+#: sign, or on the closure boundary). Unreachable strokes stall within a few iterations this way
+#: instead of creeping along a fold until the budget runs out, so that the verdict (stalled far
+#: from the target = unreachable) does not depend on ``max_iter`` or on rounding differences
+#: between the CasADi VM and the compiled C loop.
+FK_HALVINGS = 10
 #: Batch sizes from which the compiled C path is used (its one-off load cost is ~7 ms per
 #: process, plus ~0.4 s per machine and geometry to compile; below these the CasADi VM wins).
 COMPILED_IK_MIN = 10_000
@@ -82,18 +92,52 @@ class ForwardResult:
     pose: Pose | None = None
 
 
+#: Largest |alpha| accepted [rad] (about 1600 turns): beyond it a double keeps fewer than ~12
+#: digits of the angle modulo 2 pi, below the accuracy the kinematics promise.
+ALPHA_LIMIT = 1e4
+
+
 def _as_float(name: str, x) -> np.ndarray:
-    if x is None:
-        raise WorkspaceError(f"{name} must be a finite number, got None")
-    try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise WorkspaceError(f"{name} must be numeric, got {x!r}") from None
+    """``x`` as a float array; one rule for every numeric input of the kinematics.
+
+    Real numbers and arrays of them pass; strings, bytes, bools, None, complex and other
+    objects raise InputTypeError (a ValueError and a TypeError), as Geometry does; non-finite
+    values raise WorkspaceError naming the first one.
+    """
+    arr = real_array(name, x).astype(float, copy=False)
     if not np.all(np.isfinite(arr)):
         idx = int(np.flatnonzero(~np.isfinite(arr))[0])
         where = f" at index {idx}" if arr.ndim else ""
         raise WorkspaceError(f"{name} must be a finite number, got {float(arr.flat[idx])!r}{where}", index=idx)
     return arr
+
+
+def _broadcast(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray):
+    """np.broadcast_arrays(a, b), with a ShapeError naming both inputs when they do not fit."""
+    try:
+        return np.broadcast_arrays(a, b)
+    except ValueError:
+        raise ShapeError(f"{name_a} of shape {a.shape} and {name_b} of shape {b.shape} do not broadcast "
+                         f"together") from None
+
+
+def _check_option(name: str, value, *, integer: bool = False, minimum: float = 0.0) -> None:
+    """A scalar option (tol, max_iter): a real (or integer) number >= minimum, not a bool."""
+    ok_type = (int, np.integer) if integer else (int, float, np.integer, np.floating)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, ok_type):
+        raise InputTypeError(f"{name} must be {'an integer' if integer else 'a real number'}, got {value!r}")
+    if not (np.isfinite(value) and value >= minimum):
+        raise InputError(f"{name} must be finite and >= {minimum:g}, got {value!r}")
+
+
+def _eval(fn, *cols):
+    """``fn(*cols)`` for column batches, also for zero columns (CasADi would return one)."""
+    if cols[0].shape[1]:
+        return fn(*cols)
+    outs = fn(*[np.zeros((c.shape[0], 1)) for c in cols])
+    if isinstance(outs, (tuple, list)):
+        return [np.asarray(o)[:, :0] for o in outs]
+    return np.asarray(outs)[:, :0]
 
 
 def _unstack(m: np.ndarray, n: int, rows: int, cols: int) -> np.ndarray:
@@ -113,7 +157,7 @@ class Mechanism:
     def __init__(self, geometry: Geometry | None = None):
         self.geometry = geometry if geometry is not None else Geometry.paper()
         if not isinstance(self.geometry, Geometry):
-            raise TypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+            raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
         self.functions = build_functions(self.geometry.parameters)
         self._ck = None  # compiled backend, built on first large batch (None: not tried yet)
         self._pk = None  # single-point native kernels (None: not tried yet, False: unavailable)
@@ -164,10 +208,15 @@ class Mechanism:
     def _euler_inputs(self, alpha, beta):
         a = _as_float("alpha", alpha)
         b = _as_float("beta", beta)
-        a, b = np.broadcast_arrays(a, b)
+        a, b = _broadcast("alpha", a, "beta", b)
         shape = a.shape
         a = np.ascontiguousarray(a).ravel()
         b = np.ascontiguousarray(b).ravel()
+        big = np.flatnonzero(np.abs(a) > ALPHA_LIMIT)
+        if big.size:
+            i = int(big[0])
+            raise InputError(f"alpha = {a[i]:.6g} rad is too large: |alpha| must be <= {ALPHA_LIMIT:g} rad "
+                             f"(reduce it modulo 2 pi)")
         bad = np.flatnonzero(np.abs(b) >= BETA_LIMIT)
         if bad.size:
             i = int(bad[0])
@@ -179,7 +228,7 @@ class Mechanism:
     def _chart_inputs(self, u):
         u = _as_float("chart point u", u)
         if u.shape[-1:] != (2,):
-            raise ValueError(f"chart points must have a last dimension of 2, got shape {u.shape}")
+            raise ShapeError(f"chart points must have a last dimension of 2, got shape {u.shape}")
         shape = u.shape[:-1]
         flat = np.ascontiguousarray(u).reshape(-1, 2)
         rho = np.hypot(flat[:, 0], flat[:, 1])
@@ -189,6 +238,19 @@ class Mechanism:
             raise WorkspaceError(f"chart point u={flat[i].tolist()} has |u| >= 1 (beta >= 90 deg)",
                                  branch="hemisphere", index=i)
         return flat, shape
+
+    def _guess_inputs(self, guess, shape) -> np.ndarray:
+        """Start chart points [n, 2] of forward(): home, or ``guess`` broadcast to the strokes."""
+        if guess is None:
+            return np.zeros((int(np.prod(shape)), 2))
+        g = _as_float("guess", guess)
+        try:
+            u = np.array(np.broadcast_to(g, (*shape, 2)), dtype=float).reshape(-1, 2)
+        except ValueError:
+            raise ShapeError(f"guess must be chart points u = (n_x, n_y) of shape (2,) or {(*shape, 2)} "
+                             f"(the strokes' shape + (2,)), got shape {g.shape}") from None
+        self._chart_inputs(u)
+        return u
 
     @staticmethod
     def _check_margins(margins: np.ndarray, describe) -> None:
@@ -238,6 +300,8 @@ class Mechanism:
         if one is not None:
             return one  # a control loop's single point: the native kernel, same numbers
         a, b, shape = self._euler_inputs(alpha, beta)
+        if a.size == 0:
+            return np.zeros((*shape, 2))
         if a.size >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
             return ck.inverse(a, b, check_range=check_range).reshape(*shape, 2)  # same checks, in C
         d, m = self.functions.ik_euler(a[None, :], b[None, :])
@@ -254,15 +318,17 @@ class Mechanism:
         not the mechanism; use :meth:`jacobian_chart` near the home pose.
         """
         a, b, shape = self._euler_inputs(alpha, beta)
-        _, m = self.functions.ik_euler(a[None, :], b[None, :])
+        _, m = _eval(self.functions.ik_euler, a[None, :], b[None, :])
         self._check_margins(np.asarray(m), self._describe_euler(a, b))
-        J = self.functions.jac_euler(a[None, :], b[None, :])
+        J = _eval(self.functions.jac_euler, a[None, :], b[None, :])
         return _unstack(J, a.size, 2, 2).reshape(*shape, 2, 2)
 
     def inverse_chart(self, u, *, check_range: bool = True) -> np.ndarray:
         """Strokes (d2, d3) [m] of chart points u = (n_x, n_y) [..., 2] (non-singular chart);
         errors as :meth:`inverse`."""
         flat, shape = self._chart_inputs(u)
+        if flat.shape[0] == 0:
+            return np.zeros((*shape, 2))
         if flat.shape[0] >= COMPILED_IK_MIN and (ck := self.compiled()) is not None:
             return ck.inverse_chart(flat, check_range=check_range).reshape(*shape, 2)  # same checks, in C
         d, m = self.functions.ik_chart(flat.T)
@@ -275,15 +341,15 @@ class Mechanism:
     def jacobian_chart(self, u) -> np.ndarray:
         """Exact d(d2, d3)/d(n_x, n_y) [m per unit axis component], shape ``[..., 2, 2]``."""
         flat, shape = self._chart_inputs(u)
-        _, m = self.functions.ik_chart(flat.T)
+        _, m = _eval(self.functions.ik_chart, flat.T)
         self._check_margins(np.asarray(m), self._describe_chart(flat))
-        J = self.functions.jac_chart(flat.T)
+        J = _eval(self.functions.jac_chart, flat.T)
         return _unstack(J, flat.shape[0], 2, 2).reshape(*shape, 2, 2)
 
     def margins(self, alpha, beta) -> np.ndarray:
         """Closure margins l_i^2 - offset_i^2 [m^2], shape ``[..., 3]``; never raises on reach."""
         a, b, shape = self._euler_inputs(alpha, beta)
-        _, m = self.functions.ik_euler(a[None, :], b[None, :])
+        _, m = _eval(self.functions.ik_euler, a[None, :], b[None, :])
         return np.asarray(m).T.reshape(*shape, 3)
 
     def is_reachable(self, alpha, beta) -> np.ndarray:
@@ -312,14 +378,14 @@ class Mechanism:
     def pose(self, alpha, beta) -> Pose:
         """Full :class:`Pose` at attitudes (alpha, beta) [rad]; raises WorkspaceError if unreachable."""
         a, b, shape = self._euler_inputs(alpha, beta)
-        outs = self.functions.pose_euler(a[None, :], b[None, :])
+        outs = _eval(self.functions.pose_euler, a[None, :], b[None, :])
         self._check_margins(np.asarray(outs[POSE_OUTPUTS.index("margins")]), self._describe_euler(a, b))
         return self._pose_from(outs, a.size, shape, a, b)
 
     def pose_chart(self, u) -> Pose:
         """Full :class:`Pose` at chart points u = (n_x, n_y) [..., 2]."""
         flat, shape = self._chart_inputs(u)
-        outs = self.functions.pose_chart(flat.T)
+        outs = _eval(self.functions.pose_chart, flat.T)
         self._check_margins(np.asarray(outs[POSE_OUTPUTS.index("margins")]), self._describe_chart(flat))
         al, be = attitude.chart_to_euler(flat)
         return self._pose_from(outs, flat.shape[0], shape, al, be)
@@ -362,8 +428,9 @@ class Mechanism:
         ------
         WorkspaceError
             If strokes are non-finite, outside [stroke_min, stroke_max], or not reachable
-            (the damped Newton stalls, no step lowers the residual, with a residual above
-            ``FK_UNREACHABLE_RESIDUAL``).
+            (the damped Newton stalls -- no step of at least 2**-FK_HALVINGS of the Newton step
+            lowers the residual -- with a residual above ``FK_UNREACHABLE_RESIDUAL``, and the
+            multistart finds no solution either). The same rule in both backends.
         ConvergenceError
             If the iteration budget is exhausted first; carries the residual [m].
         """
@@ -375,9 +442,9 @@ class Mechanism:
         if d3 is None:
             d = _as_float("strokes", d2)
             if d.shape[-1:] != (2,):
-                raise ValueError(f"strokes must have a last dimension of 2, got shape {d.shape}")
+                raise ShapeError(f"strokes must have a last dimension of 2, got shape {d.shape}")
         else:
-            s2, s3 = np.broadcast_arrays(_as_float("d2", d2), _as_float("d3", d3))
+            s2, s3 = _broadcast("d2", _as_float("d2", d2), "d3", _as_float("d3", d3))
             d = np.stack([s2, s3], axis=-1)
         shape = d.shape[:-1]
         target = np.ascontiguousarray(d).reshape(-1, 2)
@@ -389,22 +456,20 @@ class Mechanism:
                 raise WorkspaceError(
                     f"stroke d{k + 2}={target[i, k]:.6g} m at index {i} is outside the stroke range "
                     f"[{lo:.6g}, {hi:.6g}] m", branch=f"stroke range d{k + 2}", index=i, strokes=tuple(target[i]))
-        if guess is None:
-            u = np.zeros((n, 2))
-        else:
-            u = np.array(np.broadcast_to(_as_float("guess", guess), (*shape, 2)), dtype=float).reshape(-1, 2)
-            self._chart_inputs(u)
-        if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol >= 0):
-            raise ValueError(f"tol must be a finite stroke tolerance >= 0 m, got {tol!r}")
-        if not (isinstance(max_iter, (int, np.integer)) and max_iter >= 1):
-            raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+        u = self._guess_inputs(guess, shape)
+        _check_option("tol [m]", tol)
+        _check_option("max_iter", max_iter, integer=True, minimum=1)
+        if n == 0:
+            empty = np.zeros(shape)
+            return ForwardResult(alpha=empty, beta=empty.copy(), chart=np.zeros((*shape, 2)), iterations=0,
+                                 residual=0.0, pose=self.pose_chart(np.zeros((*shape, 2))) if pose else None)
         if backend not in ("auto", "c", "casadi"):
-            raise ValueError(f"backend must be 'auto', 'c' or 'casadi', got {backend!r}")
+            raise InputError(f"backend must be 'auto', 'c' or 'casadi', got {backend!r}")
         ck = None
         if backend == "c" or (backend == "auto" and n >= COMPILED_FK_MIN):
             ck = self.compiled()
             if ck is None and backend == "c":
-                raise RuntimeError("backend='c' needs a C compiler (see thrustvec_opt.compiled)")
+                raise BackendError("backend='c' needs a C compiler (see thrustvec_opt.compiled)")
         newton = ck.newton_chart if ck is not None else self._newton
         u, iters, resid, converged, unreachable = newton(u, target, tol, max_iter)
         # Newton may land on another assembly of the same strokes beyond a direct-kinematic
@@ -421,7 +486,8 @@ class Mechanism:
         if not np.all(converged):
             i = int(np.flatnonzero(~converged)[0])
             if unreachable[i]:
-                why = (f"the closest reachable strokes differ by {resid[i]:.3g} m" if np.isfinite(resid[i])
+                why = (f"Newton stalls {resid[i]:.3g} m from them, and so from every start of a "
+                       f"grid of starts" if np.isfinite(resid[i])
                        else "they are reached only beyond a direct-kinematic singularity, in another "
                             "assembly mode")
                 raise WorkspaceError(
@@ -525,8 +591,9 @@ class Mechanism:
         return None
 
     def _newton(self, u, target, tol, max_iter):
-        """Damped Newton on d(u) = target, all points at once; the step is halved until the
-        trial point stays reachable and the residual decreases (the set is not convex).
+        """Damped Newton on d(u) = target, all points at once; the step is halved (at most
+        ``FK_HALVINGS`` times) until the trial point stays reachable and the residual decreases
+        (the set is not convex); a point where no such step exists has stalled.
 
         Returns (u, iterations, residual [m], converged, unreachable) — ``unreachable`` marks
         points where no step lowers a residual above ``FK_UNREACHABLE_RESIDUAL``."""
@@ -562,7 +629,7 @@ class Mechanism:
             step[singular] = 0.0
             lam = np.ones(idx.size)
             accepted = np.zeros(idx.size, dtype=bool)
-            for _ in range(40):
+            for _ in range(FK_HALVINGS + 1):
                 trial = u[idx] + lam[:, None] * step
                 td, tr = evaluate(trial, target[idx])
                 good = (tr < resid[idx]) & ~accepted

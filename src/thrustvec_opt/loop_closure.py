@@ -32,7 +32,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .errors import ConvergenceError, WorkspaceError
+from .attitude import real_array
+from .errors import ConvergenceError, InputError, ShapeError, WorkspaceError
 from .geometry import Geometry
 from .geometry import geometry_of as _geometry_of
 
@@ -168,7 +169,7 @@ def rotation_vector(rotation) -> np.ndarray:
     c = 0.5 * (np.trace(T, axis1=-2, axis2=-1) - 1.0)
     angle = np.arctan2(s, c)
     if np.any(np.pi - angle < 1e-6):
-        raise ValueError("rotation_vector: rotation angle too close to pi (axis ill-defined)")
+        raise InputError("rotation_vector: rotation angle too close to pi (axis ill-defined)")
     # angle / sin(angle) -> 1 as angle -> 0; evaluate safely
     scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 1.0 + angle**2 / 6.0)
     return v * scale[..., None]
@@ -230,9 +231,9 @@ def solve(mechanism, d, guess=None, *, tol: float = 1e-14, max_iter: int = 50,
     """
     geom = _geometry_of(mechanism)
     fns = loop_closure_functions(geom)
-    d = np.asarray(d, dtype=float)
+    d = real_array("strokes", d).astype(float, copy=False)
     if d.shape[-1:] != (2,):
-        raise ValueError(f"strokes must have a last dimension of 2, got shape {d.shape}")
+        raise ShapeError(f"strokes must have a last dimension of 2, got shape {d.shape}")
     if not np.all(np.isfinite(d)):
         raise WorkspaceError(f"strokes must be finite, got {d.ravel()[~np.isfinite(d.ravel())][0]!r}")
     shape = d.shape[:-1]
@@ -241,7 +242,7 @@ def solve(mechanism, d, guess=None, *, tol: float = 1e-14, max_iter: int = 50,
     if guess is None:
         x = np.tile(home_pose(geom), (n, 1))
     else:
-        g = np.asarray(guess, dtype=float)
+        g = real_array("guess", guess).astype(float, copy=False)
         if not np.all(np.isfinite(g)):
             raise WorkspaceError("the guess pose must be finite")
         x = np.array(np.broadcast_to(g, (*shape, 6)), dtype=float).reshape(-1, 6)

@@ -15,6 +15,7 @@ import numpy as np
 from .geometry import PARAMETER_NAMES, Geometry
 from .kinematics import Mechanism
 from .symbolic import axis_expressions, euler_axis
+from .errors import InputError
 
 __all__ = [
     "TABLE1_PRINTED", "BETA_MAX_DEG", "D_MAX_MM", "D_MAX_ALPHA_DEG", "DRIFT_LIMIT_MM",
@@ -151,7 +152,7 @@ def fit_table1_geometry(free=("l1", "l2", "l3", "r", "R"), start: Geometry | Non
     table = table1_corrected() if table is None else table
     unknown = set(free) - set(PARAMETER_NAMES)
     if unknown:
-        raise ValueError(f"unknown geometry parameter(s) {sorted(unknown)}; choose from {PARAMETER_NAMES}")
+        raise InputError(f"unknown geometry parameter(s) {sorted(unknown)}; choose from {PARAMETER_NAMES}")
     p_sym = ca.SX.sym("p", len(free))
     values = dict(zip(PARAMETER_NAMES, start.parameters))
     params = [p_sym[free.index(n)] * 1e-3 if n in free else values[n] for n in PARAMETER_NAMES]
@@ -240,7 +241,7 @@ def check_claims(geometry: Geometry) -> list[Claim]:
     beta = math.radians(BETA_MAX_DEG)
     corrected = table1_corrected()
     err = np.abs(reproduce_table1(geometry, corrected) - corrected[:, 3:5])
-    claims = [Claim("Table 1 strokes", "20 rows at 1e-4 mm", f"max abs error = {err.max():.2e} mm "
+    claims = [Claim("Table 1 strokes", f"{len(corrected)} rows at 1e-4 mm", f"max abs error = {err.max():.2e} mm "
                     f"(row 190 taken as corrected)", bool(err.max() <= 1e-3))]
     for slider, alpha_paper in ((2, D_MAX_ALPHA_DEG), (3, None)):
         D, a = max_stroke(mech, beta, slider)

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import os
 
-from . import print_json
+from . import positive_option, print_json
 from . import plan as plan_cmd
 from ..export import AxisDrive, DriveTrain, FORMATS, export_setpoints
+from ..errors import InputError
 
 NAME = "export"
 HELP = ("plan a manoeuvre (same options as plan: deg, mm/s, ...) and export setpoints at the control "
@@ -32,23 +33,27 @@ def run(args) -> int:
     formats = [f.strip().lower() for f in args.format.split(",") if f.strip()]
     bad = [f for f in formats if f".{f}" not in FORMATS]
     if bad or not formats:
-        raise ValueError(f"--format {args.format!r}: choose one or more of csv, json, npz")
+        raise InputError(f"--format {args.format!r}: choose one or more of csv, json, npz")
     if not args.name or os.path.basename(args.name) != args.name or args.name in (".", ".."):
-        raise ValueError(f"--name must be a plain file stem without folders, got {args.name!r}")
+        raise InputError(f"--name must be a plain file stem without folders, got {args.name!r}")
     drive_opts = {"pitch_radius": args.pitch_radius, "lead": args.lead, "gear_ratio": args.gear_ratio,
                   "counts_per_rev": args.counts_per_rev, "invert": args.invert}
     given = [k for k, v in drive_opts.items() if v is not None]
     drive = None
     if not args.drive and given:
-        raise ValueError(f"--{given[0].replace('_', '-')} needs --drive rack or --drive screw")
+        raise InputError(f"--{given[0].replace('_', '-')} needs --drive rack or --drive screw")
     if args.drive:
         invert = args.invert or "none"
+        # 0 is refused like any other non-positive value, never replaced by the default
+        pitch_radius = positive_option(args, "pitch-radius", "mm", 10.0)
+        lead = positive_option(args, "lead", "mm", 2.0)
+        gear_ratio = positive_option(args, "gear-ratio", "", 1.0)
+        counts = positive_option(args, "counts-per-rev", "", 4096.0)
 
         def axis(name):
             sign = -1 if invert in (name, "both") else 1
-            return AxisDrive(kind=args.drive, pitch_radius=(args.pitch_radius or 10.0) / 1000.0,
-                             lead=(args.lead or 2.0) / 1000.0, gear_ratio=args.gear_ratio or 1.0,
-                             counts_per_rev=args.counts_per_rev or 4096.0, direction=sign)
+            return AxisDrive(kind=args.drive, pitch_radius=pitch_radius / 1000.0, lead=lead / 1000.0,
+                             gear_ratio=gear_ratio, counts_per_rev=counts, direction=sign)
         drive = DriveTrain(d2=axis("d2"), d3=axis("d3"))
     traj = plan_cmd.build_trajectory(args)
     os.makedirs(args.out, exist_ok=True)
