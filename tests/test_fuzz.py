@@ -325,9 +325,7 @@ def test_fuzz_api_geometry(vals):
         assert d is None or np.all(np.isfinite(d))
 
 
-# ----------------------------------------------------------------------------------- known defects
-@pytest.mark.xfail(strict=True, reason="planner owner's (issue 13 item 11): Planner(None, ...) raises "
-                                       "AttributeError instead of a ThrustvecError")
+# ----------------------------------------------------------------------------------- planner inputs (issue 13 items 11, 12, 19)
 def test_planner_rejects_a_non_mechanism():
     from thrustvec_opt.planning import ActuatorLimits, Planner
 
@@ -335,8 +333,6 @@ def test_planner_rejects_a_non_mechanism():
         Planner(None, ActuatorLimits.from_mm(50, 200, 2000))
 
 
-@pytest.mark.xfail(strict=True, reason="planner owner's (issue 13 item 11): Planner.follow('x') raises "
-                                       "AttributeError instead of a ThrustvecError")
 def test_planner_follow_rejects_a_non_path():
     from thrustvec_opt.planning import ActuatorLimits, Planner
 
@@ -344,15 +340,11 @@ def test_planner_follow_rejects_a_non_path():
         Planner(MECH, ActuatorLimits.from_mm(50, 200, 2000)).follow("x")
 
 
-@pytest.mark.xfail(strict=True, reason="planner owner's (issue 13 item 19): plan --slew ... --from ... "
-                                       "silently ignores --from instead of refusing the conflict")
 def test_plan_cli_refuses_slew_with_from(tmp_path):
     rc, _, _ = check_run(["plan", "--slew", "40", "30", "220", "30", "--from", "0", "0", "--out", str(tmp_path)])
     assert rc == 2
 
 
-@pytest.mark.xfail(strict=True, reason="planner owner's (issue 13 item 12): a waypoint path with one "
-                                       "waypoint raises a bare ValueError, not a ThrustvecError")
 def test_single_waypoint_path_is_a_thrustvec_error():
     from thrustvec_opt.planning.path import WaypointPath
 
@@ -360,15 +352,11 @@ def test_single_waypoint_path_is_a_thrustvec_error():
         WaypointPath([(0.1, 0.2)])
 
 
-@pytest.mark.xfail(strict=True, reason="planner owner's (issue 13 item 19): plan --to nan 10 reports the "
-                                       "goal as (nan, 0.17453292519943295): radians, without a unit")
 def test_plan_cli_non_finite_target_message_in_degrees(tmp_path):
     rc, _, err = check_run(["plan", "--to", "nan", "10", "--out", str(tmp_path)])
     assert rc == 2 and "0.1745" not in err and "deg" in err
 
 
-@pytest.mark.xfail(strict=True, reason="planner owner's (issue 13 item 19): plan --to ... --sweep 90 "
-                                       "silently ignores --sweep (a coning option) instead of refusing it")
 def test_plan_cli_refuses_to_with_sweep(tmp_path):
     rc, _, _ = check_run(["plan", "--to", "10", "10", "--sweep", "90", "--out", str(tmp_path)])
     assert rc == 2

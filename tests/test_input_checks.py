@@ -125,8 +125,7 @@ def _bare_raises(path: pathlib.Path):
 
 
 def test_no_bare_builtin_raise_outside_planning():
-    # the planner package and cli/plan.py are handled by their owner (issue 13 item 12)
-    files = [p for p in SRC.rglob("*.py") if "planning" not in p.parts and p.relative_to(SRC).as_posix() != "cli/plan.py"]
+    files = list(SRC.rglob("*.py"))
     bare = [hit for p in files for hit in _bare_raises(p)]
     # sweep.parse_values raises and catches a bare ValueError internally to share one message
     bare = [b for b in bare if not b.startswith("cli/sweep.py")]

@@ -181,7 +181,7 @@ class Mechanism:
         runs and raises its own errors (non-numeric, non-finite, unreachable, out of range)."""
         if type(alpha) not in (float, int) or type(beta) not in (float, int):
             return None
-        if not (abs(beta) < BETA_LIMIT and math.isfinite(alpha)):
+        if not (abs(beta) < BETA_LIMIT and abs(alpha) <= ALPHA_LIMIT):
             return None
         pk = self._points()
         if not pk:

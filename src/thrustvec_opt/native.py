@@ -29,6 +29,7 @@ import threading
 import casadi as ca
 import numpy as np
 
+from .errors import BackendError, InputError
 from .symbolic import axis_expressions, chart_axis
 
 __all__ = ["jet_function", "point_functions", "stroke_jets", "reach", "native_available", "PointKernels",
@@ -325,7 +326,7 @@ def stroke_jets(params, u, u1, u2, u3, *, native: bool | None = None):
     p = _c(np.asarray(params, dtype=float).reshape(5))
     lib = _library() if native is not False else False
     if native and not lib:
-        raise RuntimeError("the native kernels need a C compiler (see thrustvec_opt.compiled)")
+        raise BackendError("the native kernels need a C compiler (see thrustvec_opt.compiled)")
     if lib:
         out = np.empty((n, 11))
         if n:
@@ -398,7 +399,7 @@ def reach(a, b, c, vmax, h, x0: float, xn: float, tol: float, *, native: bool | 
     a, b, c, vmax, h = (_c(x) for x in (a, b, c, vmax, h))
     n, nr = a.shape
     if nr > 19:
-        raise ValueError(f"at most 19 rows per step, got {nr}")
+        raise InputError(f"at most 19 rows per step, got {nr}")
     lo = np.zeros(n + 1)
     hi = np.zeros(n + 1)
     x = np.zeros(n + 1)

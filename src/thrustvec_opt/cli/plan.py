@@ -16,6 +16,7 @@ import math
 import os
 
 from . import add_geometry_options, geometry_from_args, print_json
+from ..errors import InputError
 from ..fileio import atomic_savefig
 from ..kinematics import Mechanism
 from ..planning import ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath
@@ -29,7 +30,7 @@ def _pair(text: str):
     try:
         a, b = (float(x) for x in text.split(","))
     except ValueError:
-        raise ValueError(f"waypoint {text!r} must be ALPHA,BETA in degrees") from None
+        raise InputError(f"waypoint {text!r} must be ALPHA,BETA in degrees") from None
     return a, b
 
 
@@ -57,24 +58,24 @@ def configure(parser):
 
 def _check_attitude_deg(label: str, alpha: float, beta: float) -> None:
     if not (math.isfinite(alpha) and math.isfinite(beta)):
-        raise ValueError(f"{label} must be finite degrees, got ({alpha!r}, {beta!r}) deg")
+        raise InputError(f"{label} must be finite degrees, got ({alpha!r}, {beta!r}) deg")
     if not 0.0 <= beta < 90.0:
-        raise ValueError(f"{label}: beta must be in [0, 90) deg, got {beta!r} deg")
+        raise InputError(f"{label}: beta must be in [0, 90) deg, got {beta!r} deg")
 
 
 def _check_cli_values(args) -> None:
     """Reject bad values and conflicting options in the CLI's own units (mm, deg, Hz) before the
     SI API sees them."""
     if args.start is not None and args.to is None:
-        raise ValueError("--from applies to --to only (a --slew or --waypoints path names its own start)")
+        raise InputError("--from applies to --to only (a --slew or --waypoints path names its own start)")
     if (args.alpha0 is not None or args.sweep is not None) and args.cone is None:
-        raise ValueError("--alpha0 and --sweep apply to --cone only")
+        raise InputError("--alpha0 and --sweep apply to --cone only")
     if args.sweep is None:
         args.sweep = 360.0
     if args.alpha0 is None:
         args.alpha0 = 0.0
     if not math.isfinite(args.alpha0):
-        raise ValueError(f"--alpha0 must be finite degrees, got {args.alpha0!r} deg")
+        raise InputError(f"--alpha0 must be finite degrees, got {args.alpha0!r} deg")
     if args.to is not None:
         _check_attitude_deg("--to", *args.to)
     if args.start is not None:
@@ -87,13 +88,13 @@ def _check_cli_values(args) -> None:
     for opt, unit in (("v_max", "mm/s"), ("a_max", "mm/s^2"), ("j_max", "mm/s^3")):
         v = getattr(args, opt)
         if not (math.isfinite(v) and v > 0):
-            raise ValueError(f"--{opt.replace('_', '-')} must be > 0 {unit}, got {v!r} {unit}")
+            raise InputError(f"--{opt.replace('_', '-')} must be > 0 {unit}, got {v!r} {unit}")
     if not (math.isfinite(args.rate) and 1.0 <= args.rate <= 20000.0):
-        raise ValueError(f"--rate must be in [1, 20000] Hz, got {args.rate!r} Hz")
+        raise InputError(f"--rate must be in [1, 20000] Hz, got {args.rate!r} Hz")
     if args.cone is not None and not (0.0 < args.cone < 90.0):
-        raise ValueError(f"--cone must be a nutation in (0, 90) deg, got {args.cone!r} deg")
+        raise InputError(f"--cone must be a nutation in (0, 90) deg, got {args.cone!r} deg")
     if args.cone is not None and not (0.0 < args.sweep <= 3600.0):
-        raise ValueError(f"--sweep must be in (0, 3600] deg, got {args.sweep!r} deg")
+        raise InputError(f"--sweep must be in (0, 3600] deg, got {args.sweep!r} deg")
 
 
 def build_trajectory(args):
@@ -122,12 +123,12 @@ def build_trajectory(args):
 def _check_out_dir(out: str) -> None:
     """Refuse an output folder that cannot be written before any planning starts."""
     if os.path.exists(out) and not os.path.isdir(out):
-        raise ValueError(f"--out {out!r} exists and is not a folder")
+        raise InputError(f"--out {out!r} exists and is not a folder")
     parent = out if os.path.isdir(out) else (os.path.dirname(os.path.abspath(out)) or ".")
     while not os.path.exists(parent):
         parent = os.path.dirname(parent)
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"--out {out!r}: {parent!r} is not writable")
+        raise InputError(f"--out {out!r}: {parent!r} is not writable")
 
 
 def run(args) -> int:

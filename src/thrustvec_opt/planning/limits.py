@@ -107,5 +107,5 @@ class ActuatorLimits:
     def field(self, name: str) -> tuple[float, float]:
         """The pair of one field by name (``"v_max"``, ``"a_max"`` or ``"j_max"``)."""
         if name not in ("v_max", "a_max", "j_max"):
-            raise KeyError(name)
+            raise LimitError(f"ActuatorLimits has the fields v_max, a_max and j_max, not {name!r}")
         return getattr(self, name)

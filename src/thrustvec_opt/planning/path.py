@@ -65,7 +65,7 @@ class ChartPath:
         s = ca.SX.sym("s")
         u = ca.vec(expression(s))
         if u.numel() != 2:
-            raise ValueError(f"path {name!r}: expression must return 2 components, got {u.numel()}")
+            raise PlanningError(f"path {name!r}: expression must return 2 components, got {u.numel()}")
         self._s = s
         fname = _fn_name(name)
         self._u = u
@@ -162,7 +162,7 @@ def _fn_name(label: str) -> str:
 def _check_attitudes(attitudes, what: str) -> np.ndarray:
     arr = np.asarray(attitudes, dtype=float)
     if arr.ndim != 2 or arr.shape[1] != 2:
-        raise ValueError(f"{what} must be a sequence of (alpha, beta) pairs [rad], got shape {arr.shape}")
+        raise PlanningError(f"{what} must be a sequence of (alpha, beta) pairs [rad], got shape {arr.shape}")
     for i, (a, b) in enumerate(arr):
         if not (np.isfinite(a) and np.isfinite(b)):
             raise PlanningError(f"{what} {i} ({a!r}, {b!r}) is not finite", waypoint=i, constraint="finite")
@@ -209,7 +209,7 @@ class WaypointPath(ChartPath):
     def __init__(self, attitudes, name: str = "waypoints"):
         arr = _check_attitudes(attitudes, "waypoint")
         if arr.shape[0] < 2:
-            raise ValueError("a waypoint path needs at least two waypoints")
+            raise PlanningError("a waypoint path needs at least two waypoints")
         self.waypoints = arr
         axes = attitude.euler_to_axis(arr[:, 0], arr[:, 1])
         steps = attitude.angle_between(axes[:-1], axes[1:])

@@ -201,7 +201,7 @@ def solve_topp_nlp(samples: PathSamples, limits: ActuatorLimits, *, b_start: flo
     s = np.asarray(samples.s, dtype=float)
     n = s.size - 1
     if n < 2:
-        raise ValueError("a path needs at least 3 samples")
+        raise PlanningError("a path needs at least 3 samples", constraint="grid")
     h = np.diff(s)
     d1, d2, d3 = samples.dd, samples.ddd, samples.dddd
     if not (np.all(np.isfinite(d1)) and np.all(np.isfinite(d2)) and np.all(np.isfinite(d3))):
