@@ -487,48 +487,30 @@ class Planner:
             return braking.then(detour, route=f"detour ({label})", notes=tuple(notes))
         raise PlanningError(f"{note}; no detour found ({'; '.join(failures)})", constraint="workspace")
 
-    def _leaves_workspace(self, samples: EnforcedSamples, u0, u1, stride: int = 10):
+    def _leaves_workspace(self, samples: EnforcedSamples, u0, u1):
         """(None or the first failure, chart points of the ticks, (min margin, its name, its time)).
 
-        The margins are evaluated at every ``stride``-th tick first; every tick and every dense
-        sample is then checked only inside the stretches where some margin comes within twice
-        its largest change between two evaluated points of zero (elsewhere no smooth margin can
-        reach zero in between). A long motion's check stays linear and cheap."""
+        The ticks are scanned as in :meth:`_scan`; the dense samples between two ticks are
+        checked inside the stretches the scan refined (elsewhere no smooth margin can reach zero
+        in between), which keeps a long motion's check linear and cheap."""
         guess = _guess_along(samples.position, u0, u1)
         try:
             u = self.mechanism.forward(samples.position, guess=guess).chart
         except (WorkspaceError, ThrustvecError) as exc:
             return f"forward kinematics fails ({exc})", None, None
         n = u.shape[0]
-        st = np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))
-        G = self.workspace.evaluate(u[st])
-        G = np.where(np.isnan(G), -np.inf, G)
-        best = (float(G.min()), self.workspace.names[int(np.argmin(G.min(axis=0)))],
-                float(samples.time[st[int(np.argmin(G.min(axis=1)))]]))
-        if st.size > 1 and np.all(np.isfinite(G)):
-            change = np.abs(np.diff(G, axis=0)).max(axis=0)
-            close = np.flatnonzero(np.any(np.minimum(G[:-1], G[1:]) < 2.0 * change[None, :], axis=1))
-        else:
-            close = np.arange(max(st.size - 1, 1))
-        if close.size:
-            lo, hi = st[close], st[np.minimum(close + 1, st.size - 1)]
-            ticks = np.unique(np.concatenate([np.arange(a, b + 1) for a, b in zip(lo, hi)]))
+        best, refined = self._scan(u, samples.time, with_stretches=True)
+        if refined.size:
             tick_of = np.clip(np.floor(samples.dense_time / self.dt + 1e-9).astype(int), 0, n - 1)
             inside = np.zeros(n, dtype=bool)
-            inside[ticks] = True
+            inside[refined] = True
             pick = np.flatnonzero(inside[tick_of])
             try:
                 ud = self.mechanism.forward(samples.dense_position[pick], guess=u[tick_of[pick]]).chart
             except (WorkspaceError, ThrustvecError) as exc:
                 return f"forward kinematics fails between ticks ({exc})", None, None
-            for pts, times in ((u[ticks], samples.time[ticks]), (ud, samples.dense_time[pick])):
-                if not pts.shape[0]:
-                    continue
-                Gd = self.workspace.evaluate(pts)
-                Gd = np.where(np.isnan(Gd), -np.inf, Gd)
-                if Gd.min() < best[0]:
-                    best = (float(Gd.min()), self.workspace.names[int(np.argmin(Gd.min(axis=0)))],
-                            float(times[int(np.argmin(Gd.min(axis=1)))]))
+            dense = self._scan(ud, samples.dense_time[pick], stride=1) if pick.size else best
+            best = min(best, dense, key=lambda b: b[0])
         val, name, when = best
         if val >= 0.0:
             return None, u, best
@@ -617,10 +599,12 @@ class Planner:
             return (ratios, *margin)
         return (ratios, *self._scan(u, enforced.time))
 
-    def _scan(self, u, times, stride: int = 10):
+    def _scan(self, u, times, stride: int = 10, with_stretches: bool = False):
         """(smallest workspace margin, its constraint, its time) over chart points ``u`` [N, 2] at
         ``times`` [N]: every ``stride``-th point first, then every point of the stretches where a
-        margin comes within twice its largest change between evaluated points of zero."""
+        margin comes within twice its largest change between evaluated points of zero (no
+        smooth margin reaches zero elsewhere). ``with_stretches`` also returns those points'
+        indices."""
         n = u.shape[0]
         st = np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))
         G = self.workspace.evaluate(u[st])
@@ -632,6 +616,7 @@ class Planner:
             close = np.flatnonzero(np.any(np.minimum(G[:-1], G[1:]) < 2.0 * change[None, :], axis=1))
         else:
             close = np.arange(max(st.size - 1, 0))
+        idx = np.zeros(0, dtype=int)
         if close.size:
             idx = np.unique(np.concatenate([np.arange(st[c], st[min(c + 1, st.size - 1)] + 1) for c in close]))
             Gd = self.workspace.evaluate(u[idx])
@@ -639,7 +624,7 @@ class Planner:
             if Gd.min() < best[0]:
                 best = (float(Gd.min()), self.workspace.names[int(np.argmin(Gd.min(axis=0)))],
                         float(times[idx[int(np.argmin(Gd.min(axis=1)))]]))
-        return best
+        return (best, idx) if with_stretches else best
 
     def _finish(self, enforced, u, *, route, notes, planned_duration, planned_ratios, path_dev, track_dev,
                 solve_time, margin=None):
