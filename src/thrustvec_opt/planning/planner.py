@@ -288,16 +288,15 @@ class Planner:
         vel = P.dd * sd[:, None]
         acc = P.dd * sdd[:, None] + P.ddd * (sd**2)[:, None]
         jer = P.dd * sddd[:, None] + 3 * P.ddd * (sd * sdd)[:, None] + P.dddd * (sd**3)[:, None]
-        k = np.clip(np.searchsorted(profile.t, t, side="right") - 1, 0, n - 1)
+        # samples are sorted in time and every interval holds at least four: per-interval maxima
+        # by one reduceat; the first sample of the next interval is counted in this one too
+        # (a sample on a node belongs to both; one just past it only errs towards tightening)
+        start = np.searchsorted(t, profile.t[:-1], side="left")
+        nxt = np.minimum(np.append(start[1:], m - 1), m - 1)
         out = {}
         for name, q in (("v_max", vel), ("a_max", acc), ("j_max", jer)):
             r = np.abs(q) / np.asarray(limits.field(name))[None, :]
-            per = np.zeros((n, 2))
-            np.maximum.at(per, k, r)
-            # a sample on a node belongs to both intervals
-            on_node = np.isclose(t, profile.t[np.minimum(k + 1, n)], rtol=0, atol=1e-12) & (k + 1 < n)
-            np.maximum.at(per, (k + 1)[on_node], r[on_node])
-            out[name] = per
+            out[name] = np.maximum(np.maximum.reduceat(r, start, axis=0), r[nxt])
         return out, t, P
 
     def _jerk_plan(self, path, bound, va, st, intervals=None, max_rounds: int = 10) -> Plan:
@@ -335,8 +334,8 @@ class Planner:
             worst = max(float(per[name].max()) for name in per)
             if worst <= 1.0 + LIMIT_TOLERANCE:
                 # report against the actuators' limits (the plan keeps ruckig's margins below them)
-                true, _, _ = self._dense_check(bound, prof, self.limits)
-                ratios = {f"{name}[{ax}]": float(true[name][:, j].max()) for name in true for j, ax in enumerate(AXES)}
+                ratios = {f"{name}[{ax}]": float(per[name][:, j].max()) * plim.field(name)[j] / self.limits.field(name)[j]
+                          for name in per for j, ax in enumerate(AXES)}
                 return Plan(bound, va, prof, ratios, rnd, n, solve_time)
             if rnd == max_rounds:
                 break
