@@ -1,13 +1,127 @@
-"""Atomic file writing: a file appears complete or not at all, never truncated."""
+"""Atomic file writing: a file appears complete or not at all, never truncated.
+
+Temporaries are hidden siblings of the target named ``.NAME.<pid>-<random>.tmp``. A writer
+killed hard (SIGKILL, power loss) cannot remove its temporary; the next write of the same
+target removes every temporary of that target whose process is gone. Replacing an existing
+file keeps its permission bits; a read-only file is refused, not replaced. A folder (the
+report) is written as one set by :func:`atomic_directory`: complete or the old one.
+"""
 from __future__ import annotations
 
 import contextlib
 import csv
+import ctypes
+import ctypes.util
 import os
+import shutil
+import stat
 import tempfile
+import time
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_write_text", "atomic_write_bytes", "atomic_write_csv", "atomic_savefig"]
+from .errors import ThrustvecError
+
+__all__ = ["OutputPathError", "atomic_write", "atomic_write_text", "atomic_write_bytes", "atomic_write_csv",
+           "atomic_savefig", "atomic_directory", "check_writable", "remove_stale_temporaries"]
+
+#: Temporaries without a parseable writer pid (older versions) are removed after this age [s].
+_ORPHAN_AGE_S = 600.0
+
+
+class OutputPathError(ThrustvecError, ValueError):
+    """An output path cannot be written (a folder where a file is expected, read-only, ...)."""
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # somebody else's live process
+    return True
+
+
+def remove_stale_temporaries(path) -> list[Path]:
+    """Remove the temporaries ``.NAME.<pid>-*.tmp`` of target ``path`` left by dead writers.
+
+    Temporaries of a live process (a concurrent writer) are kept; ones without a pid (older
+    versions) are removed once older than 10 minutes. Returns the paths removed.
+    """
+    path = Path(path)
+    prefix, removed = f".{path.name}.", []
+    try:
+        entries = list(os.scandir(path.parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        name = entry.name
+        if not (name.startswith(prefix) and name.endswith(".tmp")):
+            continue
+        pid_text = name[len(prefix):].split("-", 1)[0]
+        try:
+            if pid_text.isdigit():
+                if _pid_alive(int(pid_text)):
+                    continue
+            elif time.time() - entry.stat(follow_symlinks=False).st_mtime < _ORPHAN_AGE_S:
+                continue
+            if entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(entry.path)
+            else:
+                os.unlink(entry.path)
+            removed.append(Path(entry.path))
+        except OSError:
+            continue  # gone already, or not ours to remove: never fail a write over it
+    return removed
+
+
+def _existing_ancestor(path: Path) -> Path:
+    p = path.parent
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def check_writable(path, *, directory: bool = False) -> Path:
+    """Check before any work that ``path`` (a file, or a folder with ``directory=True``) can be
+    written; raise :class:`OutputPathError` naming the path and the reason otherwise.
+
+    Refuses a folder where a file is expected (and the reverse), a read-only existing file,
+    a parent that is a file, and a folder that cannot be written. Creates nothing.
+    """
+    path = Path(path)
+    if str(path) == "":
+        raise OutputPathError("the output path is empty")
+    if path.exists():
+        if directory and not path.is_dir():
+            raise OutputPathError(f"output folder {str(path)!r} is an existing file, not a folder")
+        if not directory and path.is_dir():
+            raise OutputPathError(f"output file {str(path)!r} is an existing folder")
+        if not directory:
+            _refuse_read_only(path)
+        writable_dir = path if directory else path.parent
+    else:
+        writable_dir = _existing_ancestor(path)
+        if not writable_dir.is_dir():
+            raise OutputPathError(f"cannot create {str(path)!r}: {str(writable_dir)!r} is a file, not a folder")
+    if not os.access(writable_dir, os.W_OK | os.X_OK):
+        raise OutputPathError(f"cannot write {str(path)!r}: folder {str(writable_dir)!r} is not writable")
+    return path
+
+
+def _refuse_read_only(path: Path) -> None:
+    mode = stat.S_IMODE(os.stat(path).st_mode)
+    if not os.access(path, os.W_OK) or not mode & 0o222:
+        raise OutputPathError(f"output file {str(path)!r} is read-only (mode {mode:#o}); not replacing it: "
+                              f"make it writable or choose another path")
 
 
 @contextlib.contextmanager
@@ -15,11 +129,21 @@ def atomic_write(path, mode: str = "w", **kwargs):
     """Open a temporary file beside ``path``; on success rename it over ``path``.
 
     On any exception the temporary file is removed and ``path`` is left untouched.
-    ``mode`` is ``"w"`` (text, UTF-8 by default) or ``"wb"``.
+    ``mode`` is ``"w"`` (text, UTF-8 by default) or ``"wb"``. An existing ``path`` keeps its
+    permission bits (a read-only one raises :class:`OutputPathError`); a new one gets
+    0o666 minus the umask.
     """
     path = Path(path)
+    if path.is_dir():
+        raise OutputPathError(f"output file {str(path)!r} is an existing folder")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    remove_stale_temporaries(path)
+    try:
+        file_mode = stat.S_IMODE(os.stat(path).st_mode)
+        _refuse_read_only(path)
+    except FileNotFoundError:
+        file_mode = 0o666 & ~_umask()
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}-", suffix=".tmp", dir=path.parent)
     try:
         if "b" not in mode:
             kwargs.setdefault("encoding", "utf-8")
@@ -28,13 +152,55 @@ def atomic_write(path, mode: str = "w", **kwargs):
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        os.chmod(tmp, file_mode)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        raise
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths atomically (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    return fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
+
+
+@contextlib.contextmanager
+def atomic_directory(path):
+    """Write a folder as one set: yields a temporary sibling folder; on success it replaces
+    ``path`` (atomically where the OS can swap two folders, else by two renames), so ``path``
+    holds either the complete new content or the old one. On any exception the temporary is
+    removed and ``path`` is untouched. The old folder's content is discarded as a whole.
+    """
+    path = Path(path).absolute()
+    if path.exists() and not path.is_dir():
+        raise OutputPathError(f"output folder {str(path)!r} is an existing file, not a folder")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(path)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.{os.getpid()}-", suffix=".tmp", dir=path.parent))
+    try:
+        dir_mode = stat.S_IMODE(os.stat(path).st_mode) if path.exists() else 0o777 & ~_umask()
+        os.chmod(tmp, dir_mode)
+        yield tmp
+        if not path.exists():
+            os.rename(tmp, path)
+        elif _exchange(tmp, path):
+            shutil.rmtree(tmp)  # now the old content
+        else:
+            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.{os.getpid()}-old", suffix=".tmp", dir=path.parent))
+            os.rmdir(old)
+            os.rename(path, old)
+            os.rename(tmp, path)
+            shutil.rmtree(old)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
         raise
 
 

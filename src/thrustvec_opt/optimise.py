@@ -56,6 +56,7 @@ from .constraints import (
 )
 from .errors import GeometryError
 from .geometry import Geometry
+from .interrupt import call_solver
 from .workspace import WorkspaceBoundary, beta_max, workspace_boundary
 
 __all__ = [
@@ -315,8 +316,8 @@ class _Problem:
     def solve(self, z0, extra0):
         lbx = np.concatenate([np.zeros(self.m), np.zeros(self.n_extra)])
         ubx = np.concatenate([np.ones(self.m), np.full(self.n_extra, _BETA_LIMIT)])
-        sol = self.solver(x0=np.concatenate([z0, np.atleast_1d(extra0)]), lbx=lbx, ubx=ubx,
-                          lbg=0.0, ubg=np.inf)
+        sol = call_solver(self.solver, "design optimisation", x0=np.concatenate([z0, np.atleast_1d(extra0)]),
+                          lbx=lbx, ubx=ubx, lbg=0.0, ubg=np.inf)
         stats = self.solver.stats()
         x = np.asarray(sol["x"]).ravel()
         return {"x": x, "z": x[:self.m], "extra": x[self.m:], "f": -float(sol["f"]),

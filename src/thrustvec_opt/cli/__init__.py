@@ -115,16 +115,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(SystemExit):
+    """SIGTERM received: unwinds like Ctrl-C (temporary files removed), exit status 143."""
+
+    def __init__(self):
+        super().__init__(143)
+
+
+def _terminate(*_):
+    raise Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``thrustvec`` console script."""
     import signal
 
     # SIGTERM as an exception, so that atomic writes in flight remove their temporary files
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    signal.signal(signal.SIGTERM, _terminate)
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)
+    except Terminated:
+        print(f"thrustvec {args.command}: terminated (SIGTERM)", file=sys.stderr)
+        return 143
     except BrokenPipeError:
         # the reader (e.g. ``| head``) went away: not an error of ours
         sys.stderr.close()

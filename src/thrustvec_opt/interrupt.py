@@ -1,0 +1,94 @@
+"""Ctrl-C and SIGTERM during CasADi solves: always an interruption, never a result.
+
+CasADi polls for signals inside its solvers; on one it swallows the Python exception,
+prints a warning and returns a status such as ``NonIpopt_Exception_Thrown`` or
+``User_Requested_Stop``, which a caller would take for a failed (or, worse, a finished)
+solve. :func:`call_solver` records the signal instead, hides CasADi's warning about it and,
+once the solver has returned, delivers the signal the way the process had asked for:
+SIGINT as :class:`KeyboardInterrupt`, SIGTERM to its previous handler (the CLI exits 143;
+without a handler the process terminates).
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import signal
+import sys
+import threading
+
+__all__ = ["INTERRUPT_STATUSES", "call_solver"]
+
+#: Solver return statuses that mean the solve was stopped from outside.
+INTERRUPT_STATUSES = frozenset({"NonIpopt_Exception_Thrown", "User_Requested_Stop", "SOLVER_RET_USER_STOP"})
+_SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None)
+
+
+@contextlib.contextmanager
+def _recording_signals():
+    """Record SIGINT/SIGTERM (raising KeyboardInterrupt so that CasADi stops); yields the list."""
+    received: list[int] = []
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        def record(signum, _frame):
+            received.append(signum)
+            raise KeyboardInterrupt
+
+        for s in _SIGNALS:
+            old = signal.getsignal(s)
+            if old is not signal.SIG_IGN and old is not None:
+                previous[s] = old
+                signal.signal(s, record)
+    try:
+        yield received, previous
+    finally:
+        for s, old in previous.items():
+            signal.signal(s, old)
+
+
+def _deliver(signum: int, previous) -> None:
+    """Act on ``signum`` as the handler in place before the solve would have."""
+    old = previous.get(signum, signal.SIG_DFL)
+    if callable(old):
+        old(signum, None)  # default_int_handler raises KeyboardInterrupt; the CLI's exits 143
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    signal.signal(signum, signal.SIG_DFL)
+    os.kill(os.getpid(), signum)
+    raise KeyboardInterrupt  # not reached where the default action terminates the process
+
+
+def call_solver(solver, what: str = "solve", /, **kwargs):
+    """``solver(**kwargs)`` for a CasADi ``nlpsol``/``rootfinder``/``Function``; a SIGINT or
+    SIGTERM during the call is delivered after it returns (see the module docstring), also
+    when the solver itself swallowed it. ``what`` names the solve in nothing but debugging."""
+    real_stderr = sys.stderr
+    captured = io.StringIO()
+    with _recording_signals() as (received, previous):
+        sys.stderr = captured
+        try:
+            out = solver(**kwargs)
+        except KeyboardInterrupt:
+            if not received:
+                received.append(signal.SIGINT)
+            out = None
+        finally:
+            sys.stderr = real_stderr
+    text = captured.getvalue()
+    stopped = bool(received) or "KeyboardInterruptException" in text
+    if not stopped:
+        status = _status(solver)
+        stopped = status in INTERRUPT_STATUSES and "KeyboardInterrupt" in text
+    if stopped:
+        _deliver(received[0] if received else signal.SIGINT, previous)
+    if text:
+        real_stderr.write(text)
+    return out
+
+
+def _status(solver):
+    try:
+        stats = solver.stats()
+    except Exception:  # a plain Function has no solver statistics
+        return None
+    return stats.get("return_status")

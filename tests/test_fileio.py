@@ -1,0 +1,90 @@
+"""Atomic writes: modes kept, read-only files refused, stale temporaries removed, folders as one set."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from thrustvec_opt import fileio
+from thrustvec_opt.fileio import OutputPathError
+
+
+def test_atomic_replace_keeps_an_existing_files_mode(tmp_path):
+    target = tmp_path / "f.csv"
+    target.write_text("old")
+    os.chmod(target, 0o640)
+    fileio.atomic_write_text(target, "new")
+    assert target.read_text() == "new"
+    assert os.stat(target).st_mode & 0o777 == 0o640
+
+
+def test_atomic_write_refuses_to_replace_a_read_only_file(tmp_path):
+    target = tmp_path / "f.csv"
+    target.write_text("old")
+    os.chmod(target, 0o444)
+    with pytest.raises(OutputPathError, match=r"read-only \(mode 0o444\)"):
+        fileio.atomic_write_text(target, "new")
+    assert target.read_text() == "old"
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_check_writable_refuses_folders_files_as_parents_and_read_only_files(tmp_path):
+    (tmp_path / "d").mkdir()
+    with pytest.raises(OutputPathError, match="is an existing folder"):
+        fileio.check_writable(tmp_path / "d")
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(OutputPathError, match="is a file, not a folder"):
+        fileio.check_writable(tmp_path / "f" / "out.csv")
+    with pytest.raises(OutputPathError, match="is an existing file, not a folder"):
+        fileio.check_writable(tmp_path / "f", directory=True)
+    os.chmod(tmp_path / "f", 0o444)
+    with pytest.raises(OutputPathError, match="read-only"):
+        fileio.check_writable(tmp_path / "f")
+    # fine: a new file in a folder still to be created, an existing folder; nothing is created
+    assert fileio.check_writable(tmp_path / "new" / "deeper" / "out.csv")
+    assert fileio.check_writable(tmp_path / "d", directory=True)
+    assert not (tmp_path / "new").exists()
+
+
+def test_next_write_removes_stale_temporaries_of_a_killed_writer(tmp_path):
+    target = tmp_path / "sp.json"
+    # a writer killed with SIGKILL while its temporary is open
+    code = ("import sys, time; from thrustvec_opt import fileio\n"
+            "with fileio.atomic_write(sys.argv[1]) as fh:\n"
+            "    fh.write('partial'); fh.flush(); print('open', flush=True); time.sleep(60)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(target)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "open"
+        assert len(list(tmp_path.glob(".sp.json.*.tmp"))) == 1
+        # a live writer's temporary is not touched by another writer of the same target
+        fileio.atomic_write_text(target, "first")
+        assert len(list(tmp_path.glob(".sp.json.*.tmp"))) == 1
+        proc.kill()
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    (tmp_path / ".other.json.1-abc.tmp").write_text("another target's temporary")
+    fileio.atomic_write_text(target, "second")
+    assert target.read_text() == "second"
+    assert not list(tmp_path.glob(".sp.json.*.tmp"))
+    assert (tmp_path / ".other.json.1-abc.tmp").exists()
+
+
+def test_atomic_directory_holds_the_complete_new_set_or_the_old_one(tmp_path):
+    out = tmp_path / "report"
+    with fileio.atomic_directory(out) as tmp:
+        for name in ("a.txt", "b.txt"):
+            (tmp / name).write_text("old")
+    with pytest.raises(KeyboardInterrupt):
+        with fileio.atomic_directory(out) as tmp:
+            (tmp / "a.txt").write_text("new")
+            raise KeyboardInterrupt
+    assert sorted(p.name for p in out.iterdir()) == ["a.txt", "b.txt"]
+    assert {p.read_text() for p in out.iterdir()} == {"old"}
+    with fileio.atomic_directory(out) as tmp:
+        (tmp / "c.txt").write_text("new")
+    assert [p.name for p in out.iterdir()] == ["c.txt"]
+    assert [p.name for p in tmp_path.iterdir()] == ["report"]  # no temporaries left
