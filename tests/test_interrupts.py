@@ -1,0 +1,75 @@
+"""Ctrl-C and SIGTERM stop the work: exit 130/143, one line, no traceback, no result, no partial file."""
+import math
+import signal
+import threading
+import time
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from signal_helpers import interrupt_cli
+from thrustvec_opt.interrupt import call_solver
+
+
+def _slow_nlp():
+    """An NLP that takes IPOPT well over a second (hundreds of iterations on 2000 variables)."""
+    x = ca.MX.sym("x", 2000)
+    f = ca.sumsqr(ca.sin(x) - ca.cos(x[::-1]) ** 3)
+    g = ca.vertcat(*[ca.sumsqr(x[i:i + 50]) - 1 for i in range(0, 1900)])
+    return ca.nlpsol("slow", "ipopt", {"x": x, "f": f, "g": g},
+                     {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 3000,
+                      "ipopt.tol": 1e-14})
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_solver_interrupt_is_raised_not_returned_as_a_status(signum, capfd):
+    solver = _slow_nlp()
+    previous = signal.getsignal(signal.SIGTERM)
+
+    class Terminated(Exception):
+        pass
+
+    def on_term(*_):
+        raise Terminated
+
+    signal.signal(signal.SIGTERM, on_term)
+    try:
+        timer = threading.Timer(0.2, signal.raise_signal, (signum,))
+        timer.start()
+        t0 = time.monotonic()
+        with pytest.raises(KeyboardInterrupt if signum == signal.SIGINT else Terminated):
+            call_solver(solver, "slow", x0=np.linspace(0, 1, 2000), lbg=0, ubg=0)
+        timer.join()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    # the solve stopped (a full solve takes seconds) and CasADi's own warning was not shown
+    assert solver.stats()["return_status"] == "NonIpopt_Exception_Thrown"
+    assert time.monotonic() - t0 < 5.0
+    assert "KeyboardInterruptException" not in capfd.readouterr().err
+
+
+def test_uninterrupted_solver_result_and_warnings_pass_through():
+    x = ca.SX.sym("x")
+    solver = ca.nlpsol("q", "ipopt", {"x": x, "f": (x - 2) ** 2},
+                       {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"})
+    sol = call_solver(solver, "q", x0=0.0)
+    assert float(sol["x"]) == pytest.approx(2.0, abs=1e-8)
+    assert solver.stats()["success"]
+
+
+def _assert_one_line_interrupted(rc, out, err, command, expected_rc):
+    assert rc == expected_rc, err
+    word = "interrupted" if expected_rc == 130 else "terminated"
+    assert err.strip().splitlines() == [err.strip()] and err.startswith(f"thrustvec {command}: {word}"), err
+    assert "Traceback" not in err
+    assert "optimal geometry" not in out and "verified" not in out
+
+
+@pytest.mark.parametrize("signum, rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_optimise_interrupted_during_ipopt_exits_130_or_143_without_a_result(tmp_path, signum, rc):
+    # ~2.5 CPU s in: past the starting workspace boundary, inside the IPOPT rounds (~7 s in all)
+    res = interrupt_cli(["optimise", "--free", "r=60:90", "--free", "R=120:180"], signum, after_cpu=2.5,
+                        cwd=tmp_path)
+    _assert_one_line_interrupted(*res[:3], "optimise", rc)
+    assert res[3] < 3.0
