@@ -73,3 +73,35 @@ def test_optimise_interrupted_during_ipopt_exits_130_or_143_without_a_result(tmp
                         cwd=tmp_path)
     _assert_one_line_interrupted(*res[:3], "optimise", rc)
     assert res[3] < 3.0
+
+
+@pytest.mark.parametrize("signum, rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_sweep_interrupt_cancels_pending_points_and_stops_within_a_second(tmp_path, signum, rc):
+    from signal_helpers import children
+
+    out = tmp_path / "table.csv"
+    res = interrupt_cli(["sweep", "--vary", "r=60:90:0.25", "--json", "--out", str(out), "--workers", "2"],
+                        signum, after_cpu=1.5, cwd=tmp_path)
+    code, stdout, err, seconds = res
+    assert code == rc, err
+    assert err.strip() == f"thrustvec sweep: {'interrupted' if rc == 130 else 'terminated (SIGTERM)'}", err
+    assert stdout == "" and not out.exists() and not list(tmp_path.glob(".*.tmp"))
+    # 121 points at ~0.5 s each on 2 workers would take ~30 s more; a point in flight is not awaited
+    assert seconds < 2.0, seconds
+
+
+def test_sweep_never_starts_more_workers_than_points(monkeypatch):
+    import concurrent.futures as cf
+
+    from thrustvec_opt import design
+
+    seen = []
+
+    class Recording(cf.ThreadPoolExecutor):
+        def __init__(self, max_workers=None, initializer=None):
+            seen.append(max_workers)
+            super().__init__(max_workers=max_workers)
+
+    monkeypatch.setattr(design.cf, "ProcessPoolExecutor", Recording)
+    table = design.sweep({"r": [0.065, 0.07]}, progress=False, max_workers=1000)
+    assert seen == [2] and table.size == 2 and not any(table["error"])

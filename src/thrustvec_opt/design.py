@@ -34,7 +34,8 @@ from .kinematics import Mechanism
 from .singularity import minimum_in_disc
 from .workspace import workspace_boundary
 
-__all__ = ["METRICS", "SWEEPABLE", "evaluate_design", "stroke_extreme_on_cone", "sweep", "save_table", "load_table"]
+__all__ = ["METRICS", "SWEEPABLE", "MAX_SWEEP_POINTS", "check_sweep_size", "evaluate_design", "stroke_extreme_on_cone",
+           "sweep", "save_table", "load_table"]
 
 #: Metric fields of a sweep table, in order (SI units, see the module docstring).
 METRICS = ("inscribed_cone", "inscribed_alpha", "solid_angle", "required_stroke", "max_drift",
@@ -43,6 +44,23 @@ METRICS = ("inscribed_cone", "inscribed_alpha", "solid_angle", "required_stroke"
 SWEEPABLE = ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max", "assembly_margin", "cone_limit",
              "bar_radius", "clearance", "singularity_margin")
 _GEOMETRY_FIELDS = ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max")
+#: Largest sweep accepted, in design points. One point costs ~0.5 s of CPU (evaluate_design on
+#: the paper geometry), so this is already ~14 CPU hours; the table needs ~1 kB per point.
+MAX_SWEEP_POINTS = 100_000
+_CPU_S_PER_POINT = 0.5
+
+
+def check_sweep_size(counts: dict) -> int:
+    """Number of design points of a grid with ``counts`` (name -> number of values); raises a
+    ValueError naming the counts when it exceeds :data:`MAX_SWEEP_POINTS` (before anything
+    is allocated)."""
+    total = math.prod(int(c) for c in counts.values())
+    if total > MAX_SWEEP_POINTS:
+        sizes = " x ".join(f"{c:g} {n}" for n, c in counts.items())
+        raise ValueError(f"the sweep has {sizes} = {float(total):.3g} design points, above the limit of "
+                         f"{MAX_SWEEP_POINTS} (~{MAX_SWEEP_POINTS * _CPU_S_PER_POINT / 3600:.0f} CPU hours at "
+                         f"~{_CPU_S_PER_POINT:g} s per point): use fewer values")
+    return total
 
 
 def _split(changes: dict, geometry: Geometry, limits: DeviceLimits) -> tuple[Geometry, DeviceLimits]:
@@ -139,6 +157,7 @@ def _grid(grid: dict) -> _Grid:
         if vals.size == 0 or not np.all(np.isfinite(vals)):
             raise ValueError(f"sweep values of {name!r} must be a non-empty list of finite numbers, got {values!r}")
     names = tuple(grid)
+    check_sweep_size({n: np.size(grid[n]) for n in names})
     points = [dict(zip(names, combo)) for combo in
               itertools.product(*(np.atleast_1d(np.asarray(grid[n], dtype=float)).tolist() for n in names))]
     return _Grid(names, points)
@@ -146,7 +165,7 @@ def _grid(grid: dict) -> _Grid:
 
 def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits | None = None,
           executor: cf.Executor | None = None, progress: bool = True,
-          resolution: float = math.radians(1.0)) -> np.ndarray:
+          resolution: float = math.radians(1.0), max_workers: int | None = None) -> np.ndarray:
     """Evaluate every combination of ``grid`` (name -> values, SI) around a base design.
 
     Parameters
@@ -155,9 +174,15 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
         Parameters from :data:`SWEEPABLE` and their values (metres, radians).
     geometry, limits : base design (default: ``Geometry.paper()`` and ``DeviceLimits()``).
     executor : concurrent.futures.Executor, optional
-        Where to run; default a ``ProcessPoolExecutor`` over all local cores (closed after).
+        Where to run; default a ``ProcessPoolExecutor`` of ``max_workers`` processes (default
+        all local cores; never more than there are points), closed after.
     progress : bool
         Show a tqdm progress bar.
+    max_workers : int, optional
+        Processes of the default executor (ignored with ``executor``).
+
+    On an interruption (Ctrl-C, SIGTERM) the workers of the default executor are terminated,
+    so the sweep stops at once; on a caller's executor the points not yet started are cancelled.
 
     Returns
     -------
@@ -171,13 +196,18 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
     g = _grid(grid)
     jobs = [(i, geometry, limits, p, resolution) for i, p in enumerate(g.points)]
     own = executor is None
+    if max_workers is not None and (isinstance(max_workers, bool) or not isinstance(max_workers, int)
+                                    or max_workers < 1):
+        raise ValueError(f"max_workers must be an integer >= 1, got {max_workers!r}")
     if own:
-        executor = cf.ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+        executor = cf.ProcessPoolExecutor(max_workers=min(max_workers or os.cpu_count() or 1, len(jobs)),
+                                          initializer=_worker_init)
     dtype = [(n, "f8") for n in g.names] + [(m, "f8") for m in METRICS] + [("error", "U200")]
     table = np.zeros(len(jobs), dtype=dtype)
     for i, p in enumerate(g.points):
         for n, v in p.items():
             table[n][i] = v
+    futures = []
     try:
         futures = [executor.submit(_evaluate_point, job) for job in jobs]
         for fut in tqdm(cf.as_completed(futures), total=len(futures), disable=not progress, desc="sweep"):
@@ -185,10 +215,41 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
             for m in METRICS:
                 table[m][i] = metrics[m] if metrics else np.nan
             table["error"][i] = err[:200]
-    finally:
-        if own:
-            executor.shutdown()
+    except BaseException:
+        _abandon(executor, futures, own=own)
+        raise
+    if own:
+        executor.shutdown()
     return table
+
+
+def _worker_init() -> None:
+    """Sweep workers leave Ctrl-C to the parent (which terminates them): no traceback per worker."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _abandon(executor: cf.Executor, futures, *, own: bool) -> None:
+    """Stop the workers of our own process pool now; on a caller's executor cancel what has
+    not started (its running points finish there)."""
+    if own and isinstance(executor, cf.ProcessPoolExecutor):
+        # Terminated workers break the pool: its manager fails every pending point and exits,
+        # so the shutdown below returns at once. (Cancelling those futures first races with
+        # that manager on Python < 3.12, which then prints an InvalidStateError traceback.)
+        terminate = getattr(executor, "terminate_workers", None)  # Python >= 3.14
+        if terminate is not None:
+            terminate()
+        else:
+            for proc in list((getattr(executor, "_processes", None) or {}).values()):
+                proc.terminate()
+        executor.shutdown(wait=True)
+        return
+    for fut in futures:
+        fut.cancel()
+    if own:
+        executor.shutdown(wait=False, cancel_futures=True)
 
 
 def save_table(table: np.ndarray, path) -> None:

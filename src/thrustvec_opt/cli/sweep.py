@@ -1,13 +1,13 @@
 """``thrustvec sweep``: a geometry/limits parameter sweep (mm and degrees at the interface)."""
 from __future__ import annotations
 
-import concurrent.futures as cf
 import math
 
 import numpy as np
 
 from . import add_geometry_options, geometry_from_args, print_json
-from ..design import SWEEPABLE, save_table, sweep
+from ..design import MAX_SWEEP_POINTS, SWEEPABLE, check_sweep_size, save_table, sweep
+from ..fileio import check_writable
 
 NAME = "sweep"
 HELP = "sweep design parameters: inscribed cone, solid angle, stroke, drift, singularity per point"
@@ -35,11 +35,18 @@ def parse_values(text: str) -> tuple[str, list[float]]:
     try:
         if ":" in spec:
             start, stop, step = (float(x) for x in spec.split(":"))
-            if step <= 0 or stop < start:
+            if not (math.isfinite(start) and math.isfinite(stop) and step > 0 and stop >= start):
                 raise ValueError
+            count = math.ceil((stop + step / 2 - start) / step)  # what np.arange would allocate
+            if count > MAX_SWEEP_POINTS:
+                raise OverflowError(count, (stop - start) / (MAX_SWEEP_POINTS - 1))
             values = list(np.arange(start, stop + step / 2, step))
         else:
             values = [float(x) for x in spec.split(",")]
+    except OverflowError as exc:
+        count, min_step = exc.args
+        raise ValueError(f"--vary {name}={spec} gives {float(count):.3g} values, above the sweep limit of "
+                         f"{MAX_SWEEP_POINTS} points: use a step >= {min_step:.6g}") from None
     except ValueError:
         raise ValueError(f"bad values for {name}: {spec!r} (use v1,v2,... or start:stop:step with step > 0)") from None
     return name, [_to_si(name, v) for v in values]
@@ -65,12 +72,11 @@ def run(args) -> int:
         raise ValueError(f"--out must end in .csv or .npy, got {args.out!r}")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    executor = cf.ProcessPoolExecutor(max_workers=args.workers) if args.workers else None
-    try:
-        table = sweep(grid, geometry=geometry_from_args(args), executor=executor, progress=not args.json)
-    finally:
-        if executor is not None:
-            executor.shutdown()
+    check_sweep_size({n: len(v) for n, v in grid.items()})
+    geometry = geometry_from_args(args)
+    if args.out:
+        check_writable(args.out)
+    table = sweep(grid, geometry=geometry, progress=not args.json, max_workers=args.workers)
     if args.out:
         save_table(table, args.out)
     rows = []
