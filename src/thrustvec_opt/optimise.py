@@ -57,7 +57,7 @@ from .constraints import (
 from .errors import GeometryError
 from .geometry import Geometry
 from .interrupt import call_solver
-from .workspace import WorkspaceBoundary, beta_max, workspace_boundary
+from .workspace import WorkspaceBoundary, beta_max, check_resolution, workspace_boundary
 
 __all__ = [
     "FREE_PARAMETERS",
@@ -427,6 +427,7 @@ def optimise_design(free: dict, *, objective: str = "cone", geometry: Geometry |
     if not isinstance(max_rounds, int) or max_rounds < 1:
         raise ValueError(f"max_rounds must be an integer >= 1, got {max_rounds!r}")
     free = _check_free(free)
+    check_resolution(resolution)  # refuse a verification that cannot fit before any solve
     start = _start_geometry(geometry, free, limits)
     wb0 = workspace_boundary(start, limits, resolution=resolution)
     start_value = wb0.inscribed_cone if objective == "cone" else wb0.solid_angle

@@ -57,6 +57,7 @@ import numpy as np
 from . import attitude, loop_closure
 from .errors import WorkspaceError
 from .interrupt import call_solver
+from .resources import check_memory, progress_enabled
 from .fileio import atomic_savefig
 from .geometry import Geometry
 from .geometry import geometry_of as _geometry_of
@@ -318,32 +319,69 @@ class MeasureMap:
         return np.hypot(qx, qy)
 
 
-def measure_map(mechanism, *, extent: float = math.radians(85.0), n: int = 241) -> MeasureMap:
+#: Grid nodes evaluated together (bounds the working memory, ~500 B per node in a batch).
+_MAP_BLOCK_NODES = 65536
+#: Memory per grid node that stays [bytes]: the map's arrays and the plot's (measured ~100 B).
+_MAP_BYTES_PER_NODE = 200
+#: CPU time per grid node [s] (measured ~9.5 us), for the progress bar.
+_MAP_SECONDS_PER_NODE = 9.5e-6
+
+
+def check_map_grid(n: int) -> int:
+    """The number of nodes of an n x n map; raises
+    :class:`~thrustvec_opt.resources.ResourceLimitError` (before allocating) when they would not
+    fit in memory, naming the largest n that would."""
+    if int(n) < 3:
+        raise ValueError(f"n must be >= 3 grid nodes, got {n!r}")
+    nodes = float(n) ** 2
+    working = _MAP_BLOCK_NODES * 500.0
+    check_memory(nodes * _MAP_BYTES_PER_NODE + working, f"a {int(n)} x {int(n)} singularity map ({nodes:.3g} nodes)",
+                 lambda budget: f"a grid n <= {int(math.sqrt(max(budget - working, 0.0) / _MAP_BYTES_PER_NODE))}")
+    return int(nodes)
+
+
+def measure_map(mechanism, *, extent: float = math.radians(85.0), n: int = 241,
+                progress: bool | None = None) -> MeasureMap:
     """Sample the measure over tilt vectors |q_x|, |q_y| <= ``extent`` [rad] on an n x n grid.
 
-    Vectorised: one call of each compiled function for the whole grid.
+    Vectorised in blocks of rows (bounded working memory); ``progress`` shows a tqdm bar
+    (None: when stderr is a terminal and the map takes more than ~2 s, n >~ 460). Raises
+    :class:`~thrustvec_opt.resources.ResourceLimitError` before any work for a grid that
+    would not fit in memory (~200 B per node).
     """
     geom = _geometry_of(mechanism)
     if not 0.0 < extent < math.pi / 2:
         raise ValueError(f"extent must lie in (0, 90) deg, got {math.degrees(extent)!r} deg")
-    if int(n) < 3:
-        raise ValueError(f"n must be >= 3 grid nodes, got {n!r}")
+    nodes = check_map_grid(n)
+    n = int(n)
     fns = measure_functions(geom)
+    from tqdm.auto import tqdm
+
     from .kinematics import Mechanism
 
-    q = np.linspace(-extent, extent, int(n))
-    qx, qy = np.meshgrid(q, q)
-    alpha, beta = attitude.tilt_to_euler(np.stack([qx, qy], axis=-1))
-    inside = beta < math.radians(89.5)
-    u = attitude.euler_to_chart(alpha, np.where(inside, beta, 0.0)).reshape(-1, 2)
-    m = np.asarray(fns.margins(u.T)).T.reshape(*qx.shape, 3)
-    ok = inside & np.all(m >= 0.0, axis=-1)
-    mu = np.asarray(fns.measure(u.T)).reshape(qx.shape)
-    d, _ = Mechanism(geom).functions.ik_chart(u.T)
-    d = np.asarray(d).T.reshape(*qx.shape, 2)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        Jt = np.asarray(fns.tangent_jacobian(u.T)).reshape(2, -1, 2).transpose(1, 0, 2)
-        det = np.linalg.det(Jt).reshape(qx.shape)
+    ik_chart = Mechanism(geom).functions.ik_chart
+    q = np.linspace(-extent, extent, n)
+    mu = np.empty((n, n))
+    det = np.empty((n, n))
+    d = np.empty((n, n, 2))
+    ok = np.empty((n, n), dtype=bool)
+    rows = max(1, _MAP_BLOCK_NODES // n)
+    show = progress_enabled(progress, nodes * _MAP_SECONDS_PER_NODE)
+    with tqdm(total=n, disable=not show, desc="singularity map", unit="row", leave=False) as bar:
+        for r0 in range(0, n, rows):
+            sl = slice(r0, min(r0 + rows, n))
+            qx, qy = np.meshgrid(q, q[sl])
+            alpha, beta = attitude.tilt_to_euler(np.stack([qx, qy], axis=-1))
+            inside = beta < math.radians(89.5)
+            u = attitude.euler_to_chart(alpha, np.where(inside, beta, 0.0)).reshape(-1, 2)
+            m = np.asarray(fns.margins(u.T)).T.reshape(*qx.shape, 3)
+            ok[sl] = inside & np.all(m >= 0.0, axis=-1)
+            mu[sl] = np.asarray(fns.measure(u.T)).reshape(qx.shape)
+            d[sl] = np.asarray(ik_chart(u.T)[0]).T.reshape(*qx.shape, 2)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                Jt = np.asarray(fns.tangent_jacobian(u.T)).reshape(2, -1, 2).transpose(1, 0, 2)
+                det[sl] = np.linalg.det(Jt).reshape(qx.shape)
+            bar.update(sl.stop - sl.start)
     home = float(np.linalg.det(tangent_jacobian(geom, np.zeros(2))))
     sign = np.where(ok & np.isfinite(det), np.sign(det) * np.sign(home), 0.0)
     return MeasureMap(q=q, mu=np.ma.masked_where(~ok, mu), det_sign=sign,

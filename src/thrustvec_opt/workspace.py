@@ -41,9 +41,10 @@ from .constraints import ConstraintSet, DeviceLimits, default_constraints
 from .errors import ConvergenceError, WorkspaceError
 from .fileio import atomic_write_bytes, atomic_write_csv
 from .geometry import Geometry
+from .resources import check_memory, progress_enabled, round_up
 
 __all__ = ["WorkspaceBoundary", "RayFunctions", "ray_functions", "beta_max", "workspace_boundary",
-           "BETA_LIMIT_NAME"]
+           "check_resolution", "BETA_LIMIT_NAME"]
 
 #: Name reported as "active" where no constraint binds below the chart's limit ``beta_limit``.
 BETA_LIMIT_NAME = "beta_limit"
@@ -387,20 +388,56 @@ class WorkspaceBoundary:
 
 
 
-def workspace_boundary(geometry: Geometry, limits: DeviceLimits | None = None, *,
-                       resolution: float = math.radians(0.1), bracket_step: float = math.radians(1.0),
-                       beta_limit: float = math.radians(89.0)) -> WorkspaceBoundary:
-    """The boundary over alpha in [0, 2 pi) every ``resolution`` [rad] (default 0.1 deg).
+#: Precession samples solved together: bounds the solver's working memory (~7 kB per sample
+#: in a batch, ~30 MB) and sets the progress bar's granularity (~2 s per block).
+_BLOCK = 4096
+#: Memory per precession sample that stays [bytes]: alpha, beta_max, the active name and the
+#: figure/CSV built from them (measured ~150 B; with slack).
+_BYTES_PER_SAMPLE = 400
+#: CPU time per precession sample [s] (measured ~0.55 ms on the paper geometry), for progress.
+_SECONDS_PER_SAMPLE = 5.5e-4
 
-    Raises :class:`~thrustvec_opt.constraints.HomeInfeasibleError` (naming the constraint)
-    if the home pose violates an enabled constraint.
-    """
+
+def check_resolution(resolution: float) -> int:
+    """Number of precession samples of a boundary at ``resolution`` [rad]; raises
+    :class:`~thrustvec_opt.resources.ResourceLimitError` (before allocating) when they would
+    not fit in memory, naming the finest resolution that would."""
     if not 0.0 < resolution <= math.radians(10.0):
         raise ValueError(f"resolution must be in (0, 10 deg], got {math.degrees(resolution):.6g} deg")
+    n = 2 * math.pi / resolution
+    working = _BLOCK * 8e3
+    check_memory(n * _BYTES_PER_SAMPLE + working,
+                 f"a workspace boundary at resolution {math.degrees(resolution):.3g} deg ({n:.3g} precession samples)",
+                 lambda budget: f"a resolution >= {round_up(360.0 * _BYTES_PER_SAMPLE / (budget - working)):g} deg")
+    return int(round(n))
+
+
+def workspace_boundary(geometry: Geometry, limits: DeviceLimits | None = None, *,
+                       resolution: float = math.radians(0.1), bracket_step: float = math.radians(1.0),
+                       beta_limit: float = math.radians(89.0), progress: bool | None = None) -> WorkspaceBoundary:
+    """The boundary over alpha in [0, 2 pi) every ``resolution`` [rad] (default 0.1 deg).
+
+    The samples are solved in blocks of 4096 (bounded working memory); ``progress`` shows a
+    tqdm bar (None: when stderr is a terminal and the work takes more than ~2 s).
+
+    Raises :class:`~thrustvec_opt.constraints.HomeInfeasibleError` (naming the constraint)
+    if the home pose violates an enabled constraint, and
+    :class:`~thrustvec_opt.resources.ResourceLimitError` (before any work) for a resolution
+    whose samples would not fit in memory (~400 B per sample; 0.001 deg: 360000 samples, ~3 min).
+    """
+    n = check_resolution(resolution)
     cs = default_constraints(geometry, limits)
-    n = int(round(2 * math.pi / resolution))
     alpha = np.arange(n) * (2 * math.pi / n)
-    beta, active = beta_max(cs, alpha, bracket_step=bracket_step, beta_limit=beta_limit)
+    beta = np.empty(n)
+    active = np.empty(n, dtype=object)
+    from tqdm.auto import tqdm
+
+    show = progress_enabled(progress, n * _SECONDS_PER_SAMPLE)
+    with tqdm(total=n, disable=not show, desc="workspace boundary", unit="alpha", leave=False) as bar:
+        for s in range(0, n, _BLOCK):
+            beta[s:s + _BLOCK], active[s:s + _BLOCK] = beta_max(cs, alpha[s:s + _BLOCK], bracket_step=bracket_step,
+                                                              beta_limit=beta_limit)
+            bar.update(min(_BLOCK, n - s))
     i = int(np.argmin(beta))
     refined = _refine_minimum(ray_functions(cs), alpha, beta, active, i)
     if refined is None:

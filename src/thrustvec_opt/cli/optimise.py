@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from ..optimise import FREE_PARAMETERS, OBJECTIVES, DesignSpaceError, optimise_design
+from ..workspace import check_resolution
 from . import add_constraint_options, limits_from_args, add_geometry_options, geometry_from_args, print_json
 
 NAME = "optimise"
@@ -57,6 +58,7 @@ def run(args) -> int:
     limits = limits_from_args(args)
     if not 0.0 < args.resolution <= 10.0:
         raise ValueError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
+    check_resolution(math.radians(args.resolution))
     res = optimise_design(free, objective=args.objective, geometry=geometry_from_args(args), limits=limits,
                           alpha_step=math.radians(args.alpha_step), resolution=math.radians(args.resolution))
     s = res.summary()

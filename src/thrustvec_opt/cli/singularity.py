@@ -8,6 +8,7 @@ import numpy as np
 
 from . import add_geometry_options, geometry_from_args, print_json
 from .. import singularity as sg
+from ..fileio import check_writable
 
 NAME = "singularity"
 HELP = "singularity map over the thrust-direction disc and the smallest measure inside the paper's workspace"
@@ -33,11 +34,13 @@ def run(args) -> int:
     beta_max = math.radians(args.beta_max)
     if not 3 <= args.grid <= 2001:
         raise ValueError(f"--grid must be in [3, 2001], got {args.grid}")
+    sg.check_map_grid(args.grid)
+    path = os.path.join(args.out, f"singularity_{geom.name}.png")
+    check_writable(path)
     mmap = sg.measure_map(geom, n=args.grid)
     mn = sg.minimum_in_disc(geom, beta_max)
     near = sg.nearest_singularity(geom)
     na, nb, nk = near.closest()
-    path = os.path.join(args.out, f"singularity_{geom.name}.png")
     sg.plot_measure_map(mmap, path, beta_max=beta_max, minimum=mn,
                         stroke_limit=None if args.stroke_limit is None else args.stroke_limit / 1000.0)
     out = {"geometry": geom.name, "beta_max_deg": args.beta_max, "min_measure": mn.mu,

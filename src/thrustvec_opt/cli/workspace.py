@@ -10,7 +10,8 @@ import math
 import os
 
 from . import add_constraint_options, limits_from_args, add_geometry_options, geometry_from_args, print_json
-from ..workspace import workspace_boundary
+from ..fileio import check_writable
+from ..workspace import check_resolution, workspace_boundary
 
 NAME = "workspace"
 HELP = "workspace boundary beta_max(alpha) [deg], inscribed cone and reachable solid angle"
@@ -30,12 +31,16 @@ def run(args) -> int:
     limits = limits_from_args(args)
     if not 0.0 < args.resolution <= 10.0:
         raise ValueError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
-    wb = workspace_boundary(geom, limits, resolution=math.radians(args.resolution))
-    os.makedirs(args.out, exist_ok=True)
+    check_resolution(math.radians(args.resolution))
     name = args.name or f"workspace_{geom.name.replace('+', '_')}"
     if os.path.basename(name) != name or name in ("", ".", ".."):
         raise ValueError(f"--name must be a plain file stem without folders, got {name!r}")
     stem = os.path.join(args.out, name)
+    check_writable(args.out, directory=True)
+    for suffix in (".csv", ".png"):
+        check_writable(stem + suffix)
+    wb = workspace_boundary(geom, limits, resolution=math.radians(args.resolution))
+    os.makedirs(args.out, exist_ok=True)
     wb.to_csv(stem + ".csv")
     wb.plot(stem + ".png")
     if args.json:

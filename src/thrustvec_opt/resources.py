@@ -1,0 +1,70 @@
+"""Estimates of what a request will cost, checked before the work starts.
+
+A request that cannot fit is refused with a one-line :class:`ResourceLimitError` saying
+what it would need and what would fit, instead of being OOM-killed minutes later.
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+
+from .errors import ThrustvecError
+
+__all__ = ["ResourceLimitError", "available_memory", "check_memory", "progress_enabled", "round_up"]
+
+#: Share of the available memory a single request may plan to use.
+MEMORY_SHARE = 0.5
+
+
+class ResourceLimitError(ThrustvecError, ValueError):
+    """A request would need more memory (or work) than is available; says what would fit."""
+
+
+def available_memory() -> int:
+    """Memory available to new allocations [bytes] (Linux MemAvailable; else physical memory)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return 8 * 1024**3
+
+
+def check_memory(needed: float, what: str, fits) -> None:
+    """Raise :class:`ResourceLimitError` when ``needed`` bytes exceed half the available memory.
+
+    ``what`` describes the request ("resolution 1e-06 deg: 3.6e+08 precession samples");
+    ``fits(budget_bytes)`` returns the text of what would fit ("a resolution >= 0.0003 deg").
+    """
+    budget = MEMORY_SHARE * available_memory()
+    if needed > budget:
+        raise ResourceLimitError(f"{what} would need ~{_size(needed)} of memory, but only {_size(budget)} "
+                                 f"(half of the available memory) can be used: use {fits(budget)}")
+
+
+def round_up(x: float, digits: int = 2) -> float:
+    """``x`` > 0 rounded up to ``digits`` significant digits (a suggested bound that holds)."""
+    scale = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
+    return math.ceil(x / scale * (1 - 1e-12)) * scale
+
+
+def _size(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if abs(n) < 1024 or unit == "PB":
+            return f"{n:.3g} {unit}"
+        n /= 1024
+    return f"{n:.3g} PB"
+
+
+def progress_enabled(progress, expected_seconds: float) -> bool:
+    """Whether to show a progress bar: ``progress`` True/False forces it; None shows one when
+    the work is expected to take more than ~2 s and stderr is a terminal."""
+    if progress is not None:
+        return bool(progress)
+    return expected_seconds > 2.0 and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
