@@ -105,3 +105,21 @@ def test_sweep_never_starts_more_workers_than_points(monkeypatch):
     monkeypatch.setattr(design.cf, "ProcessPoolExecutor", Recording)
     table = design.sweep({"r": [0.065, 0.07]}, progress=False, max_workers=1000)
     assert seen == [2] and table.size == 2 and not any(table["error"])
+
+
+@pytest.mark.parametrize("signum, rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupted_report_leaves_the_previous_report_complete(tmp_path, signum, rc):
+    from thrustvec_opt.report import report_files
+
+    out = tmp_path / "results"
+    out.mkdir()
+    old = {name: f"old {name}" for name in report_files()}
+    for name, text in old.items():
+        (out / name).write_text(text)
+    # ~3 CPU s in: Table 1 and the fits are written, the figures are under way (~16 s in all)
+    code, stdout, err, _ = interrupt_cli(["report", "--out", str(out), "--json"], signum, after_cpu=3.0,
+                                         cwd=tmp_path)
+    assert code == rc, err
+    assert err.strip() == f"thrustvec report: {'interrupted' if rc == 130 else 'terminated (SIGTERM)'}", err
+    assert {p.name: p.read_text() for p in out.iterdir()} == old
+    assert [p.name for p in tmp_path.iterdir()] == ["results"]  # no temporary folder left

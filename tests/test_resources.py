@@ -119,3 +119,17 @@ def test_singularity_checks_its_output_path_before_computing(tmp_path, capsys):
     (tmp_path / "singularity_paper.png").mkdir()
     assert main(["singularity", "--out", str(tmp_path), "--grid", "2001"]) == 2
     assert "is an existing folder" in capsys.readouterr().err
+
+
+def test_report_refuses_a_folder_with_foreign_files_or_the_current_folder_before_the_work(tmp_path, capsys,
+                                                                                           monkeypatch):
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "notes.txt").write_text("mine")
+    t0 = time.monotonic()
+    assert main(["report", "--out", str(tmp_path / "results")]) == 2
+    assert "holds 'notes.txt', which is not a report file" in capsys.readouterr().err
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "--out", "."]) == 2
+    assert "is the current folder" in capsys.readouterr().err
+    assert time.monotonic() - t0 < 5.0
+    assert (tmp_path / "results" / "notes.txt").read_text() == "mine"

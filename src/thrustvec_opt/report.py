@@ -9,7 +9,7 @@ from pathlib import Path
 
 from . import __version__, paper, plotting, singularity
 from .constraints import DeviceLimits
-from .fileio import atomic_savefig, atomic_write, atomic_write_csv
+from .fileio import OutputPathError, atomic_directory, atomic_savefig, atomic_write, atomic_write_csv, check_writable
 from .geometry import Geometry
 from .kinematics import Mechanism
 from .export import DriveTrain, export_setpoints
@@ -22,21 +22,64 @@ from .workspace import workspace_boundary
 MANOEUVRE_DEG = ((40.0, 30.0), (220.0, 30.0))
 MANOEUVRE_LIMITS_MM = (50.0, 200.0, 2000.0)
 
-__all__ = ["write_report"]
+__all__ = ["write_report", "report_files", "check_report_folder"]
+
+
+#: The geometries of the report, by file-name key.
+GEOMETRY_KEYS = ("paper", "table1")
+
+
+def report_files() -> tuple[str, ...]:
+    """The names of the files a report folder holds (and nothing else)."""
+    per_geometry = ("fig6_beta_vs_alpha_{}.png", "fig7_origin_drift_{}.png", "fig8_stroke_extremes_{}.png",
+                    "workspace_{}.csv", "workspace_{}.png", "singularity_{}.png")
+    return ("table1.csv", "table1_typos.json", "table1_fit.json", "stroke_convention.png", "manoeuvre.png",
+            "setpoints.csv", "setpoints.json", "setpoints.npz", "summary.md", "summary.json",
+            *(f.format(k) for k in GEOMETRY_KEYS for f in per_geometry))
+
+
+def check_report_folder(out_dir) -> Path:
+    """Check before any work that ``out_dir`` can take a report: a new folder, or one holding
+    nothing but report files (a previous report, replaced as a whole). Raises
+    :class:`~thrustvec_opt.fileio.OutputPathError` naming the first foreign entry otherwise."""
+    out = Path(out_dir)
+    check_writable(out, directory=True)
+    absolute = out.absolute().resolve()
+    if absolute == Path.cwd().resolve() or absolute in Path.cwd().resolve().parents:
+        raise OutputPathError(f"the report replaces its folder as a whole: {str(out)!r} is the current folder "
+                              f"(or holds it); choose a sub-folder, e.g. --out results")
+    if out.is_dir():
+        known = set(report_files())
+        foreign = sorted(p.name for p in out.iterdir() if p.name not in known)
+        if foreign:
+            raise OutputPathError(f"{str(out)!r} holds {foreign[0]!r}, which is not a report file; the report "
+                                  f"replaces its folder as a whole: choose a new or empty folder")
+    return out
 
 
 def write_report(out_dir, progress=print) -> dict:
     """Write the paper reproduction to ``out_dir``; return the summary (also saved as JSON).
 
-    Files: ``table1.csv`` (printed, corrected and computed strokes [mm]), ``table1_typos.json``,
-    ``table1_fit.json``, ``fig6_*.png``, ``fig7_*.png``, ``fig8_*.png``,
+    Files (:func:`report_files`): ``table1.csv`` (printed, corrected and computed strokes [mm]),
+    ``table1_typos.json``, ``table1_fit.json``, ``fig6_*.png``, ``fig7_*.png``, ``fig8_*.png``,
     ``stroke_convention.png``, ``workspace_*.csv|png`` (boundary at 0.1 deg under the default
     device constraints), ``singularity_*.png``, ``manoeuvre.png`` and ``setpoints.csv|json|npz``
     (a jerk-limited slew through home), ``summary.md`` and ``summary.json``.
+
+    The report is one set: it is written into a temporary sibling folder that then replaces
+    ``out_dir`` (:func:`~thrustvec_opt.fileio.atomic_directory`), so an interrupted run leaves
+    the previous report complete. ``out_dir`` must be new or hold only report files
+    (:func:`check_report_folder`, checked before any work).
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    geoms = {"paper": Geometry.paper(), "table1": Geometry.table1()}
+    final = check_report_folder(out_dir)
+    with atomic_directory(final) as out:
+        summary = _write_report(out, progress)
+    progress(f"report written to {final.resolve()}")
+    return summary
+
+
+def _write_report(out: Path, progress) -> dict:
+    geoms = {k: Geometry.preset(k) for k in GEOMETRY_KEYS}
     mechs = {k: Mechanism(g) for k, g in geoms.items()}
     summary: dict = {"version": __version__, "geometries": {k: g.to_dict() for k, g in geoms.items()}}
 
@@ -113,7 +156,6 @@ def write_report(out_dir, progress=print) -> dict:
         json.dump(summary, fh, indent=2)
     with atomic_write(out / "summary.md") as fh:
         fh.write(_markdown(summary))
-    progress(f"report written to {out.resolve()}")
     return summary
 
 
