@@ -307,6 +307,43 @@ class CompiledKinematics:
     def __repr__(self) -> str:
         return f"CompiledKinematics({self.geometry!r}, backend={self.backend!r})"
 
+    # ------------------------------------------------------------------ pickling
+    def __getstate__(self) -> dict:
+        # A ctypes library handle does not pickle (nor survive a process): it is re-attached
+        # from the cache on first use after unpickling or deepcopy (see __getattr__).
+        state = dict(self.__dict__)
+        state.pop("_lib", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        if self.backend == "c" and self.mechanism._ck is None:
+            self.mechanism._ck = self
+
+    def __getattr__(self, name):
+        # Only reached for attributes missing from the instance: ``_lib`` after unpickling.
+        if name != "_lib" or "backend" not in self.__dict__:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        self._lib = self._attach()
+        return self._lib
+
+    def _attach(self):
+        """The compiled library of an unpickled instance: from the cache (rebuilt if it is gone);
+        None, with the fallback warning, where this process cannot build it."""
+        if self.backend != "c":
+            return None
+        try:
+            if self.compiler is None:
+                raise OSError("no C compiler configured")
+            sources = c_sources(self.geometry, prefix=_PREFIX, functions=self.mechanism.functions)
+            sources["tvc_batch.c"] = _BATCH_C
+            lib, self.library_path = _load(sources, self.compiler, self.geometry, self.cache_dir)
+            return lib
+        except OSError as exc:
+            _warn_fallback(f"could not re-attach the compiled library after unpickling ({exc})")
+            self.backend = "casadi"
+            return None
+
     # ------------------------------------------------------------------ inverse kinematics
     @staticmethod
     def _raise_like_reference(kind: int, i: int, whole, single, inputs_valid):

@@ -121,6 +121,14 @@ class Mechanism:
     def __repr__(self) -> str:
         return f"Mechanism({self.geometry!r})"
 
+    def __getstate__(self) -> dict:
+        # The compiled backend holds a ctypes library (not picklable, process-local): drop it
+        # and let compiled() attach it again on the next large batch.
+        state = dict(self.__dict__)
+        if state.get("_ck"):
+            state["_ck"] = None
+        return state
+
     def compiled(self):
         """The :class:`~thrustvec_opt.compiled.CompiledKinematics` of this geometry, or None
         when no C compiler is available (a warning says so once)."""
