@@ -209,3 +209,142 @@ def test_written_files_follow_the_umask(tmp_path):
     finally:
         os.umask(old)
     assert (os.stat(tmp_path / "sp.json").st_mode & 0o777) == 0o644
+
+
+# ----------------------------------------------------------------- hardening (issue 13, items 13-17)
+def _edit_metadata(path, edit):
+    """Rewrite a setpoint file with ``edit(meta)`` applied to its metadata, the data untouched."""
+    suffix = path.suffix
+    if suffix == ".csv":
+        lines = path.read_text().splitlines(keepends=True)
+        meta = json.loads(lines[0][2:])
+        edit(meta)
+        lines[0] = "# " + json.dumps(meta, sort_keys=True) + "\n"
+        path.write_text("".join(lines))
+    elif suffix == ".json":
+        doc = json.loads(path.read_text())
+        edit(doc["metadata"])
+        path.write_text(json.dumps(doc))
+    else:
+        with np.load(path) as z:
+            arrays = {k: z[k] for k in z.files}
+        meta = json.loads(str(arrays.pop("metadata")))
+        edit(meta)
+        np.savez(path, metadata=np.array(json.dumps(meta)), **arrays)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".json", ".npz"])
+@pytest.mark.parametrize("edit", [
+    lambda m: m.update(rate_hz=1900.0),
+    lambda m: m["geometry"].update(r=0.08),
+    lambda m: m["limits"]["v_max"].__setitem__(0, 1.0),
+    lambda m: m["units"].update(strokes="mm"),
+    lambda m: m.update(samples=m["samples"] - 1),
+    lambda m: m["drive"]["d2"].update(counts_per_rev=8192.0),
+], ids=["rate", "geometry", "limits", "units", "samples", "drive"])
+def test_checksum_covers_every_metadata_field(tmp_path, suffix, edit):
+    path = tmp_path / f"sp{suffix}"
+    export_setpoints(sine_setpoints(drive=DriveTrain()), path)
+    read_setpoints(path)
+    _edit_metadata(path, edit)
+    with pytest.raises(ExportError, match="checksum mismatch"):
+        read_setpoints(path)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".json", ".npz"])
+def test_unknown_format_versions_are_rejected_naming_the_version(tmp_path, suffix):
+    path = tmp_path / f"sp{suffix}"
+    export_setpoints(sine_setpoints(), path)
+    assert read_setpoints(path).metadata["format"] == "thrustvec_opt setpoints 2"
+    _edit_metadata(path, lambda m: m.update(format="thrustvec_opt setpoints 7"))
+    with pytest.raises(ExportError, match="setpoint format version '7'; thrustvec_opt .* reads version 2 only"):
+        read_setpoints(path)
+    _edit_metadata(path, lambda m: m.update(format="thrustvec_opt setpoints 1"))
+    with pytest.raises(ExportError, match="version '1'.*checksum does not cover the metadata"):
+        read_setpoints(path)
+
+
+@pytest.mark.parametrize("cut", [0, 10, 100, 0.5, -30, -1])
+def test_corrupted_or_truncated_npz_raises_export_error(tmp_path, cut):
+    path = tmp_path / "sp.npz"
+    export_setpoints(sine_setpoints(), path)
+    data = path.read_bytes()
+    n = int(len(data) * cut) if isinstance(cut, float) else cut % len(data)
+    path.write_bytes(data[:n])
+    with pytest.raises(ExportError, match="not a complete thrustvec_opt setpoint export"):
+        read_setpoints(path)
+    # flipped bytes inside the archive
+    corrupt = bytearray(data)
+    for i in range(len(corrupt) // 3, len(corrupt) // 3 + 64):
+        corrupt[i] ^= 0xFF
+    path.write_bytes(bytes(corrupt))
+    with pytest.raises(ExportError):
+        read_setpoints(path)
+
+
+def test_export_refuses_strokes_that_jump_although_the_stated_columns_are_within_limits(tmp_path):
+    sp = sine_setpoints()
+    sp.strokes[500:, 0] += 0.001  # 1 mm in one tick: ~1 m/s against v_max ~0.11 m/s; v/a/j columns untouched
+    with pytest.raises(ExportError, match=r"samples 499-500 .* strokes of d2 imply a velocity of 1\.0\d* m/s "
+                                          r"\(finite difference at 1000 Hz\), beyond v_max\[d2\]") as err:
+        export_setpoints(sp, tmp_path / "x.csv")
+    assert err.value.sample == 499 and not (tmp_path / "x.csv").exists()
+
+
+def test_export_refuses_columns_inconsistent_with_the_strokes(tmp_path):
+    sp = sine_setpoints()
+    sp.velocity[:, 1] *= 0.9  # within every limit, but not the derivative of the strokes
+    with pytest.raises(ExportError, match=r"the velocity column of d3 does not integrate to its strokes"):
+        export_setpoints(sp, tmp_path / "x.json")
+    for wrong in (0.0, -1.0):  # a zero jerk column while the acceleration changes; a sign-flipped one
+        sp = sine_setpoints()
+        sp.jerk[:] *= wrong
+        with pytest.raises(ExportError, match=r"the jerk column of d2 does not integrate to its acceleration"):
+            export_setpoints(sp, tmp_path / "x.json")
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".json", ".npz"])
+def test_export_with_incomplete_or_non_si_metadata_units_raises_export_error(tmp_path, suffix):
+    sp = sine_setpoints()
+    del sp.metadata["units"]["strokes"]
+    with pytest.raises(ExportError, match=r"metadata\['units'\] lacks the unit of 'strokes' \(the format's: strokes \[m\]\)"):
+        export_setpoints(sp, tmp_path / f"x{suffix}")
+    sp = sine_setpoints()
+    sp.metadata["units"]["velocity"] = "mm/s"
+    with pytest.raises(ExportError, match=r"metadata\['units'\]\['velocity'\] = 'mm/s'.*'m/s' \(SI\)"):
+        export_setpoints(sp, tmp_path / f"x{suffix}")
+    sp = sine_setpoints()
+    del sp.metadata["rate_hz"]
+    with pytest.raises(ExportError, match=r"metadata lacks 'rate_hz'"):
+        export_setpoints(sp, tmp_path / f"x{suffix}")
+    assert not list(tmp_path.iterdir())
+
+
+def test_export_cli_prints_each_files_own_sha256_and_names_the_content_checksum(tmp_path, capsys):
+    import hashlib
+
+    from thrustvec_opt.cli import main
+
+    assert main(["export", "--to", "120", "30", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    for f in ("csv", "json", "npz"):
+        path = tmp_path / f"setpoints.{f}"
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()  # what sha256sum prints
+        assert f"wrote {path} (sha256 of the file, as sha256sum prints it: {digest})" in out
+    checksum = read_setpoints(tmp_path / "setpoints.json").metadata
+    assert "content checksum stored in every file (metadata and data): sha256:" in out
+    assert main(["export", "--to", "120", "30", "--out", str(tmp_path), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert all(v["sha256"] == hashlib.sha256(open(k, "rb").read()).hexdigest() for k, v in doc["files"].items())
+    assert doc["content_checksum"] == json.loads((tmp_path / "setpoints.json").read_text())["metadata"]["checksum"]
+    del checksum
+
+
+def test_export_cli_checks_its_output_paths_before_planning(tmp_path, capsys):
+    from thrustvec_opt.cli import main
+
+    (tmp_path / "setpoints.json").mkdir()
+    assert main(["export", "--to", "120", "30", "--out", str(tmp_path)]) == 2
+    assert "is an existing folder" in capsys.readouterr().err
+    assert not (tmp_path / "setpoints.csv").exists()

@@ -15,20 +15,29 @@ import hashlib
 import json
 import math
 import os
+import zipfile
+import zlib
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from . import __version__
 from .errors import ThrustvecError
-from .fileio import atomic_write, atomic_write_csv
+from .fileio import atomic_write, atomic_write_csv, check_writable
 from .geometry import Geometry
 
 __all__ = ["AxisDrive", "DriveTrain", "Setpoints", "ExportError", "check_setpoints", "export_setpoints",
-           "read_setpoints", "FORMATS"]
+           "read_setpoints", "file_sha256", "FORMATS", "FORMAT_VERSION", "UNITS"]
 
 #: Supported export formats (by file suffix).
 FORMATS = (".csv", ".json", ".npz")
+#: The file format written and the only one read: version 2's checksum covers the metadata too
+#: (version 1's covered the data columns alone, so its metadata could be edited unnoticed).
+FORMAT_NAME = "thrustvec_opt setpoints"
+FORMAT_VERSION = 2
+#: The SI unit of every column quantity (the format's, fixed: the data are SI).
+UNITS = {"time": "s", "strokes": "m", "velocity": "m/s", "acceleration": "m/s^2", "jerk": "m/s^3",
+         "motor_position": "counts", "motor_velocity": "counts/s", "motor_acceleration": "counts/s^2"}
 AXES = ("d2", "d3")
 #: Relative slack on limit checks: ruckig's own profiles meet limits to ~1e-12 relative.
 LIMIT_RTOL = 1e-9
@@ -134,10 +143,8 @@ class Setpoints:
             raise ExportError("the trajectory carries no geometry: pass geometry=...")
         limits = trajectory.limits
         meta = {
-            "format": "thrustvec_opt setpoints 1",
-            "units": {"time": "s", "strokes": "m", "velocity": "m/s", "acceleration": "m/s^2", "jerk": "m/s^3",
-                      "motor_position": "counts", "motor_velocity": "counts/s",
-                      "motor_acceleration": "counts/s^2"},
+            "format": f"{FORMAT_NAME} {FORMAT_VERSION}",
+            "units": dict(UNITS),
             "rate_hz": float(trajectory.rate),
             "geometry": geometry.to_dict(),
             "limits": {"v_max": list(limits.v_max), "a_max": list(limits.a_max), "j_max": list(limits.j_max)},
@@ -178,6 +185,7 @@ def check_setpoints(sp: Setpoints) -> None:
             raise ExportError(f"sample {int(bad[0])}: {q} is not finite", sample=int(bad[0]), limit=q)
     if n < 2 or not np.all(np.isfinite(sp.time)):
         raise ExportError("a trajectory needs at least two finite time samples")
+    _check_metadata(sp)
     rate = sp.metadata["rate_hz"]
     if np.max(np.abs(np.diff(sp.time) - 1.0 / rate)) > 1e-9 / rate + 1e-12 * sp.time[-1]:
         raise ExportError(f"samples are not on the uniform {rate:g} Hz grid")
@@ -203,31 +211,135 @@ def check_setpoints(sp: Setpoints) -> None:
         lim_k = float(np.atleast_1d(limit)[k] if np.ndim(limit) else limit)
         raise ExportError(f"sample {i} (t = {sp.time[i]:.6g} s): {q} of {AXES[k]} = {value:.9g} {unit} "
                           f"violates {name}[{AXES[k]}] = {lim_k:.9g} {unit}", sample=i, limit=f"{name}[{AXES[k]}]")
+    _check_strokes_themselves(sp, rate, lim)
 
 
-def _checksum(cols: dict) -> str:
+def _check_metadata(sp: Setpoints) -> None:
+    """The metadata an export needs, with the format's units: else an ExportError naming the key."""
+    meta = sp.metadata
+    if not isinstance(meta, dict):
+        raise ExportError(f"Setpoints.metadata must be a dict, got {type(meta).__name__}")
+    for key in ("rate_hz", "geometry", "limits", "units"):
+        if key not in meta:
+            raise ExportError(f"Setpoints.metadata lacks {key!r} (needed by every export format)")
+    rate = meta["rate_hz"]
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (math.isfinite(rate) and rate > 0):
+        raise ExportError(f"metadata['rate_hz'] must be a finite rate > 0 Hz, got {rate!r}")
+    for name in ("v_max", "a_max", "j_max"):
+        value = np.asarray(meta["limits"].get(name, np.nan) if isinstance(meta["limits"], dict) else np.nan,
+                           dtype=float)
+        if value.shape not in ((), (2,)) or not np.all(np.isfinite(value) & (value > 0)):
+            raise ExportError(f"metadata['limits'][{name!r}] must be one or two finite limits > 0, "
+                              f"got {meta['limits'].get(name) if isinstance(meta['limits'], dict) else None!r}")
+    units = meta["units"] if isinstance(meta["units"], dict) else {}
+    needed = ["time", "strokes", "velocity", "acceleration", "jerk"]
+    if meta.get("drive"):
+        needed += ["motor_position", "motor_velocity", "motor_acceleration"]
+    missing = [q for q in needed if q not in units]
+    if missing:
+        raise ExportError(f"metadata['units'] lacks the unit of {', '.join(map(repr, missing))} "
+                          f"(the format's: {', '.join(f'{q} [{UNITS[q]}]' for q in missing)})")
+    wrong = [q for q in needed if units[q] != UNITS[q]]
+    if wrong:
+        q = wrong[0]
+        raise ExportError(f"metadata['units'][{q!r}] = {units[q]!r}, but setpoint files hold {q} in {UNITS[q]!r} "
+                          f"(SI): convert the data")
+
+
+def _check_strokes_themselves(sp: Setpoints, rate: float, lim: dict) -> None:
+    """The strokes' own finite differences at the file's rate against the limits, and the v/a/j
+    columns against the strokes: the stated columns alone could hide a jump in the strokes.
+
+    For samples of a profile whose k-th derivative is bounded by L, the k-th divided
+    difference equals that derivative somewhere in between (mean value theorem), so it is
+    bounded by L too (up to rounding, allowed for). Each column must integrate to the one
+    below it by the trapezoidal rule within the rule's error bound under the jerk limit J
+    (Peano kernels): h^3 J / 12 for the strokes (taken twice, as slack), h^2 J / 4 for the
+    velocity. For the acceleration, a piecewise-constant (ruckig) or smooth jerk with at most
+    one switch per tick gives h |j_(i+1) - j_i| / 2; a tick holding a whole segment shorter
+    than itself can exceed that (up to 2 h J), so up to max(8, 1 %) such ticks are accepted.
+    """
+    h = 1.0 / rate
+    d = sp.strokes
+    eps = np.finfo(float).eps
+    limits = {q: np.broadcast_to(np.asarray(lim[q], dtype=float), (2,)) for q in ("v_max", "a_max", "j_max")}
+    scale = np.max(np.abs(d), axis=0) + 1e-3  # [m] per axis, for the rounding allowance
+    diff = d
+    for k, (name, q, unit) in enumerate((("v_max", "velocity", "m/s"), ("a_max", "acceleration", "m/s^2"),
+                                         ("j_max", "jerk", "m/s^3")), start=1):
+        diff = np.diff(diff, axis=0)
+        if diff.shape[0] == 0:
+            break
+        fd = diff / h**k
+        allowed = limits[name] * (1 + LIMIT_RTOL) + 4 * 2**k * eps * scale / h**k
+        hit = np.argwhere(np.abs(fd) > allowed)
+        if hit.size:
+            i, ax = (int(x) for x in hit[0])
+            raise ExportError(f"samples {i}-{i + k} (t = {sp.time[i]:.6g} s): the strokes of {AXES[ax]} imply a {q} "
+                              f"of {fd[i, ax]:.6g} {unit} (finite difference at {rate:g} Hz), beyond "
+                              f"{name}[{AXES[ax]}] = {limits[name][ax]:.9g} {unit}", sample=i,
+                              limit=f"{name}[{AXES[ax]}]")
+    J = limits["j_max"]
+    jerk_step = 0.5 * h * np.abs(np.diff(sp.jerk, axis=0))
+    pairs = (("strokes", "velocity", 2 * h**3 * J / 12, "m", 0),
+             ("velocity", "acceleration", h**2 * J / 4, "m/s", 0),
+             ("acceleration", "jerk", jerk_step, "m/s^2", max(8, sp.time.size // 100)))
+    for lower, upper, bound, unit, tolerated in pairs:
+        x, dx = getattr(sp, lower), getattr(sp, upper)
+        err = np.diff(x, axis=0) - 0.5 * h * (dx[1:] + dx[:-1])
+        allowed = bound + 8 * eps * (np.max(np.abs(x), axis=0) + h * np.max(np.abs(dx), axis=0)) + 1e-300
+        over = np.abs(err) > allowed
+        hard = np.abs(err) > 2 * h * J + allowed if tolerated else over
+        if np.count_nonzero(np.any(over, axis=1)) > tolerated or np.any(hard):
+            i, ax = (int(v) for v in np.argwhere(hard if np.any(hard) else over)[0])
+            raise ExportError(f"samples {i}-{i + 1} (t = {sp.time[i]:.6g} s): the {upper} column of {AXES[ax]} does "
+                              f"not integrate to its {lower} (trapezoid mismatch {err[i, ax]:.3g} {unit}, at most "
+                              f"{allowed[i, ax] if np.ndim(allowed) == 2 else allowed[ax]:.3g} {unit} under j_max; "
+                              f"{np.count_nonzero(np.any(over, axis=1))} such ticks): the columns do not describe "
+                              f"one motion", sample=i, limit=f"{upper}[{AXES[ax]}]")
+
+
+def _checksum(meta: dict, cols: dict) -> str:
+    """sha256 over the metadata (canonical JSON, without the checksum itself) and the columns."""
     h = hashlib.sha256()
+    h.update(json.dumps({k: v for k, v in meta.items() if k != "checksum"}, sort_keys=True,
+                        separators=(",", ":")).encode())
     for name, arr in cols.items():
         h.update(name.encode())
         h.update(np.ascontiguousarray(arr, dtype="<f8").tobytes())
     return "sha256:" + h.hexdigest()
 
 
+def file_sha256(path) -> str:
+    """sha256 of a file's bytes, as ``sha256sum`` prints it (hex digest)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
 def export_setpoints(source, path, *, geometry: Geometry | None = None, drive: DriveTrain | None = None) -> str:
     """Check and write setpoints to ``path`` (format by suffix: .csv, .json or .npz).
 
-    ``source`` is a :class:`Setpoints` or a planner ``Trajectory``. Returns the data checksum
-    (sha256 over the columns), which is also stored in the file (JSON/NPZ metadata, CSV
-    comment line). Raises :class:`ExportError` on any limit violation before writing.
+    ``source`` is a :class:`Setpoints` or a planner ``Trajectory``. Returns the content
+    checksum ``"sha256:<hex>"`` (over the metadata and the columns; the same for CSV, JSON
+    and NPZ of one export, and not the hash of the file's bytes, see :func:`file_sha256`),
+    which is also stored in the file (JSON/NPZ metadata, CSV comment line). Raises
+    :class:`ExportError` before writing on any limit violation, by the columns or by the
+    strokes' own finite differences, and on columns that do not describe one motion.
     """
     sp = source if isinstance(source, Setpoints) else Setpoints.from_trajectory(source, geometry=geometry, drive=drive)
     suffix = os.path.splitext(os.fspath(path))[1].lower()
     if suffix not in FORMATS:
         raise ExportError(f"unknown export format {suffix!r} for {os.fspath(path)!r}; use one of {FORMATS}")
+    check_writable(path)
     check_setpoints(sp)
     cols = sp.columns()
-    meta = dict(sp.metadata, package_version=__version__, checksum=_checksum(cols),
+    meta = dict(sp.metadata, format=f"{FORMAT_NAME} {FORMAT_VERSION}", package_version=__version__,
                 samples=int(sp.time.shape[0]), columns=list(cols))
+    meta = json.loads(json.dumps(meta))  # as it will read back (numpy scalars, tuples -> JSON)
+    meta["checksum"] = _checksum(meta, cols)
     if suffix == ".csv":
         units = meta["units"]
         atomic_write_csv(path, [f"{c} [{units[c.rsplit('_', 1)[0]] if c != 'time' else 's'}]" for c in cols],
@@ -250,11 +362,23 @@ def read_setpoints(path) -> Setpoints:
     """
     try:
         return _read_setpoints(path)
-    except (KeyError, IndexError, TypeError, ValueError) as exc:
+    except (KeyError, IndexError, TypeError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
         if isinstance(exc, ExportError):
             raise
         raise ExportError(f"{os.fspath(path)!r} is not a complete thrustvec_opt setpoint export "
                           f"({type(exc).__name__}: {exc})") from None
+
+
+def _check_format_version(meta, path) -> None:
+    fmt = meta.get("format") if isinstance(meta, dict) else None
+    name, _, version = str(fmt).rpartition(" ")
+    if name != FORMAT_NAME:
+        raise ExportError(f"{os.fspath(path)!r} is not a thrustvec_opt setpoint export (format {fmt!r})")
+    if version != str(FORMAT_VERSION):
+        why = (" (its checksum does not cover the metadata: export it again)" if version == "1"
+               else " (written by a newer thrustvec_opt?)")
+        raise ExportError(f"{os.fspath(path)!r} has setpoint format version {version!r}; thrustvec_opt "
+                          f"{__version__} reads version {FORMAT_VERSION} only{why}")
 
 
 def _read_setpoints(path) -> Setpoints:
@@ -280,8 +404,10 @@ def _read_setpoints(path) -> Setpoints:
             cols = {n: z[n] for n in meta["columns"]}
     else:
         raise ExportError(f"unknown export format {suffix!r}; use one of {FORMATS}")
-    if _checksum({n: cols[n] for n in meta["columns"]}) != meta["checksum"]:
-        raise ExportError(f"checksum mismatch in {os.fspath(path)!r}: the file was altered or truncated")
+    _check_format_version(meta, path)
+    if _checksum(meta, {n: cols[n] for n in meta["columns"]}) != meta["checksum"]:
+        raise ExportError(f"checksum mismatch in {os.fspath(path)!r}: the file (data or metadata) was altered "
+                          f"or truncated")
     stack = lambda q: np.column_stack([cols[f"{q}_{ax}"] for ax in AXES])  # noqa: E731
     meta = {k: v for k, v in meta.items() if k not in ("checksum", "samples", "columns")}
     return Setpoints(time=cols["time"], strokes=stack("strokes"), velocity=stack("velocity"),

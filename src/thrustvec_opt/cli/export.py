@@ -6,7 +6,8 @@ import os
 
 from . import print_json
 from . import plan as plan_cmd
-from ..export import AxisDrive, DriveTrain, FORMATS, export_setpoints
+from ..export import AxisDrive, DriveTrain, FORMATS, export_setpoints, file_sha256
+from ..fileio import check_writable
 
 NAME = "export"
 HELP = ("plan a manoeuvre (same options as plan: deg, mm/s, ...) and export setpoints at the control "
@@ -50,19 +51,25 @@ def run(args) -> int:
                              lead=(args.lead or 2.0) / 1000.0, gear_ratio=args.gear_ratio or 1.0,
                              counts_per_rev=args.counts_per_rev or 4096.0, direction=sign)
         drive = DriveTrain(d2=axis("d2"), d3=axis("d3"))
+    paths = [os.path.join(args.out, f"{args.name}.{f}") for f in formats]
+    check_writable(args.out, directory=True)
+    for path in paths:
+        check_writable(path)
     traj = plan_cmd.build_trajectory(args)
     os.makedirs(args.out, exist_ok=True)
-    written = {}
-    for f in formats:
-        path = os.path.join(args.out, f"{args.name}.{f}")
-        written[path] = export_setpoints(traj, path, drive=drive)
-    out = {"files": written, "samples": int(traj.time.size), "rate_hz": traj.rate, "duration_s": traj.duration,
-           "max_limit_ratio": traj.verification.max_ratio}
+    written, content = {}, None
+    for path in paths:
+        content = export_setpoints(traj, path, drive=drive)
+        written[path] = {"sha256": file_sha256(path)}
+    # the content checksum (metadata and data; stored in each file) is the same for every format
+    out = {"files": written, "content_checksum": content, "samples": int(traj.time.size), "rate_hz": traj.rate,
+           "duration_s": traj.duration, "max_limit_ratio": traj.verification.max_ratio}
     if args.json:
         print_json(out)
     else:
         print(f"{traj.route}: {traj.time.size} samples at {traj.rate:g} Hz, {traj.duration:.4f} s, "
               f"max limit ratio {traj.verification.max_ratio:.6f}")
-        for path, checksum in written.items():
-            print(f"  wrote {path} ({checksum[:19]}...)")
+        for path, info in written.items():
+            print(f"  wrote {path} (sha256 of the file, as sha256sum prints it: {info['sha256']})")
+        print(f"  content checksum stored in every file (metadata and data): {content}")
     return 0
