@@ -88,3 +88,33 @@ def test_atomic_directory_holds_the_complete_new_set_or_the_old_one(tmp_path):
         (tmp / "c.txt").write_text("new")
     assert [p.name for p in out.iterdir()] == ["c.txt"]
     assert [p.name for p in tmp_path.iterdir()] == ["report"]  # no temporaries left
+
+
+def _dead_pid():
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def test_compiled_library_build_removes_the_build_folders_of_killed_builds(tmp_path):
+    from thrustvec_opt.compiled import _build_library, find_compiler
+
+    compiler = find_compiler()
+    if compiler is None:
+        pytest.skip("no C compiler")
+    target = tmp_path / "libx.so"
+    stale = tmp_path / f".libx.so.{_dead_pid()}-abc.tmp"
+    stale.mkdir()
+    (stale / "half.o").write_bytes(b"\0" * 10)
+    _build_library({"x.c": "int f(void) { return 1; }\n"}, compiler, target)
+    assert target.exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["libx.so"]
+
+
+def test_codegen_checks_every_output_file_before_writing_any(tmp_path, capsys):
+    from thrustvec_opt.cli import main
+
+    (tmp_path / "thrustvec_kin.c").mkdir()
+    assert main(["codegen", "--out", str(tmp_path)]) == 2
+    assert "thrustvec_kin.c' is an existing folder" in capsys.readouterr().err
+    assert [p.name for p in tmp_path.iterdir()] == ["thrustvec_kin.c"]

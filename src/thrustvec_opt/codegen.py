@@ -29,7 +29,7 @@ from string import Template
 import casadi as ca
 import numpy as np
 
-from .fileio import atomic_write_text
+from .fileio import atomic_write_text, check_writable
 from .geometry import Geometry
 # one threshold for C and Python: a stalled solve above it is "unreachable"
 from .kinematics import FK_UNREACHABLE_RESIDUAL
@@ -432,6 +432,9 @@ def generate_c(geometry: Geometry, directory, prefix: str = DEFAULT_PREFIX,
     """
     sources = c_sources(geometry, prefix, functions)
     directory = Path(directory)
+    check_writable(directory, directory=True)
+    for name in sources:
+        check_writable(directory / name)
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, text in sources.items():

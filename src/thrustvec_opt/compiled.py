@@ -40,6 +40,7 @@ import numpy as np
 
 from .codegen import c_sources
 from .errors import WorkspaceError
+from .fileio import remove_stale_temporaries
 from .geometry import Geometry
 from .kinematics import BETA_LIMIT, ForwardResult, Mechanism
 
@@ -197,7 +198,9 @@ def _library_key(sources: dict[str, str], compiler: str, geometry: Geometry) -> 
 def _build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
     """Compile ``sources`` into ``target`` atomically (build in a private dir, then rename)."""
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=target.parent))
+    # named like fileio's temporaries, so that the build folders of killed builds are removed
+    remove_stale_temporaries(target)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}-", suffix=".tmp", dir=target.parent))
     try:
         for name, text in sources.items():
             (tmp / name).write_text(text)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from . import add_geometry_options, geometry_from_args, print_json
 from ..codegen import DEFAULT_PREFIX, generate_c
+from ..fileio import check_writable
 
 NAME = "codegen"
 HELP = ("generate C99 inverse/forward kinematics for the embedded controller (the C API is SI: "
@@ -18,6 +19,7 @@ def configure(parser):
 
 def run(args) -> int:
     geom = geometry_from_args(args)
+    check_writable(args.out, directory=True)
     paths = generate_c(geom, args.out, prefix=args.prefix)
     if args.json:
         print_json({"files": [str(p) for p in paths], "prefix": args.prefix, "geometry": geom.to_dict()})
