@@ -123,3 +123,42 @@ def test_interrupted_report_leaves_the_previous_report_complete(tmp_path, signum
     assert err.strip() == f"thrustvec report: {'interrupted' if rc == 130 else 'terminated (SIGTERM)'}", err
     assert {p.name: p.read_text() for p in out.iterdir()} == old
     assert [p.name for p in tmp_path.iterdir()] == ["results"]  # no temporary folder left
+
+
+@pytest.mark.parametrize("signum, rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_workspace_interrupted_writes_nothing_and_exits_130_or_143(tmp_path, signum, rc):
+    out = tmp_path / "ws"
+    code, stdout, err, seconds = interrupt_cli(["workspace", "--out", str(out), "--resolution", "0.05"], signum,
+                                               after_cpu=1.0, cwd=tmp_path)
+    assert code == rc, err
+    assert err.strip() == f"thrustvec workspace: {'interrupted' if rc == 130 else 'terminated (SIGTERM)'}"
+    assert stdout == "" and (not out.exists() or not list(out.iterdir()))
+    assert seconds < 2.0
+
+
+def test_an_interrupt_swallowed_by_a_library_still_stops_the_command_and_commits_no_file(tmp_path, capsys,
+                                                                                       monkeypatch):
+    """A solver that turns Ctrl-C into a status (as CasADi's do) must not lead to a written result."""
+    import os
+
+    from thrustvec_opt import workspace
+    from thrustvec_opt.cli import main
+
+    real = workspace.beta_max
+
+    def swallowing(*args, **kwargs):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)  # the CLI's handler records it and raises
+        except KeyboardInterrupt:
+            pass  # ... and the library swallows it
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(workspace, "beta_max", swallowing)
+    assert main(["workspace", "--out", str(tmp_path), "--resolution", "1"]) == 130
+    assert capsys.readouterr().err == "thrustvec workspace: interrupted\n"
+    assert list(tmp_path.iterdir()) == []
+    # and the record does not outlive the command
+    from thrustvec_opt import fileio, interrupt
+
+    assert interrupt.received == []
+    fileio.atomic_write_text(tmp_path / "after.txt", "fine")

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from .errors import ThrustvecError
+from .interrupt import checkpoint
 
 __all__ = ["OutputPathError", "atomic_write", "atomic_write_text", "atomic_write_bytes", "atomic_write_csv",
            "atomic_savefig", "atomic_directory", "check_writable", "remove_stale_temporaries"]
@@ -153,6 +154,7 @@ def atomic_write(path, mode: str = "w", **kwargs):
             fh.flush()
             os.fsync(fh.fileno())
         os.chmod(tmp, file_mode)
+        checkpoint()  # an interrupt some library swallowed: commit nothing computed after it
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -189,6 +191,7 @@ def atomic_directory(path):
         dir_mode = stat.S_IMODE(os.stat(path).st_mode) if path.exists() else 0o777 & ~_umask()
         os.chmod(tmp, dir_mode)
         yield tmp
+        checkpoint()
         if not path.exists():
             os.rename(tmp, path)
         elif _exchange(tmp, path):

@@ -17,7 +17,20 @@ import signal
 import sys
 import threading
 
-__all__ = ["INTERRUPT_STATUSES", "call_solver"]
+__all__ = ["INTERRUPT_STATUSES", "call_solver", "received", "checkpoint"]
+
+#: Signals recorded by the CLI's handlers during the current command, in order. A library
+#: may swallow the exception such a handler raises (a solver turning it into a status); the
+#: record survives, so that :func:`checkpoint` and the CLI still stop.
+received: list[int] = []
+
+
+def checkpoint() -> None:
+    """Raise :class:`KeyboardInterrupt` if a signal was recorded (see :data:`received`); called
+    before a result is committed (the rename of an atomic write), so that nothing computed
+    after a swallowed interrupt is ever written."""
+    if received:
+        raise KeyboardInterrupt
 
 #: Solver return statuses that mean the solve was stopped from outside.
 INTERRUPT_STATUSES = frozenset({"NonIpopt_Exception_Thrown", "User_Requested_Stop", "SOLVER_RET_USER_STOP"})

@@ -14,7 +14,7 @@ import sys
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, interrupt
 from ..errors import ThrustvecError
 from ..geometry import Geometry
 
@@ -122,33 +122,67 @@ class Terminated(SystemExit):
         super().__init__(143)
 
 
-def _terminate(*_):
-    raise Terminated
+def _on_signal(signum, _frame):
+    # Recorded as well as raised: an exception raised inside a C extension's callback may
+    # surface as another exception (SWIG turns it into SystemError or NotImplementedError)
+    # or be swallowed into a status (CasADi solvers), and must still end as an interruption.
+    import signal
+
+    interrupt.received.append(signum)
+    if signum == signal.SIGTERM:
+        raise Terminated
+    raise KeyboardInterrupt
+
+
+def _interrupted(command: str) -> int:
+    import signal
+
+    if interrupt.received and interrupt.received[0] == signal.SIGTERM:
+        print(f"thrustvec {command}: terminated (SIGTERM)", file=sys.stderr)
+        return 143
+    print(f"thrustvec {command}: interrupted", file=sys.stderr)
+    return 130
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``thrustvec`` console script."""
+    """Entry point of the ``thrustvec`` console script.
+
+    Exit status 0 on success, 2 on bad input (one line), 130 on Ctrl-C and 143 on SIGTERM
+    (one line, whatever the work was doing when the signal came).
+    """
     import signal
 
-    # SIGTERM as an exception, so that atomic writes in flight remove their temporary files
-    signal.signal(signal.SIGTERM, _terminate)
+    interrupt.received.clear()
     parser = build_parser()
     args = parser.parse_args(argv)
+    # Signals as exceptions, so that atomic writes in flight remove their temporary files
+    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        return int(args._run(args) or 0)
-    except Terminated:
-        print(f"thrustvec {args.command}: terminated (SIGTERM)", file=sys.stderr)
-        return 143
-    except BrokenPipeError:
-        # the reader (e.g. ``| head``) went away: not an error of ours
-        sys.stderr.close()
-        return 0
-    except KeyboardInterrupt:
-        print(f"thrustvec {args.command}: interrupted", file=sys.stderr)
-        return 130
-    except (ThrustvecError, ValueError, OSError) as exc:
-        print(f"thrustvec {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        try:
+            code = int(args._run(args) or 0)
+        except BrokenPipeError:
+            if interrupt.received:
+                return _interrupted(args.command)
+            # the reader (e.g. ``| head``) went away: not an error of ours
+            sys.stderr.close()
+            return 0
+        except (KeyboardInterrupt, Terminated):
+            if not interrupt.received:  # raised by the code itself (tests, a KeyboardInterrupt from C)
+                interrupt.received.append(signal.SIGINT)
+            return _interrupted(args.command)
+        except BaseException as exc:
+            if interrupt.received:
+                return _interrupted(args.command)
+            if isinstance(exc, (ThrustvecError, ValueError, OSError)):
+                print(f"thrustvec {args.command}: error: {exc}", file=sys.stderr)
+                return 2
+            raise
+        # A signal that some library swallowed still stops the command with its status.
+        return _interrupted(args.command) if interrupt.received else code
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        interrupt.received.clear()
 
 
 if __name__ == "__main__":
