@@ -133,3 +133,34 @@ def test_report_refuses_a_folder_with_foreign_files_or_the_current_folder_before
     assert "is the current folder" in capsys.readouterr().err
     assert time.monotonic() - t0 < 5.0
     assert (tmp_path / "results" / "notes.txt").read_text() == "mine"
+
+
+def test_other_grids_refuse_what_cannot_fit_before_allocating():
+    from thrustvec_opt import Geometry, Mechanism
+    from thrustvec_opt.design import sweep
+    from thrustvec_opt.resources import ResourceLimitError
+    from thrustvec_opt.singularity import minimum_in_disc
+    from thrustvec_opt.statics import force_map
+
+    t0 = time.monotonic()
+    with pytest.raises(ResourceLimitError, match=r"minimum_in_disc \(1e\+14 samples\).*use at most \d+ samples"):
+        minimum_in_disc(Geometry.paper(), n_alpha=10**7, n_beta=10**7)
+    with pytest.raises(ResourceLimitError, match="force map"):
+        force_map(Geometry.paper(), n_alpha=10**7, n_beta=10**7)
+    with pytest.raises(ResourceLimitError, match="workspace boundary at resolution"):
+        sweep({"r": [0.07, 0.075]}, resolution=1e-12, progress=False)
+    try:
+        from thrustvec_opt.mujoco_model import coning_trajectory
+    except ImportError:
+        pass
+    else:
+        with pytest.raises(ResourceLimitError, match="coning trajectory"):
+            coning_trajectory(Mechanism(Geometry.paper()), 0.3, rate=1e15)
+    assert time.monotonic() - t0 < 10.0
+
+
+def test_optimise_shows_progress_over_its_rounds(capsys):
+    from thrustvec_opt.optimise import optimise_design
+
+    res = optimise_design({"r": (0.06, 0.09)}, progress=True, resolution=math.radians(1.0))
+    assert "optimise" in capsys.readouterr().err and res.rounds >= 1

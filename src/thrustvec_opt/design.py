@@ -32,7 +32,7 @@ from .fileio import atomic_write, atomic_write_csv
 from .geometry import Geometry
 from .kinematics import Mechanism
 from .singularity import minimum_in_disc
-from .workspace import workspace_boundary
+from .workspace import check_resolution, workspace_boundary
 
 __all__ = ["METRICS", "SWEEPABLE", "MAX_SWEEP_POINTS", "check_sweep_size", "evaluate_design", "stroke_extreme_on_cone",
            "sweep", "save_table", "load_table"]
@@ -194,6 +194,7 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
     geometry = geometry or Geometry.paper()
     limits = limits or DeviceLimits()
     g = _grid(grid)
+    check_resolution(resolution)  # every point would refuse it: once, before starting any
     jobs = [(i, geometry, limits, p, resolution) for i, p in enumerate(g.points)]
     own = executor is None
     if max_workers is not None and (isinstance(max_workers, bool) or not isinstance(max_workers, int)

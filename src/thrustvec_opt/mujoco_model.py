@@ -30,6 +30,7 @@ from .errors import WorkspaceError
 from .fileio import atomic_write_text
 from .geometry import Geometry
 from .kinematics import Mechanism
+from .resources import check_samples
 
 __all__ = ["mjcf", "write_mjcf", "coning_trajectory", "Replay", "replay"]
 
@@ -130,6 +131,7 @@ def coning_trajectory(mechanism: Mechanism, beta: float, *, ramp: float = 1.0, p
     if not 0 <= beta < math.pi / 2:
         raise WorkspaceError(f"beta={math.degrees(beta):.6g} deg must be in [0, 90) deg")
     total = ramp + period * revolutions
+    check_samples(total * rate, f"a {total:.6g} s coning trajectory at {rate:.6g} Hz")
     t = np.arange(0.0, total + 0.5 / rate, 1.0 / rate)
     s = np.clip(t / ramp, 0.0, 1.0)
     b = beta * s * s * s * (10 - 15 * s + 6 * s * s)  # smoothstep: zero velocity and acceleration at the ends

@@ -57,6 +57,7 @@ from .constraints import (
 from .errors import GeometryError
 from .geometry import Geometry
 from .interrupt import call_solver
+from .resources import progress_enabled
 from .workspace import WorkspaceBoundary, beta_max, check_resolution, workspace_boundary
 
 __all__ = [
@@ -380,7 +381,7 @@ def _local_minima_below(wb: WorkspaceBoundary, level: float) -> list[float]:
 def optimise_design(free: dict, *, objective: str = "cone", geometry: Geometry | None = None,
                     limits: DeviceLimits | None = None, alpha_step: float = math.radians(5.0),
                     resolution: float = math.radians(0.1), tol: float = 1e-7, max_rounds: int = 20,
-                    ipopt_options: dict | None = None) -> OptimisationResult:
+                    ipopt_options: dict | None = None, progress: bool | None = None) -> OptimisationResult:
     """Optimise the free geometry parameters for ``objective`` (see the module docstring).
 
     Parameters
@@ -405,6 +406,9 @@ def optimise_design(free: dict, *, objective: str = "cone", geometry: Geometry |
         Maximum NLP solves of the exchange loop.
     ipopt_options : dict, optional
         Extra IPOPT options (without the ``ipopt.`` prefix).
+    progress : bool, optional
+        tqdm bar over the exchange rounds (each an IPOPT solve and a verification, seconds);
+        None: when stderr is a terminal.
 
     Raises
     ------
@@ -448,36 +452,41 @@ def optimise_design(free: dict, *, objective: str = "cone", geometry: Geometry |
     total = 0
     wb = wb0
     problem = sol = None
-    for _ in range(max_rounds):
-        problem = _Problem(objective, start, free, limits, alphas, ipopt_options)
-        sol = problem.solve(z, extra)
-        total += sol["iterations"]
-        geom = problem.geometry_of(sol["z"], start)
-        wb = workspace_boundary(geom, limits, resolution=resolution)
-        value = wb.inscribed_cone if objective == "cone" else wb.solid_angle
-        record = {"nlp_value": sol["f"], "value": value, "status": sol["status"],
-                  "iterations": sol["iterations"], "alphas_added": []}
-        history.append(record)
-        z = sol["z"]
-        if objective != "cone":
-            # Each b_j should be the first boundary crossing of its ray: compare with the
-            # exact ray solver (a b_j beyond a gap in the feasible set would show here).
-            exact, _ = beta_max(default_constraints(geom, limits), np.asarray(alphas))
-            ray_gap = float(np.max(np.abs(sol["extra"] - exact)))
-            record["ray_gap"] = ray_gap
-            break
-        c = float(sol["extra"][0])
-        if c - value <= tol:
-            break
-        added = []
-        for a in _local_minima_below(wb, c - tol):
-            if _angular_distance(alphas + added, a) > 1e-9:
-                added.append(a)
-        if not added:
-            break
-        record["alphas_added"] = added
-        alphas.extend(added)
-        extra = np.array([value])  # feasible for every alpha at the current p
+    from tqdm.auto import tqdm
+
+    with tqdm(total=max_rounds, disable=not progress_enabled(progress, 5.0), desc="optimise", unit="round",
+              leave=False) as bar:
+        for _ in range(max_rounds):
+            problem = _Problem(objective, start, free, limits, alphas, ipopt_options)
+            sol = problem.solve(z, extra)
+            total += sol["iterations"]
+            geom = problem.geometry_of(sol["z"], start)
+            wb = workspace_boundary(geom, limits, resolution=resolution)
+            value = wb.inscribed_cone if objective == "cone" else wb.solid_angle
+            bar.update(1)
+            record = {"nlp_value": sol["f"], "value": value, "status": sol["status"],
+                      "iterations": sol["iterations"], "alphas_added": []}
+            history.append(record)
+            z = sol["z"]
+            if objective != "cone":
+                # Each b_j should be the first boundary crossing of its ray: compare with the
+                # exact ray solver (a b_j beyond a gap in the feasible set would show here).
+                exact, _ = beta_max(default_constraints(geom, limits), np.asarray(alphas))
+                ray_gap = float(np.max(np.abs(sol["extra"] - exact)))
+                record["ray_gap"] = ray_gap
+                break
+            c = float(sol["extra"][0])
+            if c - value <= tol:
+                break
+            added = []
+            for a in _local_minima_below(wb, c - tol):
+                if _angular_distance(alphas + added, a) > 1e-9:
+                    added.append(a)
+            if not added:
+                break
+            record["alphas_added"] = added
+            alphas.extend(added)
+            extra = np.array([value])  # feasible for every alpha at the current p
     geom = problem.geometry_of(sol["z"], start)
     value = wb.inscribed_cone if objective == "cone" else wb.solid_angle
     gap = sol["f"] - value

@@ -11,7 +11,11 @@ import sys
 
 from .errors import ThrustvecError
 
-__all__ = ["ResourceLimitError", "available_memory", "check_memory", "progress_enabled", "round_up"]
+__all__ = ["ResourceLimitError", "available_memory", "check_memory", "check_samples", "progress_enabled", "round_up"]
+
+#: Peak memory per sample of a vectorised CasADi evaluation (kinematics, measures) [bytes]:
+#: measured ~500 B per node for the singularity map in one batch; with slack.
+BYTES_PER_EVALUATED_SAMPLE = 1000
 
 #: Share of the available memory a single request may plan to use.
 MEMORY_SHARE = 0.5
@@ -46,6 +50,13 @@ def check_memory(needed: float, what: str, fits) -> None:
     if needed > budget:
         raise ResourceLimitError(f"{what} would need ~{_size(needed)} of memory, but only {_size(budget)} "
                                  f"(half of the available memory) can be used: use {fits(budget)}")
+
+
+def check_samples(count: float, what: str, *, bytes_per_sample: float = BYTES_PER_EVALUATED_SAMPLE) -> None:
+    """Refuse (before allocating) ``count`` samples evaluated in one batch when they would not
+    fit in memory; the message names the largest count that would."""
+    check_memory(float(count) * bytes_per_sample, f"{what} ({float(count):.3g} samples)",
+                 lambda budget: f"at most {int(budget // bytes_per_sample)} samples")
 
 
 def round_up(x: float, digits: int = 2) -> float:

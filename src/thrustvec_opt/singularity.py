@@ -57,7 +57,7 @@ import numpy as np
 from . import attitude, loop_closure
 from .errors import WorkspaceError
 from .interrupt import call_solver
-from .resources import check_memory, progress_enabled
+from .resources import check_memory, check_samples, progress_enabled
 from .fileio import atomic_savefig
 from .geometry import Geometry
 from .geometry import geometry_of as _geometry_of
@@ -410,6 +410,7 @@ def minimum_in_disc(mechanism, beta_max: float = PAPER_BETA_MAX, *, n_alpha: int
     geom = _geometry_of(mechanism)
     if not 0.0 < beta_max < math.pi / 2:
         raise ValueError(f"beta_max must lie in (0, 90) deg, got {math.degrees(beta_max)!r} deg")
+    check_samples(float(n_alpha) * float(n_beta), f"a {int(n_alpha)} x {int(n_beta)} grid of minimum_in_disc")
     fns = measure_functions(geom)
     a = np.linspace(0.0, 2 * np.pi, int(n_alpha), endpoint=False)
     b = np.linspace(0.0, beta_max, int(n_beta))

@@ -36,6 +36,7 @@ from . import attitude
 from .errors import WorkspaceError
 from .geometry import Geometry
 from .kinematics import Mechanism
+from .resources import check_samples
 from .symbolic import axis_expressions
 
 __all__ = ["ForceMap", "actuator_forces_chart", "actuator_forces", "generalized_forces_chart", "force_map"]
@@ -146,6 +147,7 @@ def force_map(geometry: Geometry | None = None, *, beta_max: float = np.radians(
         raise ValueError(f"beta_max must be in (0, 90) deg, got {np.degrees(beta_max):.6g} deg")
     if n_alpha < 1 or n_beta < 2:
         raise ValueError(f"need n_alpha >= 1 and n_beta >= 2, got {n_alpha}, {n_beta}")
+    check_samples(float(n_alpha) * float(n_beta), f"a {n_alpha} x {n_beta} force map")
     a = np.linspace(0.0, 2 * np.pi, n_alpha, endpoint=False)
     b = np.linspace(0.0, beta_max, n_beta)
     A, B = np.meshgrid(a, b)
