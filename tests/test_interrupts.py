@@ -73,7 +73,7 @@ def test_optimise_interrupted_during_ipopt_exits_130_or_143_without_a_result(tmp
     res = interrupt_cli(["optimise", "--free", "r=60:90", "--free", "R=120:180"], signum, after_cpu=2.5,
                         cwd=tmp_path)
     _assert_one_line_interrupted(*res[:3], "optimise", rc)
-    assert res[3] < 5.0  # the rest of the optimisation (~4 s) is not awaited
+    assert res[3] < 3.0  # the rest of the optimisation (~4 s of CPU) is not awaited
 
 
 @pytest.mark.parametrize("signum, rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
