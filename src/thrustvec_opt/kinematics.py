@@ -125,8 +125,7 @@ class Mechanism:
         # The compiled backend holds a ctypes library (not picklable, process-local): drop it
         # and let compiled() attach it again on the next large batch.
         state = dict(self.__dict__)
-        if state.get("_ck"):
-            state["_ck"] = None
+        state["_ck"] = None  # also "no compiler here" (False): the next process may have one
         return state
 
     def compiled(self):
