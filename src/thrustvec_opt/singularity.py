@@ -321,8 +321,9 @@ class MeasureMap:
 
 #: Grid nodes evaluated together (bounds the working memory, ~500 B per node in a batch).
 _MAP_BLOCK_NODES = 65536
-#: Memory per grid node that stays [bytes]: the map's arrays and the plot's (measured ~100 B).
-_MAP_BYTES_PER_NODE = 200
+#: Memory per grid node that stays [bytes]: the map's arrays and its plot (`singularity --grid 2001`:
+#: 933 MB peak for 4e6 nodes, ~230 B per node).
+_MAP_BYTES_PER_NODE = 300
 #: CPU time per grid node [s] (measured ~9.5 us), for the progress bar.
 _MAP_SECONDS_PER_NODE = 9.5e-6
 
@@ -347,7 +348,7 @@ def measure_map(mechanism, *, extent: float = math.radians(85.0), n: int = 241,
     Vectorised in blocks of rows (bounded working memory); ``progress`` shows a tqdm bar
     (None: when stderr is a terminal and the map takes more than ~2 s, n >~ 460). Raises
     :class:`~thrustvec_opt.resources.ResourceLimitError` before any work for a grid that
-    would not fit in memory (~200 B per node).
+    would not fit in memory (~300 B per node with its plot).
     """
     geom = _geometry_of(mechanism)
     if not 0.0 < extent < math.pi / 2:

@@ -392,7 +392,8 @@ class WorkspaceBoundary:
 #: in a batch, ~30 MB) and sets the progress bar's granularity (~2 s per block).
 _BLOCK = 4096
 #: Memory per precession sample that stays [bytes]: alpha, beta_max, the active name and the
-#: figure/CSV built from them (measured ~150 B; with slack).
+#: figure/CSV built from them (`workspace --resolution 0.004`, 90000 samples: 126 MB peak against
+#: 103 MB for 36 samples, so < 300 B each; with slack).
 _BYTES_PER_SAMPLE = 400
 #: CPU time per precession sample [s] (measured ~0.55 ms on the paper geometry), for progress.
 _SECONDS_PER_SAMPLE = 5.5e-4
