@@ -31,6 +31,7 @@ from .errors import ThrustvecError
 from .fileio import atomic_write, atomic_write_csv
 from .geometry import Geometry
 from .kinematics import Mechanism
+from .resources import ResourceLimitError
 from .singularity import minimum_in_disc
 from .workspace import check_resolution, workspace_boundary
 
@@ -51,13 +52,13 @@ _CPU_S_PER_POINT = 0.5
 
 
 def check_sweep_size(counts: dict) -> int:
-    """Number of design points of a grid with ``counts`` (name -> number of values); raises a
-    ValueError naming the counts when it exceeds :data:`MAX_SWEEP_POINTS` (before anything
+    """Number of design points of a grid with ``counts`` (name -> number of values); raises
+    :class:`~thrustvec_opt.resources.ResourceLimitError` (a ValueError) naming the counts when it exceeds :data:`MAX_SWEEP_POINTS` (before anything
     is allocated)."""
     total = math.prod(int(c) for c in counts.values())
     if total > MAX_SWEEP_POINTS:
         sizes = " x ".join(f"{c:g} {n}" for n, c in counts.items())
-        raise ValueError(f"the sweep has {sizes} = {float(total):.3g} design points, above the limit of "
+        raise ResourceLimitError(f"the sweep has {sizes} = {float(total):.3g} design points, above the limit of "
                          f"{MAX_SWEEP_POINTS} (~{MAX_SWEEP_POINTS * _CPU_S_PER_POINT / 3600:.0f} CPU hours at "
                          f"~{_CPU_S_PER_POINT:g} s per point): use fewer values")
     return total

@@ -8,6 +8,7 @@ import numpy as np
 from . import add_geometry_options, geometry_from_args, print_json
 from ..design import MAX_SWEEP_POINTS, SWEEPABLE, check_sweep_size, save_table, sweep
 from ..fileio import check_writable
+from ..resources import ResourceLimitError
 
 NAME = "sweep"
 HELP = "sweep design parameters: inscribed cone, solid angle, stroke, drift, singularity per point"
@@ -45,7 +46,7 @@ def parse_values(text: str) -> tuple[str, list[float]]:
             values = [float(x) for x in spec.split(",")]
     except OverflowError as exc:
         count, min_step = exc.args
-        raise ValueError(f"--vary {name}={spec} gives {float(count):.3g} values, above the sweep limit of "
+        raise ResourceLimitError(f"--vary {name}={spec} gives {float(count):.3g} values, above the sweep limit of "
                          f"{MAX_SWEEP_POINTS} points: use a step >= {min_step:.6g}") from None
     except ValueError:
         raise ValueError(f"bad values for {name}: {spec!r} (use v1,v2,... or start:stop:step with step > 0)") from None
