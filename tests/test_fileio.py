@@ -67,9 +67,11 @@ def test_next_write_removes_stale_temporaries_of_a_killed_writer(tmp_path):
         if proc.poll() is None:
             proc.kill()
     (tmp_path / ".other.json.1-abc.tmp").write_text("another target's temporary")
+    # a dead writer of the target "sp.json.bak", whose name starts like ours
+    (tmp_path / f".sp.json.bak.{_dead_pid()}-abc.tmp").write_text("not ours")
     fileio.atomic_write_text(target, "second")
     assert target.read_text() == "second"
-    assert not list(tmp_path.glob(".sp.json.*.tmp"))
+    assert [p.name for p in tmp_path.glob(".sp.json.*.tmp")] == [p.name for p in tmp_path.glob(".sp.json.bak.*")]
     assert (tmp_path / ".other.json.1-abc.tmp").exists()
 
 

@@ -13,6 +13,7 @@ import csv
 import ctypes
 import ctypes.util
 import os
+import re
 import shutil
 import stat
 import tempfile
@@ -27,6 +28,9 @@ __all__ = ["OutputPathError", "atomic_write", "atomic_write_text", "atomic_write
 
 #: Temporaries without a parseable writer pid (older versions) are removed after this age [s].
 _ORPHAN_AGE_S = 600.0
+#: The part of a temporary's name after ".NAME.": "<pid>-<random>.tmp" (also "<pid>-old<random>.tmp"
+#: of a folder swap), or the 8 random characters of tempfile.mkstemp in older versions.
+_TEMP_NAME = re.compile(r"(?:(?P<pid>\d+)-[A-Za-z0-9_]*|[A-Za-z0-9_]{8})\.tmp")
 
 
 class OutputPathError(ThrustvecError, ValueError):
@@ -65,12 +69,16 @@ def remove_stale_temporaries(path) -> list[Path]:
         return removed
     for entry in entries:
         name = entry.name
-        if not (name.startswith(prefix) and name.endswith(".tmp")):
+        if not name.startswith(prefix):
             continue
-        pid_text = name[len(prefix):].split("-", 1)[0]
+        # exactly this target's: ".NAME.<pid>-<random>.tmp", or mkstemp's ".NAME.<8 chars>.tmp" of
+        # older versions (not ".NAME.json.<pid>-...tmp", which belongs to the target NAME.json)
+        ours = _TEMP_NAME.fullmatch(name[len(prefix):])
+        if ours is None:
+            continue
         try:
-            if pid_text.isdigit():
-                if _pid_alive(int(pid_text)):
+            if ours["pid"] is not None:
+                if _pid_alive(int(ours["pid"])):
                     continue
             elif time.time() - entry.stat(follow_symlinks=False).st_mtime < _ORPHAN_AGE_S:
                 continue
