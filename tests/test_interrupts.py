@@ -40,7 +40,7 @@ def test_solver_interrupt_is_raised_not_returned_as_a_status(signum, capfd, slow
         timer.start()
         t0 = time.monotonic()
         with pytest.raises(KeyboardInterrupt if signum == signal.SIGINT else Terminated):
-            call_solver(solver, "slow", x0=np.linspace(0, 1, 2000), lbg=0, ubg=0)
+            call_solver(solver, x0=np.linspace(0, 1, 2000), lbg=0, ubg=0)
         timer.join()
     finally:
         signal.signal(signal.SIGTERM, previous)
@@ -54,7 +54,7 @@ def test_uninterrupted_solver_result_and_warnings_pass_through():
     x = ca.SX.sym("x")
     solver = ca.nlpsol("q", "ipopt", {"x": x, "f": (x - 2) ** 2},
                        {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"})
-    sol = call_solver(solver, "q", x0=0.0)
+    sol = call_solver(solver, x0=0.0)
     assert float(sol["x"]) == pytest.approx(2.0, abs=1e-8)
     assert solver.stats()["success"]
 

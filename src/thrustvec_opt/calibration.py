@@ -487,7 +487,7 @@ def calibrate(strokes, measured, *, free, p0=None, kind: str = "attitude", sigma
         "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-12,
         "ipopt.acceptable_tol": 1e-10, "ipopt.max_iter": 300})
     ng = nlp["g"].shape[0]
-    sol = call_solver(solver, "calibration", x0=np.concatenate([np.zeros(k), *x0s]), lbg=np.zeros(ng),
+    sol = call_solver(solver, x0=np.concatenate([np.zeros(k), *x0s]), lbg=np.zeros(ng),
                       ubg=np.zeros(ng))
     stats = solver.stats()
     if not stats["success"] and stats["return_status"] not in ("Solved_To_Acceptable_Level",):

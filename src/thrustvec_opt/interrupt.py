@@ -17,7 +17,7 @@ import signal
 import sys
 import threading
 
-__all__ = ["INTERRUPT_STATUSES", "call_solver", "received", "checkpoint"]
+__all__ = ["call_solver", "received", "checkpoint"]
 
 #: Signals recorded by the CLI's handlers during the current command, in order. A library
 #: may swallow the exception such a handler raises (a solver turning it into a status); the
@@ -32,19 +32,18 @@ def checkpoint() -> None:
     if received:
         raise KeyboardInterrupt
 
-#: Solver return statuses that mean the solve was stopped from outside.
-INTERRUPT_STATUSES = frozenset({"NonIpopt_Exception_Thrown", "User_Requested_Stop", "SOLVER_RET_USER_STOP"})
+
 _SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None)
 
 
 @contextlib.contextmanager
 def _recording_signals():
     """Record SIGINT/SIGTERM (raising KeyboardInterrupt so that CasADi stops); yields the list."""
-    received: list[int] = []
+    got: list[int] = []
     previous = {}
     if threading.current_thread() is threading.main_thread():
         def record(signum, _frame):
-            received.append(signum)
+            got.append(signum)
             raise KeyboardInterrupt
 
         for s in _SIGNALS:
@@ -53,7 +52,7 @@ def _recording_signals():
                 previous[s] = old
                 signal.signal(s, record)
     try:
-        yield received, previous
+        yield got, previous
     finally:
         for s, old in previous.items():
             signal.signal(s, old)
@@ -64,6 +63,7 @@ def _deliver(signum: int, previous) -> None:
     old = previous.get(signum, signal.SIG_DFL)
     if callable(old):
         old(signum, None)  # default_int_handler raises KeyboardInterrupt; the CLI's exits 143
+        raise KeyboardInterrupt  # a handler that returns: the solve was stopped all the same
     if signum == signal.SIGINT:
         raise KeyboardInterrupt
     signal.signal(signum, signal.SIG_DFL)
@@ -71,37 +71,26 @@ def _deliver(signum: int, previous) -> None:
     raise KeyboardInterrupt  # not reached where the default action terminates the process
 
 
-def call_solver(solver, what: str = "solve", /, **kwargs):
+def call_solver(solver, /, **kwargs):
     """``solver(**kwargs)`` for a CasADi ``nlpsol``/``rootfinder``/``Function``; a SIGINT or
     SIGTERM during the call is delivered after it returns (see the module docstring), also
-    when the solver itself swallowed it. ``what`` names the solve in nothing but debugging."""
+    when the solver itself swallowed it (its status then reads ``NonIpopt_Exception_Thrown``)."""
     real_stderr = sys.stderr
     captured = io.StringIO()
-    with _recording_signals() as (received, previous):
+    with _recording_signals() as (received_here, previous):
         sys.stderr = captured
         try:
             out = solver(**kwargs)
         except KeyboardInterrupt:
-            if not received:
-                received.append(signal.SIGINT)
+            if not received_here:
+                received_here.append(signal.SIGINT)
             out = None
         finally:
             sys.stderr = real_stderr
     text = captured.getvalue()
-    stopped = bool(received) or "KeyboardInterruptException" in text
-    if not stopped:
-        status = _status(solver)
-        stopped = status in INTERRUPT_STATUSES and "KeyboardInterrupt" in text
-    if stopped:
-        _deliver(received[0] if received else signal.SIGINT, previous)
+    # Off the main thread no handler records the signal, but CasADi still reports catching it.
+    if received_here or "KeyboardInterruptException" in text:
+        _deliver(received_here[0] if received_here else signal.SIGINT, previous)
     if text:
         real_stderr.write(text)
     return out
-
-
-def _status(solver):
-    try:
-        stats = solver.stats()
-    except Exception:  # a plain Function has no solver statistics
-        return None
-    return stats.get("return_status")

@@ -317,7 +317,7 @@ class _Problem:
     def solve(self, z0, extra0):
         lbx = np.concatenate([np.zeros(self.m), np.zeros(self.n_extra)])
         ubx = np.concatenate([np.ones(self.m), np.full(self.n_extra, _BETA_LIMIT)])
-        sol = call_solver(self.solver, "design optimisation", x0=np.concatenate([z0, np.atleast_1d(extra0)]),
+        sol = call_solver(self.solver, x0=np.concatenate([z0, np.atleast_1d(extra0)]),
                           lbx=lbx, ubx=ubx, lbg=0.0, ubg=np.inf)
         stats = self.solver.stats()
         x = np.asarray(sol["x"]).ravel()

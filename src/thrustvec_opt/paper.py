@@ -173,7 +173,7 @@ def fit_table1_geometry(free=("l1", "l2", "l3", "r", "R"), start: Geometry | Non
     solver = ca.nlpsol("table1_fit", "ipopt", {"x": p_sym, "f": 0.5 * ca.sumsqr(resid), "g": margins},
                        {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-14,
                         "ipopt.sb": "yes"})
-    sol = call_solver(solver, "Table 1 fit", x0=x0, lbx=0.5 * x0, ubx=1.5 * x0, lbg=0.0)
+    sol = call_solver(solver, x0=x0, lbx=0.5 * x0, ubx=1.5 * x0, lbg=0.0)
     x = np.asarray(sol["x"]).ravel()
     rfun = ca.Function("r", [p_sym], [resid, ca.jacobian(resid, p_sym)])
     rv, Jv = (np.asarray(v) for v in rfun(x))

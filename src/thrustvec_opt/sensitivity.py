@@ -248,7 +248,7 @@ def _solve_scaled(Gs: np.ndarray, err: np.ndarray, x_prev: np.ndarray, method: s
     solver = ca.nlpsol("minmax", "ipopt", {"x": ca.vertcat(x, t), "f": t, "g": g},
                        {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-12})
     m = Gs.shape[0]
-    sol = call_solver(solver, "min-max perturbation", x0=np.zeros(k + 1),
+    sol = call_solver(solver, x0=np.zeros(k + 1),
                       lbg=np.concatenate([np.zeros(m), -np.inf * np.ones(2 * k)]), ubg=np.zeros(m + 2 * k))
     if not solver.stats()["success"]:
         raise ConvergenceError(f"min-max perturbation solve failed: {solver.stats()['return_status']}",

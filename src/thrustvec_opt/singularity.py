@@ -427,7 +427,7 @@ def minimum_in_disc(mechanism, beta_max: float = PAPER_BETA_MAX, *, n_alpha: int
     solver = ca.nlpsol("mu_min", "ipopt", {"x": p, "f": fns.measure(ca.vertcat(n_ax[0], n_ax[1]))},
                        {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
                         "ipopt.tol": 1e-14, "ipopt.bound_relax_factor": 0.0})
-    sol = call_solver(solver, "singularity minimum", x0=[A.ravel()[k], Bt.ravel()[k]], lbx=[-np.inf, 0.0], ubx=[np.inf, beta_max])
+    sol = call_solver(solver, x0=[A.ravel()[k], Bt.ravel()[k]], lbx=[-np.inf, 0.0], ubx=[np.inf, beta_max])
     pa, pb = np.asarray(sol["x"]).ravel()
     best = attitude.euler_to_chart(pa, min(max(pb, 0.0), beta_max))
     if not np.isfinite(best).all() or float(fns.measure(best)) > mu[k]:
