@@ -120,3 +120,46 @@ def test_codegen_checks_every_output_file_before_writing_any(tmp_path, capsys):
     assert main(["codegen", "--out", str(tmp_path)]) == 2
     assert "thrustvec_kin.c' is an existing folder" in capsys.readouterr().err
     assert [p.name for p in tmp_path.iterdir()] == ["thrustvec_kin.c"]
+
+
+def test_atomic_files_replace_a_set_as_a_whole_and_keep_modes(tmp_path):
+    names = ["s.csv", "s.json", "s.npz"]
+    for n in names:
+        (tmp_path / n).write_text("old")
+    os.chmod(tmp_path / "s.json", 0o600)
+    (tmp_path / "mine.txt").write_text("not part of the set")
+    with pytest.raises(KeyboardInterrupt):
+        with fileio.atomic_files(tmp_path, names) as tmp:
+            fileio.atomic_write_text(tmp / "s.csv", "new")
+            raise KeyboardInterrupt  # interrupted after the first format
+    assert {n: (tmp_path / n).read_text() for n in names} == dict.fromkeys(names, "old")
+    with pytest.raises(OutputPathError, match=r"lacks \['s.npz'\]"):
+        with fileio.atomic_files(tmp_path, names) as tmp:
+            for n in names[:2]:
+                fileio.atomic_write_text(tmp / n, "new")
+    assert {(tmp_path / n).read_text() for n in names} == {"old"}
+    with fileio.atomic_files(tmp_path, names) as tmp:
+        for n in names:
+            fileio.atomic_write_text(tmp / n, "new")
+    assert {(tmp_path / n).read_text() for n in names} == {"new"}
+    assert os.stat(tmp_path / "s.json").st_mode & 0o777 == 0o600
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names + ["mine.txt"])
+
+
+def test_atomic_files_holds_a_signal_back_until_the_whole_set_is_in_place(tmp_path, monkeypatch):
+    names = ["a.txt", "b.txt"]
+    real_replace = os.replace
+    seen = []
+
+    def replace_and_signal(src, dst):
+        real_replace(src, dst)
+        seen.append(os.path.basename(dst))
+        if len(seen) == 1:
+            signal.raise_signal(signal.SIGINT)  # arrives between the two renames
+
+    monkeypatch.setattr(fileio.os, "replace", replace_and_signal)
+    with pytest.raises(KeyboardInterrupt):
+        with fileio.atomic_files(tmp_path, names) as tmp:
+            for n in names:
+                (tmp / n).write_text("new")
+    assert seen == names and {(tmp_path / n).read_text() for n in names} == {"new"}

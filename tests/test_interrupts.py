@@ -163,3 +163,16 @@ def test_an_interrupt_swallowed_by_a_library_still_stops_the_command_and_commits
 
     assert interrupt.received == []
     fileio.atomic_write_text(tmp_path / "after.txt", "fine")
+
+
+def test_interrupted_export_leaves_the_previous_set_of_formats(tmp_path):
+    out = tmp_path / "sp"
+    out.mkdir()
+    old = {f"setpoints.{f}": f"old {f}" for f in ("csv", "json", "npz")}
+    for name, text in old.items():
+        (out / name).write_text(text)
+    code, stdout, err, _ = interrupt_cli(["export", "--slew", "40", "30", "220", "30", "--out", str(out)],
+                                         signal.SIGTERM, after_cpu=0.5, cwd=tmp_path)
+    assert code == 143, err
+    assert err.strip().splitlines()[-1] == "thrustvec export: terminated (SIGTERM)" and "Traceback" not in err
+    assert {p.name: p.read_text() for p in out.iterdir()} == old

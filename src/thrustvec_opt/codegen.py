@@ -29,7 +29,7 @@ from string import Template
 import casadi as ca
 import numpy as np
 
-from .fileio import atomic_write_text, check_writable
+from .fileio import atomic_files, atomic_write_text, check_writable
 from .geometry import Geometry
 # one threshold for C and Python: a stalled solve above it is "unreachable"
 from .kinematics import FK_UNREACHABLE_RESIDUAL
@@ -425,20 +425,15 @@ def generate_c(geometry: Geometry, directory, prefix: str = DEFAULT_PREFIX,
                functions: KinematicFunctions | None = None) -> list[Path]:
     """Write the C99 kinematics of ``geometry`` into ``directory`` (created if missing).
 
-    Each file is written atomically (temporary file in the same directory, then rename), so
-    an interrupted run never leaves a truncated file. Returns the paths written:
+    The files are written as one set (:func:`~thrustvec_opt.fileio.atomic_files`): an
+    interrupted run leaves all the previous files or all the new ones, never a truncated one. Returns the paths written:
     ``<prefix>.h``, ``<prefix>.c``, ``<prefix>_kin.c``, ``<prefix>_kin.h``. The geometry's
     lengths [m] are baked into the code as constants.
     """
     sources = c_sources(geometry, prefix, functions)
     directory = Path(directory)
     check_writable(directory, directory=True)
-    for name in sources:
-        check_writable(directory / name)
-    directory.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, text in sources.items():
-        path = directory / name
-        atomic_write_text(path, text)
-        paths.append(path)
-    return paths
+    with atomic_files(directory, sources) as tmp:
+        for name, text in sources.items():
+            atomic_write_text(tmp / name, text)
+    return [directory / name for name in sources]

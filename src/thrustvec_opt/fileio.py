@@ -17,6 +17,7 @@ import re
 import shutil
 import stat
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -24,7 +25,7 @@ from .errors import ThrustvecError
 from .interrupt import checkpoint
 
 __all__ = ["OutputPathError", "atomic_write", "atomic_write_text", "atomic_write_bytes", "atomic_write_csv",
-           "atomic_savefig", "atomic_directory", "check_writable", "remove_stale_temporaries"]
+           "atomic_savefig", "atomic_directory", "atomic_files", "check_writable", "remove_stale_temporaries"]
 
 #: Temporaries without a parseable writer pid (older versions) are removed after this age [s].
 _ORPHAN_AGE_S = 600.0
@@ -213,6 +214,52 @@ def atomic_directory(path):
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+@contextlib.contextmanager
+def atomic_files(directory, names):
+    """Write several files of one folder as a set (the formats of one export, the sources of one
+    code generation): yields a temporary folder beside them to write ``names`` into; on success
+    each is moved into place with SIGINT/SIGTERM held back until all are, so that an interrupted
+    run leaves all the old files or all the new ones. Existing targets keep their permission
+    bits; a read-only one is refused before anything moves. Other files of ``directory`` are
+    not touched. On any exception the temporary folder is removed.
+    """
+    import signal
+
+    names = list(names)
+    if not names or any(Path(n).name != n or n in (".", "..") for n in names):
+        raise OutputPathError(f"a file set needs plain file names, got {names!r}")
+    directory = Path(directory)
+    for name in names:
+        check_writable(directory / name)
+    directory.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(directory / names[0])
+    tmp = Path(tempfile.mkdtemp(prefix=f".{names[0]}.{os.getpid()}-set", suffix=".tmp", dir=directory))
+    try:
+        yield tmp
+        checkpoint()
+        missing = [n for n in names if not (tmp / n).is_file()]
+        if missing:
+            raise OutputPathError(f"the file set lacks {missing} (nothing was replaced)")
+        for name in names:
+            try:
+                os.chmod(tmp / name, stat.S_IMODE(os.stat(directory / name).st_mode))
+                _refuse_read_only(directory / name)
+            except FileNotFoundError:
+                pass
+        held = {signal.SIGINT, signal.SIGTERM}
+        main = threading.current_thread() is threading.main_thread()
+        if main:
+            signal.pthread_sigmask(signal.SIG_BLOCK, held)
+        try:
+            for name in names:
+                os.replace(tmp / name, directory / name)
+        finally:
+            if main:
+                signal.pthread_sigmask(signal.SIG_UNBLOCK, held)  # a held signal is delivered now
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def atomic_write_text(path, text: str) -> Path:

@@ -7,7 +7,7 @@ import os
 from . import print_json
 from . import plan as plan_cmd
 from ..export import AxisDrive, DriveTrain, FORMATS, export_setpoints, file_sha256
-from ..fileio import check_writable
+from ..fileio import atomic_files, check_writable
 
 NAME = "export"
 HELP = ("plan a manoeuvre (same options as plan: deg, mm/s, ...) and export setpoints at the control "
@@ -51,16 +51,16 @@ def run(args) -> int:
                              lead=(args.lead or 2.0) / 1000.0, gear_ratio=args.gear_ratio or 1.0,
                              counts_per_rev=args.counts_per_rev or 4096.0, direction=sign)
         drive = DriveTrain(d2=axis("d2"), d3=axis("d3"))
-    paths = [os.path.join(args.out, f"{args.name}.{f}") for f in formats]
+    names = [f"{args.name}.{f}" for f in formats]
     check_writable(args.out, directory=True)
-    for path in paths:
-        check_writable(path)
+    for name in names:
+        check_writable(os.path.join(args.out, name))
     traj = plan_cmd.build_trajectory(args)
-    os.makedirs(args.out, exist_ok=True)
-    written, content = {}, None
-    for path in paths:
-        content = export_setpoints(traj, path, drive=drive)
-        written[path] = {"sha256": file_sha256(path)}
+    content = None
+    with atomic_files(args.out, names) as tmp:  # the formats of one export are one set
+        for name in names:
+            content = export_setpoints(traj, tmp / name, drive=drive)
+    written = {os.path.join(args.out, n): {"sha256": file_sha256(os.path.join(args.out, n))} for n in names}
     # the content checksum (metadata and data; stored in each file) is the same for every format
     out = {"files": written, "content_checksum": content, "samples": int(traj.time.size), "rate_hz": traj.rate,
            "duration_s": traj.duration, "max_limit_ratio": traj.verification.max_ratio}
