@@ -332,13 +332,13 @@ def test_export_cli_prints_each_files_own_sha256_and_names_the_content_checksum(
         path = tmp_path / f"setpoints.{f}"
         digest = hashlib.sha256(path.read_bytes()).hexdigest()  # what sha256sum prints
         assert f"wrote {path} (sha256 of the file, as sha256sum prints it: {digest})" in out
-    checksum = read_setpoints(tmp_path / "setpoints.json").metadata
+    stored = read_setpoints(tmp_path / "setpoints.json")  # the checksum verifies on reading
+    assert stored.time.size > 2
     assert "content checksum stored in every file (metadata and data): sha256:" in out
     assert main(["export", "--to", "120", "30", "--out", str(tmp_path), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert all(v["sha256"] == hashlib.sha256(open(k, "rb").read()).hexdigest() for k, v in doc["files"].items())
     assert doc["content_checksum"] == json.loads((tmp_path / "setpoints.json").read_text())["metadata"]["checksum"]
-    del checksum
 
 
 def test_export_cli_checks_its_output_paths_before_planning(tmp_path, capsys):
