@@ -163,3 +163,13 @@ def test_atomic_files_holds_a_signal_back_until_the_whole_set_is_in_place(tmp_pa
             for n in names:
                 (tmp / n).write_text("new")
     assert seen == names and {(tmp_path / n).read_text() for n in names} == {"new"}
+
+
+def test_atomic_files_removes_the_set_folder_of_a_killed_run(tmp_path):
+    stale = tmp_path / f".s.csv.{_dead_pid()}-setabc.tmp"
+    stale.mkdir()
+    (stale / "s.csv").write_text("half")
+    with fileio.atomic_files(tmp_path, ["s.json", "s.csv"]) as tmp:  # another order of formats
+        for n in ("s.json", "s.csv"):
+            (tmp / n).write_text("new")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv", "s.json"]

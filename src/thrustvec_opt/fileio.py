@@ -234,7 +234,8 @@ def atomic_files(directory, names):
     for name in names:
         check_writable(directory / name)
     directory.mkdir(parents=True, exist_ok=True)
-    remove_stale_temporaries(directory / names[0])
+    for name in names:  # a killed run's set folder is named after its first file
+        remove_stale_temporaries(directory / name)
     tmp = Path(tempfile.mkdtemp(prefix=f".{names[0]}.{os.getpid()}-set", suffix=".tmp", dir=directory))
     try:
         yield tmp
