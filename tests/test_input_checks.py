@@ -124,9 +124,10 @@ def _bare_raises(path: pathlib.Path):
                 yield f"{path.relative_to(SRC)}:{node.lineno}: raise {exc.id}"
 
 
-def test_no_bare_builtin_raise_outside_planning():
+def test_no_bare_builtin_raise_anywhere():
     files = list(SRC.rglob("*.py"))
     bare = [hit for p in files for hit in _bare_raises(p)]
-    # sweep.parse_values raises and catches a bare ValueError internally to share one message
-    bare = [b for b in bare if not b.startswith("cli/sweep.py")]
+    # sweep.parse_values raises and catches a bare ValueError internally to share one message;
+    # a __getattr__ must raise AttributeError (the attribute protocol), not a value error
+    bare = [b for b in bare if not b.startswith("cli/sweep.py") and not b.endswith("raise AttributeError")]
     assert bare == []

@@ -53,7 +53,7 @@ def test_plan_checks_the_output_before_planning(tmp_path, capsys):
     target = tmp_path / "file"
     target.write_text("x")
     rc = main(["plan", "--cone", "20", "--out", str(target)])
-    assert rc == 2 and "not a folder" in capsys.readouterr().err
+    assert rc == 2 and "not a folder" in capsys.readouterr().err  # checked before any planning
 
 
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])

@@ -40,6 +40,7 @@ import numpy as np
 
 from .codegen import c_sources
 from .errors import BackendError, InputError, InputTypeError, ShapeError, WorkspaceError
+from .fileio import remove_stale_temporaries
 from .geometry import Geometry
 from .kinematics import BETA_LIMIT, ForwardResult, Mechanism, _broadcast, real_array
 
@@ -201,7 +202,9 @@ class _CompilerFailed(OSError):
 def _build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
     """Compile ``sources`` into ``target`` atomically (build in a private dir, then rename)."""
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=target.parent))
+    # named like fileio's temporaries, so that the build folders of killed builds are removed
+    remove_stale_temporaries(target)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}-", suffix=".tmp", dir=target.parent))
     try:
         for name, text in sources.items():
             (tmp / name).write_text(text)
@@ -319,6 +322,43 @@ class CompiledKinematics:
 
     def __repr__(self) -> str:
         return f"CompiledKinematics({self.geometry!r}, backend={self.backend!r})"
+
+    # ------------------------------------------------------------------ pickling
+    def __getstate__(self) -> dict:
+        # A ctypes library handle does not pickle (nor survive a process): it is re-attached
+        # from the cache on first use after unpickling or deepcopy (see __getattr__).
+        state = dict(self.__dict__)
+        state.pop("_lib", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        if self.backend == "c" and self.mechanism._ck is None:
+            self.mechanism._ck = self
+
+    def __getattr__(self, name):
+        # Only reached for attributes missing from the instance: ``_lib`` after unpickling.
+        if name != "_lib" or "backend" not in self.__dict__:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        self._lib = self._attach()
+        return self._lib
+
+    def _attach(self):
+        """The compiled library of an unpickled instance: from the cache (rebuilt if it is gone);
+        None, with the fallback warning, where this process cannot build it."""
+        if self.backend != "c":
+            return None
+        try:
+            if self.compiler is None:
+                raise OSError("no C compiler configured")
+            sources = c_sources(self.geometry, prefix=_PREFIX, functions=self.mechanism.functions)
+            sources["tvc_batch.c"] = _BATCH_C
+            lib, self.library_path = _load(sources, self.compiler, self.geometry, self.cache_dir)
+            return lib
+        except OSError as exc:
+            _warn_fallback(f"could not re-attach the compiled library after unpickling ({exc})")
+            self.backend = "casadi"
+            return None
 
     # ------------------------------------------------------------------ inverse kinematics
     @staticmethod

@@ -475,6 +475,10 @@ class ConstraintSet:
     def __repr__(self) -> str:
         return f"ConstraintSet({self.geometry.name}, {len(self.names)} constraints)"
 
+    def __reduce__(self):
+        # CasADi SX graphs do not pickle on their own; the set is rebuilt from its two inputs
+        return (ConstraintSet, (self.geometry, self.limits))
+
     def expressions(self, u_sym) -> ca.SX:
         """The k-vector of enabled constraints as CasADi SX of a 2x1 SX chart point ``u_sym``.
 

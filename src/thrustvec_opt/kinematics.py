@@ -167,6 +167,14 @@ class Mechanism:
     def __repr__(self) -> str:
         return f"Mechanism({self.geometry!r})"
 
+    def __getstate__(self) -> dict:
+        # The compiled backend holds a ctypes library (not picklable, process-local): drop it
+        # and let compiled() attach it again on the next large batch.
+        state = dict(self.__dict__)
+        state["_ck"] = None  # also "no compiler here" (False): the next process may have one
+        state["_pk"] = None  # the single-point kernels hold ctypes buffers too
+        return state
+
     def _points(self):
         """The single-point native kernels (geometry-independent library), or False."""
         if self._pk is None:

@@ -15,7 +15,7 @@ import sys
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, interrupt
 from ..errors import GeometryError, InputError, ThrustvecError
 from ..geometry import Geometry, validate_geometry
 
@@ -153,34 +153,81 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
     print(f"thrustvec: warning: {message}", file=sys.stderr if file is None else file)
 
 
+class Terminated(SystemExit):
+    """SIGTERM received: unwinds like Ctrl-C (temporary files removed), exit status 143."""
+
+    def __init__(self):
+        super().__init__(143)
+
+
+def _on_signal(signum, _frame):
+    # Recorded as well as raised: an exception raised inside a C extension's callback may
+    # surface as another exception (SWIG turns it into SystemError or NotImplementedError)
+    # or be swallowed into a status (CasADi solvers), and must still end as an interruption.
+    import signal
+
+    interrupt.received.append(signum)
+    if signum == signal.SIGTERM:
+        raise Terminated
+    raise KeyboardInterrupt
+
+
+def _interrupted(command: str) -> int:
+    import signal
+
+    if interrupt.received and interrupt.received[0] == signal.SIGTERM:
+        print(f"thrustvec {command}: terminated (SIGTERM)", file=sys.stderr)
+        return 143
+    print(f"thrustvec {command}: interrupted", file=sys.stderr)
+    return 130
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``thrustvec`` console script."""
+    """Entry point of the ``thrustvec`` console script.
+
+    Exit status 0 on success, 2 on bad input (one line), 130 on Ctrl-C and 143 on SIGTERM
+    (one line, whatever the work was doing when the signal came).
+    """
     import signal
     import warnings
 
-    # SIGTERM as an exception, so that atomic writes in flight remove their temporary files
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    interrupt.received.clear()
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
     if extra:
         # report stray arguments in the context of the sub-command they were given to
         parser.commands[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
+    # Signals as exceptions, so that atomic writes in flight remove their temporary files
+    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     old_show = warnings.showwarning
     warnings.showwarning = _one_line_warning
     try:
-        return int(args._run(args) or 0)
-    except BrokenPipeError:
-        # the reader (e.g. ``| head``) went away: not an error of ours
-        sys.stderr.close()
-        return 0
-    except KeyboardInterrupt:
-        print(f"thrustvec {args.command}: interrupted", file=sys.stderr)
-        return 130
-    except (ThrustvecError, ValueError, OSError) as exc:
-        text = " ".join(str(exc).split()) or type(exc).__name__
-        print(f"thrustvec {args.command}: error: {text}", file=sys.stderr)
-        return 2
+        try:
+            code = int(args._run(args) or 0)
+        except BrokenPipeError:
+            if interrupt.received:
+                return _interrupted(args.command)
+            # the reader (e.g. ``| head``) went away: not an error of ours
+            sys.stderr.close()
+            return 0
+        except (KeyboardInterrupt, Terminated):
+            if not interrupt.received:  # raised by the code itself (tests, a KeyboardInterrupt from C)
+                interrupt.received.append(signal.SIGINT)
+            return _interrupted(args.command)
+        except BaseException as exc:
+            if interrupt.received:
+                return _interrupted(args.command)
+            if isinstance(exc, (ThrustvecError, ValueError, OSError)):
+                text = " ".join(str(exc).split()) or type(exc).__name__
+                print(f"thrustvec {args.command}: error: {text}", file=sys.stderr)
+                return 2
+            raise
+        # A signal that some library swallowed still stops the command with its status.
+        return _interrupted(args.command) if interrupt.received else code
     finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        interrupt.received.clear()
         warnings.showwarning = old_show
 
 

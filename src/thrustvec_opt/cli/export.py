@@ -6,8 +6,9 @@ import os
 
 from . import positive_option, print_json
 from . import plan as plan_cmd
-from ..export import AxisDrive, DriveTrain, FORMATS, export_setpoints
+from ..export import AxisDrive, DriveTrain, FORMATS, export_setpoints, file_sha256
 from ..errors import InputError
+from ..fileio import atomic_files, check_writable
 
 NAME = "export"
 HELP = ("plan a manoeuvre (same options as plan: deg, mm/s, ...) and export setpoints at the control "
@@ -55,19 +56,25 @@ def run(args) -> int:
             return AxisDrive(kind=args.drive, pitch_radius=pitch_radius / 1000.0, lead=lead / 1000.0,
                              gear_ratio=gear_ratio, counts_per_rev=counts, direction=sign)
         drive = DriveTrain(d2=axis("d2"), d3=axis("d3"))
+    names = [f"{args.name}.{f}" for f in formats]
+    check_writable(args.out, directory=True)
+    for name in names:
+        check_writable(os.path.join(args.out, name))
     traj = plan_cmd.build_trajectory(args)
-    os.makedirs(args.out, exist_ok=True)
-    written = {}
-    for f in formats:
-        path = os.path.join(args.out, f"{args.name}.{f}")
-        written[path] = export_setpoints(traj, path, drive=drive)
-    out = {"files": written, "samples": int(traj.time.size), "rate_hz": traj.rate, "duration_s": traj.duration,
-           "max_limit_ratio": traj.verification.max_ratio}
+    content = None
+    with atomic_files(args.out, names) as tmp:  # the formats of one export are one set
+        for name in names:
+            content = export_setpoints(traj, tmp / name, drive=drive)
+    written = {os.path.join(args.out, n): {"sha256": file_sha256(os.path.join(args.out, n))} for n in names}
+    # the content checksum (metadata and data; stored in each file) is the same for every format
+    out = {"files": written, "content_checksum": content, "samples": int(traj.time.size), "rate_hz": traj.rate,
+           "duration_s": traj.duration, "max_limit_ratio": traj.verification.max_ratio}
     if args.json:
         print_json(out)
     else:
         print(f"{traj.route}: {traj.time.size} samples at {traj.rate:g} Hz, {traj.duration:.4f} s, "
               f"max limit ratio {traj.verification.max_ratio:.6f}")
-        for path, checksum in written.items():
-            print(f"  wrote {path} ({checksum[:19]}...)")
+        for path, info in written.items():
+            print(f"  wrote {path} (sha256 of the file, as sha256sum prints it: {info['sha256']})")
+        print(f"  content checksum stored in every file (metadata and data): {content}")
     return 0

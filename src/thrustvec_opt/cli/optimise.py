@@ -14,6 +14,7 @@ import math
 from ..optimise import FREE_PARAMETERS, OBJECTIVES, DesignSpaceError, optimise_design
 from ..errors import InputError
 from ..geometry import validate_geometry
+from ..workspace import check_resolution
 from . import add_constraint_options, limits_from_args, add_geometry_options, geometry_from_args, print_json
 
 NAME = "optimise"
@@ -78,6 +79,7 @@ def run(args) -> int:
     limits = limits_from_args(args)
     if not 0.0 < args.resolution <= 10.0:
         raise InputError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
+    check_resolution(math.radians(args.resolution))
     geom = geometry_from_args(args)
     _check_free_mm(free, geom)
     res = optimise_design(free, objective=args.objective, geometry=geom, limits=limits,

@@ -17,7 +17,7 @@ import os
 
 from . import add_geometry_options, geometry_from_args, print_json
 from ..errors import InputError
-from ..fileio import atomic_savefig
+from ..fileio import atomic_savefig, check_writable
 from ..kinematics import Mechanism
 from ..planning import ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath
 from ..planning.plot import trajectory_figure
@@ -120,19 +120,10 @@ def build_trajectory(args):
     return traj
 
 
-def _check_out_dir(out: str) -> None:
-    """Refuse an output folder that cannot be written before any planning starts."""
-    if os.path.exists(out) and not os.path.isdir(out):
-        raise InputError(f"--out {out!r} exists and is not a folder")
-    parent = out if os.path.isdir(out) else (os.path.dirname(os.path.abspath(out)) or ".")
-    while not os.path.exists(parent):
-        parent = os.path.dirname(parent)
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"--out {out!r}: {parent!r} is not writable")
-
-
 def run(args) -> int:
-    _check_out_dir(args.out)
+    check_writable(args.out, directory=True)
+    for name in ("plan.png", "plan.csv"):
+        check_writable(os.path.join(args.out, name))
     traj = build_trajectory(args)
     os.makedirs(args.out, exist_ok=True)
     png = os.path.join(args.out, "plan.png")

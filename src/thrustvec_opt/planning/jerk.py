@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..interrupts import solver_guard
+from ..interrupt import call_solver
 from .limits import ActuatorLimits, PlanningError
 
 __all__ = ["TimeProfile", "solve_jerk", "sample_time_profile"]
@@ -222,8 +222,7 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         kw = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if lam_x is not None:
             kw.update(lam_x0=lam_x, lam_g0=lam_g)
-        with solver_guard():
-            sol = solver(**kw)
+        sol = call_solver(solver, **kw)
         stats = solver.stats()
         status = stats["return_status"]
         total_iter += int(stats.get("iter_count", 0))

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..interrupts import solver_guard
+from ..interrupt import call_solver
 from .jerk import TimeProfile
 from .limits import ActuatorLimits, PlanningError
 from .path import PathSamples
@@ -105,8 +105,7 @@ def _solve(nlp, x0, lbx, ubx, lbg, ubg, tol, max_iter, extra=None):
     solver = ca.nlpsol("topp", "ipopt", nlp, {**_IPOPT_QUIET, "ipopt.tol": tol, "ipopt.max_iter": max_iter,
                                               "ipopt.acceptable_tol": tol * 100, **(extra or {})})
     t0 = time.perf_counter()
-    with solver_guard():
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    sol = call_solver(solver, x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     elapsed = time.perf_counter() - t0
     stats = solver.stats()
     return sol, elapsed, stats["return_status"], bool(stats["success"])
