@@ -200,9 +200,27 @@ def test_va_only_follow_is_refused_and_the_va_optimum_is_a_lower_bound(mech, pla
     assert exc.value.constraint == "j_max"
     va = planner.parameterise(path, jerk=False)
     traj = planner.follow(path)
-    assert va.duration < traj.duration
-    # the v/a profile holds its limits between the nodes too (dense s-grid check)
+    # the grid optimum (limits at the nodes) is the lower bound; the emitted-quality v/a profile,
+    # limits lowered at the nodes until they hold between them, is never shorter than it
+    assert va.va.duration < traj.duration
+    assert va.duration >= va.va.duration * (1 - 1e-12)
     assert max(va.ratios.values()) <= 1 + 1e-9
+
+
+def test_a_moving_start_over_the_limits_is_refused_before_solving(mech, planner):
+    from thrustvec_opt.planning import StartState
+
+    path = ConingPath(math.radians(25), sweep=math.radians(90))
+    with pytest.raises(PlanningError, match=r"a_max\[d") as exc:
+        planner.follow(path, start_state=StartState(0.05, 100.0))
+    assert exc.value.s == 0.0
+
+
+def test_a_jerk_dominated_request_too_long_for_the_sample_budget_is_refused_up_front(mech):
+    pl = Planner(mech, ActuatorLimits(0.05, 0.2, 1e-9))
+    with pytest.raises(PlanningError, match="acceleration ramps") as exc:
+        pl.follow(ConingPath(math.radians(30)))
+    assert exc.value.constraint == "samples"
 
 
 # ----------------------------------------------------------------------------- point to point

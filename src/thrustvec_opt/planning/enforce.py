@@ -29,7 +29,7 @@ import ruckig
 
 from .limits import AXES, ActuatorLimits, PlanningError
 
-__all__ = ["EnforcedSamples", "enforce_limits", "ruckig_motion", "ruckig_to_rest", "concatenate", "ruckig_message",
+__all__ = ["EnforcedSamples", "Certificate", "certify_ticks", "enforce_limits", "ruckig_motion", "ruckig_to_rest", "concatenate", "ruckig_message",
            "MAX_SAMPLES", "sample_ruckig"]
 
 #: Largest number of control ticks a trajectory may have (refused up front beyond).
@@ -50,6 +50,11 @@ _MESSAGES = {
 def ruckig_message(code: int) -> str:
     """A sentence for a ruckig result code (``ruckig.Result`` value or its integer)."""
     return _MESSAGES.get(int(code), f"ruckig failed with result code {int(code)}")
+
+
+#: ruckig.RuckigError derives from Exception (not RuntimeError) in ruckig 0.19; an unknown
+#: result code surfaces as ValueError ("-101 is not a valid Result").
+_RUCKIG_ERRORS = (getattr(ruckig, "RuckigError", RuntimeError), RuntimeError, ValueError)
 
 
 def _code_of(exc: Exception) -> int | None:
@@ -164,7 +169,7 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
         inp.minimum_duration = dt if i < n - 1 else None
         try:
             res = otg.update(inp, out)
-        except (RuntimeError, ValueError) as exc:  # RuckigError derives from RuntimeError
+        except _RUCKIG_ERRORS as exc:
             code = _code_of(exc)
             why = ruckig_message(code) if code is not None else str(exc).split("\n")[0]
             raise PlanningError(f"ruckig rejected the planned state at tick {k} (t={k * dt:.6g} s): {why}",
@@ -190,6 +195,83 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
     Pa[-1], Va[-1], Aa[-1] = tp[-1], 0.0, 0.0
     time = np.arange(Pa.shape[0]) * dt
     return EnforcedSamples(time, Pa, Va, Aa, _tick_jerk(Aa, dt), time, Pa, Va, Aa)
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """What :func:`certify_ticks` found: ruckig's largest deviation from the plan over all tick
+    transitions (position [m], velocity [m/s], acceleration [m/s^2]), the tick where the
+    position deviation is largest, and the first tick ruckig refused (None: none)."""
+
+    position: float
+    velocity: float
+    acceleration: float
+    worst_tick: int
+    refused_tick: int | None = None
+    refused_reason: str = ""
+
+    def ok(self, position_tol: float, limits: ActuatorLimits, dt: float) -> bool:
+        """Every transition reproduced within ``position_tol`` [m], and velocity and acceleration
+        within 1e-5 v_max + position_tol / dt and 1e-3 a_max + position_tol / dt^2: what a
+        position difference of ``position_tol`` means over one tick (near rest at 5 kHz a tick
+        moves 3e-12 m and ruckig resolves its acceleration only to ~1e-3 m/s^2)."""
+        return (self.refused_tick is None and self.position <= position_tol
+                and self.velocity <= 1e-5 * min(limits.v_max) + position_tol / dt
+                and self.acceleration <= 1e-3 * min(limits.a_max) + position_tol / dt**2)
+
+
+def certify_ticks(position, velocity, acceleration, limits: ActuatorLimits, dt: float) -> Certificate:
+    """ruckig's verdict on every transition of a planned tick sequence ([N, 2] each, SI).
+
+    For each tick k, ruckig (``Synchronization.Time``, ``minimum_duration`` = one tick) starts
+    from the planned state of tick k-1 and targets the planned state of tick k (the last one at
+    rest); the result records how far its state after one tick is from the plan. A plan that
+    respects v/a/j between its ticks is reached to ~1e-11 m. The planner emits the plan's own
+    states once ruckig has certified every transition: emitting ruckig's outputs instead would
+    inject that 1e-11 m rounding, which a third finite difference at 1 kHz (the export's check)
+    amplifies into a jerk excursion of several per cent (measured).
+    """
+    position = np.asarray(position, float)
+    n = position.shape[0]
+    otg = ruckig.Ruckig(2, dt)
+    inp = ruckig.InputParameter(2)
+    out = ruckig.OutputParameter(2)
+    _configure(inp, limits)
+    tp, tv, ta = position.tolist(), np.asarray(velocity, float).tolist(), np.asarray(acceleration, float).tolist()
+    tv[-1] = [0.0, 0.0]
+    ta[-1] = [0.0, 0.0]
+    ep = ev = ea = 0.0
+    worst = 0
+    for k in range(1, n):
+        inp.current_position, inp.current_velocity, inp.current_acceleration = tp[k - 1], tv[k - 1], ta[k - 1]
+        inp.target_position, inp.target_velocity, inp.target_acceleration = tp[k], tv[k], ta[k]
+        last = k == n - 1
+        inp.minimum_duration = None if last else dt
+        try:
+            res = otg.update(inp, out)
+        except _RUCKIG_ERRORS as exc:
+            code = _code_of(exc)
+            why = ruckig_message(code) if code is not None else str(exc).strip().split("\n")[0]
+            if last and _tiny_remainder(tp[k - 1], tv[k - 1], ta[k - 1], tp[k], limits, dt):
+                continue  # ruckig's synchronisation fails on a sub-nanometre approach to rest
+            return Certificate(ep, ev, ea, worst, k, why)
+        if res not in (ruckig.Result.Working, ruckig.Result.Finished):
+            if last and _tiny_remainder(tp[k - 1], tv[k - 1], ta[k - 1], tp[k], limits, dt):
+                continue
+            return Certificate(ep, ev, ea, worst, k, ruckig_message(int(res)))
+        dp = max(abs(a - b) for a, b in zip(out.new_position, tp[k]))
+        if dp > ep:
+            ep, worst = dp, k
+        ev = max(ev, max(abs(a - b) for a, b in zip(out.new_velocity, tv[k])))
+        ea = max(ea, max(abs(a - b) for a, b in zip(out.new_acceleration, ta[k])))
+    return Certificate(ep, ev, ea, worst)
+
+
+def _tiny_remainder(p, v, a, target, limits: ActuatorLimits, dt: float) -> bool:
+    """A state one tick from rest at ``target`` that one tick's limits can absorb."""
+    return (max(abs(x - y) for x, y in zip(p, target)) <= 1e-9
+            and all(abs(x) <= 0.1 * am * dt for x, am in zip(v, limits.a_max))
+            and all(abs(x) <= 0.6 * jm * dt for x, jm in zip(a, limits.j_max)))
 
 
 def ruckig_motion(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None, dense: int = 10,
@@ -222,7 +304,7 @@ def ruckig_motion(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None,
     inp.target_acceleration = [0.0, 0.0]
     try:
         res = otg.calculate(inp, tr)
-    except (RuntimeError, ValueError) as exc:
+    except _RUCKIG_ERRORS as exc:
         code = _code_of(exc)
         why = ruckig_message(code) if code is not None else str(exc).split("\n")[0]
         raise PlanningError(f"ruckig could not plan the motion: {why}", constraint="ruckig") from None

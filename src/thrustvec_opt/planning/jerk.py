@@ -17,7 +17,8 @@ minimise T. What makes it fast:
 * **Re-centred.** After a solve the centres move to the solution's nodes and IPOPT restarts
   warm; at convergence ds = 0, so the constraints are the exact ones at the nodes (the models
   are exact at their centres).
-* **Limits between the nodes.** The caller samples the profile densely and, where it exceeds a
+* **Limits between the nodes.** The limits are also imposed at the middle of every interval
+  (which keeps a long interval from chattering), and the caller samples the profile densely and, where it exceeds a
   limit between two nodes, lowers that limit at those nodes by the measured ratio (per-node
   scale parameters) and re-solves warm (:func:`solve_jerk`).
 
@@ -91,7 +92,7 @@ _WARM = {**_IPOPT, "ipopt.mu_init": 1e-7, "ipopt.warm_start_slack_bound_push": 1
 
 
 @functools.lru_cache(maxsize=16)
-def _nlp(n: int, warm: bool = False):
+def _nlp(n: int, warm: bool = False, midpoints: bool = False):
     """The parametric NLP and its solver for n intervals (see the module doc), cached."""
     S, SD, SDD = (ca.SX.sym(nm, n + 1) for nm in ("S", "SD", "SDD"))
     SG = ca.SX.sym("SG", n)
@@ -121,6 +122,21 @@ def _nlp(n: int, warm: bool = False):
         common = 3 * d2 * sd_ * sdd_ + d3 * sd_**3
         g += [d1 * sd_ / KV[:, j], (d1 * sdd_ + d2 * sd_**2) / KA[:, j],
               (d1 * sg_after + common) / KJ[:, j], (d1 * sg_before + common) / KJ[:, j]]
+    # the same limits at the middle of every interval (node k's model): with node-only limits a
+    # long interval lets the solution chatter (s_ddot alternating sign from node to node) and
+    # exceed v_max between the nodes by tens of per cent (measured at 2.5 mm/s: 29 %)
+    h = tau / 2
+    if midpoints:
+        s_m = s_[:-1] + sd_[:-1] * h + sdd_[:-1] * h**2 / 2 + sg_ * h**3 / 6
+        sd_m = sd_[:-1] + sdd_[:-1] * h + sg_ * h**2 / 2
+        sdd_m = sdd_[:-1] + sg_ * h
+        dm = s_m - SB[:-1]
+        for j in range(2):
+            d3 = J3[:-1, j]
+            d2 = J2[:-1, j] + d3 * dm
+            d1 = J1[:-1, j] + J2[:-1, j] * dm + d3 * dm**2 / 2
+            g += [d1 * sd_m / KV[:-1, j], (d1 * sdd_m + d2 * sd_m**2) / KA[:-1, j],
+                  (d1 * sg_ + 3 * d2 * sd_m * sdd_m + d3 * sd_m**3) / KJ[:-1, j]]
     x = ca.vertcat(S, SD, SDD, SG, TT)
     p = ca.vertcat(SB, ca.vec(J1), ca.vec(J2), ca.vec(J3), ca.vec(KV), ca.vec(KA), ca.vec(KJ), SC)
     G = ca.vertcat(*g)
@@ -128,7 +144,11 @@ def _nlp(n: int, warm: bool = False):
     ng = G.numel()
     lbg = np.concatenate([np.zeros(3 * n), -np.ones(ng - 3 * n)])
     ubg = np.concatenate([np.zeros(3 * n), np.ones(ng - 3 * n)])
-    return solver, lbg, ubg
+    # (kind, node) of every constraint row, for error messages
+    names = ([("path dynamics", k) for _ in range(3) for k in range(n)]
+             + [(kind, k) for _ in range(2) for kind in ("v_max", "a_max", "j_max", "j_max") for k in range(n + 1)]
+             + [(kind, k) for _ in range(2 if midpoints else 0) for kind in ("v_max", "a_max", "j_max") for k in range(n)])
+    return solver, lbg, ubg, names
 
 
 def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int = 800) -> int:
@@ -142,7 +162,7 @@ def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int
 
 def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: int, sd_start: float = 0.0,
                sdd_start: float = 0.0, scales=None, previous=None, recentre: int = 3,
-               describe=None, near: bool = False) -> TimeProfile:
+               describe=None, near: bool = False, midpoints: bool = False) -> TimeProfile:
     """Minimum-time jerk-limited s(t) along a path (see the module doc).
 
     Parameters
@@ -169,6 +189,9 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
     near : bool
         ``warm`` is close to the solution (a coarser jerk-limited one): IPOPT starts with a
         small barrier parameter.
+    midpoints : bool
+        Also impose the limits at the middle of every interval (for intervals longer than a
+        fraction of a jerk phase, where node-only limits let the solution chatter).
     recentre : int
         Maximum number of re-centring solves.
 
@@ -180,13 +203,13 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         On SIGINT/SIGTERM during a solve.
     """
     n = int(intervals)
-    solver, lbg, ubg = _nlp(n)
+    solver, lbg, ubg, names = _nlp(n, False, midpoints)
     if near and previous is None:
         # ``warm`` is already a jerk-limited solution (a coarser one): start with a small barrier
-        solver, lbg, ubg = _nlp(n, True)
+        solver, lbg, ubg, names = _nlp(n, True, midpoints)
     if previous is not None and previous.lam_x is not None:
         # a re-solve next to a known solution: small barrier parameter, its multipliers, one centring
-        solver, lbg, ubg = _nlp(n, True)
+        solver, lbg, ubg, names = _nlp(n, True, midpoints)
         recentre = 1
     L = float(length)
     T1 = float(warm.duration if previous is None else previous.duration)
@@ -229,9 +252,7 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         if not stats["success"]:
             g = np.asarray(sol["g"]).ravel()
             viol = np.maximum(lbg - g, g - ubg)
-            k = int(np.argmax(viol))
-            kind = "path dynamics" if k < 3 * n else ("v_max", "a_max", "j_max", "j_max")[((k - 3 * n) // (n + 1)) % 4]
-            node = (k % n) if k < 3 * n else (k - 3 * n) % (n + 1)
+            kind, node = names[int(np.argmax(viol))]
             sv = float(np.clip(np.asarray(sol["x"]).ravel()[node] * L, 0.0, L))
             where = describe(sv) if describe else f"s={sv:.6g} rad"
             raise PlanningError(f"no feasible jerk-limited profile ({status}): {kind} cannot be met near {where}",

@@ -29,7 +29,7 @@ import numpy as np
 
 from .. import attitude
 from ..errors import ThrustvecError, WorkspaceError, fmt_attitude
-from .enforce import MAX_SAMPLES, EnforcedSamples, concatenate, enforce_limits, ruckig_motion
+from .enforce import MAX_SAMPLES, EnforcedSamples, certify_ticks, ruckig_motion
 from .jerk import TimeProfile, intervals_for, sample_time_profile, solve_jerk
 from .limits import AXES, ActuatorLimits, PlanningError
 from .path import ChartPath, GreatCirclePath, WaypointPath
@@ -71,10 +71,13 @@ class StartState:
 class Plan:
     """The planned time parameterisation of a path before the ruckig pass.
 
-    ``va`` is the v/a optimum (a lower bound on any jerk-limited duration); ``profile`` the
-    jerk-limited plan; ``ratios`` the largest |quantity| / limit of the plan on the dense
-    re-sampling, per limit; ``refinements`` how many times limits were lowered between nodes;
-    ``intervals`` the jerk stage's N; ``solve_time`` the wall time [s] of both stages.
+    ``bound`` is the path bound to the mechanism (:class:`~.path.BoundPath`); ``va`` the v/a
+    optimum on the grid, limits at the nodes only (below every jerk-limited duration measured,
+    the benchmark's lower bound); ``profile`` the plan: the jerk-limited one, or with
+    ``jerk=False`` the v/a profile whose limits were lowered at the nodes until they hold between
+    them too (so a little longer than ``va``); ``ratios`` its largest |quantity| / limit on the
+    dense re-sampling, per limit; ``refinements`` how many times limits were lowered between
+    nodes; ``intervals`` the jerk stage's N (0 without it); ``solve_time`` [s].
     """
 
     bound: object
@@ -240,10 +243,31 @@ class Planner:
             raise PlanningError(f"{path.describe(0.0)}: even the v/a optimum takes {va.duration:.6g} s, "
                                 f"{ticks:.0f} ticks at {self.rate:g} Hz (more than {self.max_samples}): raise the "
                                 "limits or lower the control rate", constraint="samples")
+        self._check_start(bound, st, path)
         if not jerk:
-            va, ratios, refinements = self._va_between_nodes(bound, samples, va, st, path)
-            return Plan(bound, va, va, ratios, refinements, 0, va.solve_time)
+            safe, ratios, refinements = self._va_between_nodes(bound, samples, va, st, path)
+            return Plan(bound, va, safe, ratios, refinements, 0, safe.solve_time)
+        est = va.duration + 2.0 * max(a / j for a, j in zip(self.limits.a_max, self.limits.j_max))
+        if est / self.dt > self.max_samples:
+            raise PlanningError(f"{path.describe(0.0)}: with the jerk limit the manoeuvre takes about {est:.6g} s "
+                                f"(the v/a optimum {va.duration:.6g} s plus two acceleration ramps a_max / j_max), "
+                                f"{est / self.dt:.0f} ticks at {self.rate:g} Hz (more than {self.max_samples}): raise "
+                                "j_max or lower the control rate", constraint="samples")
         return self._jerk_plan(path, bound, va, st)
+
+    def _check_start(self, bound, st: StartState, path) -> None:
+        """A moving start must itself respect v_max and a_max (else no solver can help)."""
+        if st.speed == 0.0 and st.acceleration == 0.0:
+            return
+        P = bound.sample([0.0])
+        vel = np.abs(P.dd[0] * st.speed)
+        acc = np.abs(P.dd[0] * st.acceleration + P.ddd[0] * st.speed**2)
+        for q, lim, name, unit in ((vel, self.limits.v_max, "v_max", "m/s"), (acc, self.limits.a_max, "a_max", "m/s^2")):
+            for k, ax in enumerate(AXES):
+                if q[k] > lim[k] * (1 + 1e-9):
+                    raise PlanningError(f"the start state (s_dot={st.speed:.6g} rad/s, s_ddot={st.acceleration:.6g} "
+                                        f"rad/s^2) gives |{name[0]}[{ax}]| = {q[k]:.6g} {unit} > {name}[{ax}] = "
+                                        f"{lim[k]:.6g} {unit} at {path.describe(0.0)}", constraint=f"{name}[{ax}]", s=0.0)
 
     def _va_between_nodes(self, bound, samples, va, st, path, sub: int = 8, rounds: int = 12):
         """Lower v/a limits at nodes until the profile holds them at ``sub`` points per segment."""
@@ -316,18 +340,22 @@ class Planner:
         scales = [np.ones((n + 1, 2)) for _ in range(3)]
         plim = self.plan_limits
         solve_time = va.solve_time
+        phase = min(a / j for a, j in zip(plim.a_max, plim.j_max))
+        # intervals longer than ~0.3 jerk phases (the interval cap on a slow manoeuvre) get the
+        # limits at their middles too; shorter ones do not need them (and run faster without)
+        mid = va.duration / n > 0.3 * phase
         if n >= 120:
             # coarse to fine: a solve on a quarter of the intervals is cheap and a much better
             # start for the fine one than the v/a profile (measured: about half the total time)
             coarse = solve_jerk(jets, plim, warm, length=path.length, intervals=max(40, int(math.ceil(n / 80)) * 20),
-                                sd_start=st.speed, sdd_start=st.acceleration, describe=path.describe)
+                                sd_start=st.speed, sdd_start=st.acceleration, describe=path.describe, midpoints=True)
             solve_time += coarse.solve_time
 
             def warm(t, coarse=coarse):
                 return sample_time_profile(coarse, t)[:3]
             warm.duration = coarse.duration
         prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
-                          sdd_start=st.acceleration, describe=path.describe, near=n >= 120)
+                          sdd_start=st.acceleration, describe=path.describe, near=n >= 120, midpoints=mid)
         solve_time += prof.solve_time
         for rnd in range(max_rounds + 1):
             per, _, _ = self._dense_check(bound, prof, plim)
@@ -351,7 +379,8 @@ class Planner:
                 scales[q][:-1] = np.minimum(scales[q][:-1], scales[q][:-1] * f)
                 scales[q][1:] = np.minimum(scales[q][1:], scales[q][1:] * f)
             prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
-                              sdd_start=st.acceleration, scales=scales, previous=prof, describe=path.describe)
+                              sdd_start=st.acceleration, scales=scales, previous=prof, describe=path.describe,
+                              midpoints=mid)
             solve_time += prof.solve_time
         raise PlanningError(f"{path.describe(0.0)}: the jerk-limited plan still exceeds its limits between its "
                             f"nodes by {worst - 1:.3g} after {max_rounds} refinements", constraint="between nodes")
@@ -396,30 +425,27 @@ class Planner:
                          "holds them on the dense re-sampling")
         for attempt in range(3):
             t, s, pos, vel, acc, u_plan = self._ticks_of(plan)
-            initial = (pos[0], vel[0], acc[0])
-            enforced = enforce_limits(pos, vel, acc, self.limits, self.dt, initial=initial, resync=True)
-            failure = self._reproduction_failure(enforced, pos, plan)
-            if failure is None:
-                return self._build(enforced, u_plan, path, plan, notes=notes, s_plan=s, route="path (jerk-limited)")
+            cert = certify_ticks(pos, vel, acc, self.limits, self.dt)
+            if cert.ok(5e-9, self.limits, self.dt):
+                vel[-1] = 0.0
+                acc[-1] = 0.0
+                jerk = np.zeros_like(acc)
+                jerk[1:] = np.diff(acc, axis=0) / self.dt
+                emitted = EnforcedSamples(t, pos, vel, acc, jerk, t, pos, vel, acc)
+                notes.append(f"ruckig certified every tick transition (largest deviation from the plan "
+                             f"{cert.position:.2g} m)")
+                return self._build(emitted, u_plan, path, plan, notes=notes, s_plan=s, route="path (jerk-limited)")
+            k = cert.refused_tick if cert.refused_tick is not None else cert.worst_tick
+            failure = (f"ruckig refused tick {k} (t={t[k]:.6g} s): {cert.refused_reason}" if cert.refused_tick is not None
+                       else f"ruckig's tick {k} (t={t[k]:.6g} s) is {cert.position:.3g} m off the plan")
+            where = path.describe(float(s[min(k, s.size - 1)]))
             if attempt == 2:
                 break
             n2 = min(plan.intervals * 2, 4000)
-            notes.append(f"re-planned with {n2} intervals: ruckig did not reproduce the plan ({failure})")
+            notes.append(f"re-planned with {n2} intervals: {failure}")
             plan = self._jerk_plan(path, plan.bound, plan.va, st, intervals=n2)
-        raise PlanningError(f"{path.describe(0.0)}: ruckig does not reproduce the jerk-limited plan: {failure}",
-                            constraint="ruckig tracking")
-
-    def _reproduction_failure(self, enforced: EnforcedSamples, pos, plan: Plan):
-        """None when ruckig's ticks equal the plan's (strokes within 1e-9 m, one tick of time)."""
-        n = pos.shape[0]
-        if enforced.time.size > n + 1:
-            return (f"it needed {enforced.time.size - n} extra ticks "
-                    f"({enforced.time[-1]:.6g} s for a {plan.duration:.6g} s plan)")
-        err = np.max(np.abs(enforced.position[:n] - pos), axis=1)
-        k = int(np.argmax(err))
-        if err[k] > 5e-9:
-            return f"it lagged {err[k]:.3g} m behind at t={enforced.time[k]:.6g} s"
-        return None
+        raise PlanningError(f"ruckig does not reproduce the jerk-limited plan near {where}: {failure}",
+                            constraint="ruckig tracking", s=float(s[min(k, s.size - 1)]))
 
     # ------------------------------------------------------------------ point to point
     def point_to_point(self, start, goal, *, start_velocity=(0.0, 0.0), start_acceleration=(0.0, 0.0)) -> Trajectory:
