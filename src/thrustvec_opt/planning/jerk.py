@@ -17,13 +17,14 @@ minimise T. What makes it fast:
 * **Re-centred.** After a solve the centres move to the solution's nodes and IPOPT restarts
   warm; at convergence ds = 0, so the constraints are the exact ones at the nodes (the models
   are exact at their centres).
-* **Limits between the nodes.** The limits are also imposed at the middle of every interval
-  (which keeps a long interval from chattering), and the caller samples the profile densely and, where it exceeds a
-  limit between two nodes, lowers that limit at those nodes by the measured ratio (per-node
-  scale parameters) and re-solves warm (:func:`solve_jerk`).
+* **Limits between the nodes.** For long intervals (``midpoints``) the limits are also imposed
+  at the middle of every interval, which keeps the solution from chattering; the caller samples
+  the profile densely and, where it exceeds a limit between two nodes, lowers that limit at those
+  nodes by twice the measured excess (per-node scale parameters) and re-solves warm
+  (:func:`solve_jerk`).
 
-The duration is never below the v/a optimum (a relaxation of this problem); the benchmark
-prints the gap.
+The v/a optimum is a relaxation of this problem, up to the discretisation of both; the
+benchmark prints the gap.
 """
 from __future__ import annotations
 
@@ -154,7 +155,7 @@ def _nlp(n: int, warm: bool = False, midpoints: bool = False):
 def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int = 800) -> int:
     """Default number of time intervals: one per quarter of the shortest jerk phase a_max / j_max
     over ``duration`` [s], in [lo, hi], rounded up to a multiple of 20 (fewer distinct cached
-    NLPs). Halving the intervals lengthens the plans measured by 0.2-0.6 % (docs/planning.md)."""
+    NLPs). Halving them lengthened the benchmark plans by 0.2-1.8 % against the reference NLP."""
     phase = min(a / j for a, j in zip(limits.a_max, limits.j_max))
     n = int(np.clip(math.ceil(duration / (0.25 * phase)), lo, hi))
     return int(math.ceil(n / 20) * 20)

@@ -14,10 +14,12 @@ Pipeline of :meth:`Planner.follow` (``docs/planning.md``):
 2. v/a stage: reachability TOPP on ``grid`` segments (:mod:`.reachability`), O(N);
 3. jerk stage: the structured time-domain NLP (:mod:`.jerk`), warm-started from 2;
 4. dense check of the plan at ``dense`` samples per control tick with the exact path
-   derivatives; where a limit is exceeded between two nodes, it is lowered at those nodes by the
-   measured ratio and 3 re-solves (warm), until the plan holds every limit to 1 + 1e-9;
-5. ruckig online pass at the control rate; the emitted ticks must reproduce the plan (attitude
-   within ``PATH_TOLERANCE_DEG``, duration within one tick); else re-plan with finer intervals,
+   derivatives; where a limit is exceeded between two nodes, it is lowered at those nodes by
+   twice the measured excess and 3 re-solves (warm), until the plan holds every limit to
+   1 + 1e-9;
+5. ruckig certifies every tick transition of the plan at the control rate
+   (:func:`.enforce.certify_ticks`); the plan's own tick states are emitted, and must lie within
+   ``PATH_TOLERANCE_DEG`` of the path (forward kinematics); else re-plan with finer intervals,
    then ``PlanningError``.
 """
 from __future__ import annotations
