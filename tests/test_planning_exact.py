@@ -124,7 +124,7 @@ def test_plan_holds_its_limits_at_random_times_between_the_nodes(mech, planner):
 def test_va_stage_holds_its_limits_between_the_nodes(mech, planner):
     # the first generation exceeded a_max by 1.1-6.9 % between the nodes on ordinary paths
     path = WaypointPath([(r(84), r(9)), (r(91), r(15)), (r(140), r(17))])
-    va = planner.parameterise(path, jerk=False).va
+    va = planner.parameterise(path, jerk=False).profile
     s = np.linspace(0.0, path.length, 40001)
     P = path.bind(mech).sample(s)
     k = np.clip(np.searchsorted(va.s, s, side="right") - 1, 0, va.s.size - 2)

@@ -28,9 +28,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from tqdm import tqdm
 
 from .. import attitude
 from ..errors import ThrustvecError, WorkspaceError, fmt_attitude
+from ..resources import progress_enabled
 from .enforce import MAX_SAMPLES, EnforcedSamples, certify_ticks, ruckig_motion
 from .jerk import TimeProfile, intervals_for, sample_time_profile, solve_jerk
 from .limits import AXES, ActuatorLimits, PlanningError
@@ -114,7 +116,7 @@ class Planner:
     constraints : object, optional
         Workspace constraints (a ``ConstraintSet``); see :class:`WorkspaceModel`.
     rate : float
-        Control rate of the emitted samples [Hz] (default 1 kHz, 1-20 kHz).
+        Control rate of the emitted samples [Hz] (default 1 kHz; 1 Hz to 20 kHz).
     grid : int
         Number of path segments of the v/a stage (default 400, 10-100000).
     intervals : int, optional
@@ -125,6 +127,9 @@ class Planner:
         Discretisation of the v/a stage, ``"collocation"`` (default) or ``"interpolation"``.
     max_samples : int
         Largest number of control ticks of a trajectory; longer ones are refused up front.
+    progress : bool, optional
+        A tqdm bar over the stages of :meth:`follow` (None: when stderr is a terminal and the
+        plan is expected to take more than ~2 s).
 
     Raises
     ------
@@ -134,7 +139,7 @@ class Planner:
 
     def __init__(self, mechanism, limits: ActuatorLimits, *, constraints=None, rate: float = 1000.0,
                  grid: int = 400, intervals: int | None = None, dense: int = 10, scheme: str = "collocation",
-                 max_samples: int = MAX_SAMPLES):
+                 max_samples: int = MAX_SAMPLES, progress: bool | None = None):
         if not _is_mechanism(mechanism):
             raise PlanningError(f"mechanism must be a thrustvec_opt.Mechanism, got {type(mechanism).__name__}",
                                 constraint="mechanism")
@@ -163,6 +168,7 @@ class Planner:
         self.scheme = scheme
         self.max_samples = int(max_samples)
         self.plan_limits = ruckig_margins(limits, self.dt)
+        self.progress = progress
 
     def __repr__(self) -> str:
         return f"Planner({self.mechanism!r}, {self.limits!r}, rate={self.rate:g})"
@@ -419,8 +425,22 @@ class Planner:
                                 "trajectory through ruckig's jerk limit can reproduce it; use "
                                 "Planner.parameterise(path, jerk=False) for the v/a optimum (a lower bound), or a "
                                 "large j_max", constraint="j_max")
+        if not isinstance(path, ChartPath):
+            self.check_path(path)  # raises, naming the type
         st = self._start_state(start_state, start_speed)
-        plan = self.parameterise(path, start_state=st)
+        # a path plan takes 0.2-6 s on the benchmark machine (docs/planning.md): on a terminal the
+        # bar is shown unless asked otherwise
+        with tqdm(total=3, desc=f"planning {path.name}", unit="stage", leave=False,
+                  disable=not progress_enabled(self.progress, 3.0)) as bar:
+            plan = self.parameterise(path, start_state=st)
+            bar.update(2)
+            traj = self._emit(path, plan, st)
+            bar.update(1)
+        return traj
+
+    def _emit(self, path, plan: Plan, st: StartState) -> Trajectory:
+        """Certify ``plan`` tick by tick with ruckig and build the verified trajectory (re-plans
+        with finer intervals where ruckig does not reproduce a tick)."""
         notes = []
         if plan.refinements:
             notes.append(f"limits lowered between plan nodes in {plan.refinements} re-solve(s) so that the plan "
@@ -583,7 +603,7 @@ class Planner:
             al, be = attitude.chart_to_euler(u)
             new = self.point_to_point((float(al), float(be)), goal, start_velocity=v, start_acceleration=a)
         return trajectory.cut(i).then(new, route=f"retarget at t={i * self.dt:.6g} s: {new.route}",
-                                      notes=(f"re-targeted at t={i * self.dt:.6g} s", *new.notes))
+                                      notes=(*trajectory.notes, f"re-targeted at t={i * self.dt:.6g} s", *new.notes))
 
     def _fit_start(self, path: ChartPath, u, v, a) -> StartState:
         """Path speed and acceleration that reproduce stroke velocity v and acceleration a at the

@@ -12,7 +12,7 @@ from ..errors import WorkspaceError
 from ..fileio import atomic_write_text
 from .limits import AXES, ActuatorLimits, PlanningError
 
-__all__ = ["Trajectory", "Verification", "verify_samples", "forward_attitudes"]
+__all__ = ["Trajectory", "Verification", "forward_attitudes"]
 
 
 @dataclass(frozen=True)
@@ -69,25 +69,6 @@ def forward_attitudes(mechanism, strokes, guess, times=None):
         when = f" at t={times[i]:.6g} s" if times is not None else f" at sample {i}"
         raise PlanningError(f"the stroke trajectory leaves the reachable set{when}: {exc}",
                             constraint=exc.branch or "reachable set") from None
-
-
-def verify_samples(time, velocity, acceleration, jerk, strokes, u, limits: ActuatorLimits, geometry,
-                   workspace) -> Verification:
-    """Ratios of |v|, |a|, |j| to their limits and the workspace margins over given samples (SI)."""
-    ratios = {}
-    for name, q in (("v_max", velocity), ("a_max", acceleration), ("j_max", jerk)):
-        if q is None:
-            continue
-        lim = np.asarray(limits.field(name))
-        m = np.max(np.abs(np.asarray(q)), axis=0) / lim
-        for k, ax in enumerate(AXES):
-            ratios[f"{name}[{ax}]"] = float(m[k])
-    strokes = np.asarray(strokes)
-    for k, ax in enumerate(AXES):
-        ratios[f"stroke[{ax}]"] = float(max(np.max(strokes[:, k]) / geometry.stroke_max,
-                                            np.max(strokes[:, k] / geometry.stroke_min)))
-    val, name, i = workspace.minimum(u)
-    return Verification(ratios, val, name, float(time[i]), int(len(time)))
 
 
 @dataclass(frozen=True)
