@@ -87,8 +87,8 @@ def _va_rows(size) -> list[Row]:
     try:
         import toppra  # noqa: F401, PLC0415
     except ImportError:
-        return [Row(NAME, "v/a stage: skipped", 0, "-", float("nan"), "toppra not installed (pip install toppra)",
-                    float("nan"))]
+        return [Row(NAME, "skipped", 0, "v/a stage vs TOPP-RA", float("nan"),
+                    "toppra not installed (pip install toppra, or the bench extra)", float("nan"))]
     import logging
     logging.getLogger("toppra").setLevel(logging.WARNING)
     mech = Mechanism(Geometry.paper())
