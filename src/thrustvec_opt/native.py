@@ -340,31 +340,34 @@ def stroke_jets(params, u, u1, u2, u3, *, native: bool | None = None):
     return tuple(np.asarray(r).T for r in res)
 
 
+def _tighten(coef: float, rhs: float, lo: float, hi: float, tol: float):
+    """The interval [lo, hi] cut by coef * x <= rhs, or None when that is empty."""
+    if coef > 0.0:
+        return lo, min(hi, rhs / coef)
+    if coef < 0.0:
+        return max(lo, rhs / coef), hi
+    return (lo, hi) if rhs >= -tol else None
+
+
 def _interval_py(a, b, c, h, lo, hi, vmax, tol):
-    ub, uc, lb, lc = [], [], [], []
-    lo_x, hi_x = 0.0, vmax
+    """Python twin of tvn_interval: the x of a step's controllable set (see the C source)."""
+    ub, uc, lb, lc = [0.5 / h], [hi * 0.5 / h], [0.5 / h], [lo * 0.5 / h]
+    iv = (0.0, vmax)
     for ar, br, cr in zip(a, b, c):
         if ar > 0.0:
             ub.append(br / ar); uc.append(cr / ar)
         elif ar < 0.0:
             lb.append(br / ar); lc.append(cr / ar)
-        elif br > 0.0:
-            hi_x = min(hi_x, cr / br)
-        elif br < 0.0:
-            lo_x = max(lo_x, cr / br)
-        elif cr < -tol:
-            return None
-    ub.append(0.5 / h); uc.append(hi * 0.5 / h)
-    lb.append(0.5 / h); lc.append(lo * 0.5 / h)
+        else:
+            iv = _tighten(br, cr, *iv, tol)
+            if iv is None:
+                return None
     for bp, cp in zip(lb, lc):
         for bq, cq in zip(ub, uc):
-            al, be = bq - bp, cq - cp
-            if al > 0.0:
-                hi_x = min(hi_x, be / al)
-            elif al < 0.0:
-                lo_x = max(lo_x, be / al)
-            elif be < -tol:
+            iv = _tighten(bq - bp, cq - cp, *iv, tol)
+            if iv is None:
                 return None
+    lo_x, hi_x = iv
     if lo_x > hi_x + tol:
         return None
     return min(lo_x, hi_x), hi_x

@@ -62,6 +62,12 @@ def _code_of(exc: Exception) -> int | None:
     return int(m.group(1)) if m else None
 
 
+def _why(exc: Exception) -> str:
+    """One sentence for a ruckig exception: its result code translated, else its first line."""
+    code = _code_of(exc)
+    return ruckig_message(code) if code is not None else str(exc).strip().split("\n")[0]
+
+
 @dataclass(frozen=True)
 class EnforcedSamples:
     """Output of :func:`enforce_limits` / :func:`ruckig_motion`.
@@ -170,8 +176,7 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
         try:
             res = otg.update(inp, out)
         except _RUCKIG_ERRORS as exc:
-            code = _code_of(exc)
-            why = ruckig_message(code) if code is not None else str(exc).split("\n")[0]
+            why = _why(exc)
             raise PlanningError(f"ruckig rejected the planned state at tick {k} (t={k * dt:.6g} s): {why}",
                                 constraint="ruckig") from None
         if res != working and res != finished:
@@ -250,8 +255,7 @@ def certify_ticks(position, velocity, acceleration, limits: ActuatorLimits, dt: 
         try:
             res = otg.update(inp, out)
         except _RUCKIG_ERRORS as exc:
-            code = _code_of(exc)
-            why = ruckig_message(code) if code is not None else str(exc).strip().split("\n")[0]
+            why = _why(exc)
             if last and _tiny_remainder(tp[k - 1], tv[k - 1], ta[k - 1], tp[k], limits, dt):
                 continue  # ruckig's synchronisation fails on a sub-nanometre approach to rest
             return Certificate(ep, ev, ea, worst, k, why)
@@ -305,9 +309,7 @@ def ruckig_motion(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None,
     try:
         res = otg.calculate(inp, tr)
     except _RUCKIG_ERRORS as exc:
-        code = _code_of(exc)
-        why = ruckig_message(code) if code is not None else str(exc).split("\n")[0]
-        raise PlanningError(f"ruckig could not plan the motion: {why}", constraint="ruckig") from None
+        raise PlanningError(f"ruckig could not plan the motion: {_why(exc)}", constraint="ruckig") from None
     if res not in (ruckig.Result.Working, ruckig.Result.Finished):
         raise PlanningError(f"ruckig could not plan the motion: {ruckig_message(int(res))}", constraint="ruckig")
     T = float(tr.duration)

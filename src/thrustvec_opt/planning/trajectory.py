@@ -92,9 +92,13 @@ class Trajectory:
     planned_duration : float
         Duration of the plan before the ruckig pass [s].
     verification : Verification
-        Limits and workspace margins on ruckig's profile re-sampled ``dense`` times per tick.
+        Finite differences of the emitted ticks and their velocity / acceleration columns against
+        the limits, the stroke range, and the smallest workspace margin of the emitted attitudes
+        (point to point: also ruckig's profile ``dense`` times per tick).
     planned_verification : Verification | None
-        The same for the plan before the ruckig pass, on a denser path grid.
+        Path plans: the plan's |v|, |a|, |j| / limit re-sampled ``dense`` times per control
+        tick with the exact path derivatives (margin fields: those of ``verification``);
+        None for a direct point-to-point motion.
     path_deviation_deg : float
         Largest angle between an emitted attitude and the planned geometric path [deg].
     tracking_deviation_deg : float
