@@ -331,7 +331,7 @@ class Planner:
             out[name] = np.maximum(np.maximum.reduceat(r, start, axis=0), r[nxt])
         return out, t, P
 
-    def _jerk_plan(self, path, bound, va, st, intervals=None, max_rounds: int = 10) -> Plan:
+    def _jerk_plan(self, path, bound, va, st, intervals=None, max_rounds: int = 16) -> Plan:
         n = intervals or self.intervals or intervals_for(va.duration, self.limits)
         T0 = va.duration * 1.05
 
@@ -383,15 +383,19 @@ class Planner:
                 # lower the limit at both nodes of an offending interval by twice the measured excess:
                 # the re-solve saturates the new node limit again, and the excess between the
                 # nodes shrinks with the profile's curvature there, not to zero in one step
-                f = np.where(over, 1.0 / (1.0 + 2.0 * (r - 1.0) + 1e-9), 1.0)
+                # (at least 1e-7: IPOPT meets its node limits only to its own tolerance)
+                f = np.where(over, 1.0 / (1.0 + np.maximum(2.0 * (r - 1.0), 1e-7)), 1.0)
                 scales[q][:-1] = np.minimum(scales[q][:-1], scales[q][:-1] * f)
                 scales[q][1:] = np.minimum(scales[q][1:], scales[q][1:] * f)
             prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
                               sdd_start=st.acceleration, scales=scales, previous=prof, describe=path.describe,
                               midpoints=mid)
             solve_time += prof.solve_time
-        raise PlanningError(f"{path.describe(0.0)}: the jerk-limited plan still exceeds its limits between its "
-                            f"nodes by {worst - 1:.3g} after {max_rounds} refinements", constraint="between nodes")
+        name = max(per, key=lambda q: per[q].max())
+        k = int(np.unravel_index(np.argmax(per[name]), per[name].shape)[0])
+        raise PlanningError(f"the jerk-limited plan still exceeds {name} between its nodes by {worst - 1:.3g} after "
+                            f"{max_rounds} refinements near {path.describe(float(prof.s[k]))}", constraint=name,
+                            s=float(prof.s[k]))
 
     # ------------------------------------------------------------------ path following
     def _ticks_of(self, plan: Plan):
