@@ -49,6 +49,9 @@ __all__ = ["Planner", "Plan", "StartState", "plan_path", "plan_point_to_point", 
 PATH_TOLERANCE_DEG = 1e-6
 #: ... and within (1 + this) of every limit on the dense re-sampling of its plan.
 LIMIT_TOLERANCE = 1e-9
+#: The plan may exceed the limits it is planned with (the actuators' less ruckig's margins,
+#: :func:`ruckig_margins`) by this much between its nodes; ruckig then certifies every tick.
+PLAN_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -368,16 +371,18 @@ class Planner:
         for rnd in range(max_rounds + 1):
             per, _, _ = self._dense_check(bound, prof, plim)
             worst = max(float(per[name].max()) for name in per)
-            if worst <= 1.0 + LIMIT_TOLERANCE:
-                # report against the actuators' limits (the plan keeps ruckig's margins below them)
-                ratios = {f"{name}[{ax}]": float(per[name][:, j].max()) * plim.field(name)[j] / self.limits.field(name)[j]
-                          for name in per for j, ax in enumerate(AXES)}
+            # against the actuators' limits (the plan keeps ruckig's margins below them)
+            ratios = {f"{name}[{ax}]": float(per[name][:, j].max()) * plim.field(name)[j] / self.limits.field(name)[j]
+                      for name in per for j, ax in enumerate(AXES)}
+            # the contract is the actuators' limits to 1 + 1e-9; ruckig's margins need only hold to
+            # 1e-6 of themselves (IPOPT meets its node limits to its own tolerance, ~1e-8)
+            if max(ratios.values()) <= 1.0 + LIMIT_TOLERANCE and worst <= 1.0 + PLAN_TOLERANCE:
                 return Plan(bound, va, prof, ratios, rnd, n, solve_time)
             if rnd == max_rounds:
                 break
             for q, name in enumerate(("v_max", "a_max", "j_max")):
                 r = per[name]
-                over = r > 1.0 + LIMIT_TOLERANCE
+                over = r > 1.0 + PLAN_TOLERANCE
                 if not np.any(over):
                     continue
                 # lower the limit at both nodes of an offending interval by twice the measured excess:
