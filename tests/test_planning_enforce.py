@@ -10,7 +10,7 @@ import ruckig
 
 from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.planning import ActuatorLimits, ConingPath, Planner, PlanningError
-from thrustvec_opt.planning.enforce import enforce_limits, ruckig_message, ruckig_motion, sample_ruckig
+from thrustvec_opt.planning.enforce import certify_ticks, enforce_limits, ruckig_message, ruckig_motion, sample_ruckig
 
 LIM = ActuatorLimits.from_mm(50, 200, 2000)
 
@@ -51,8 +51,8 @@ def test_resynchronising_each_tick_is_what_makes_ruckig_reproduce_the_plan():
     _, _, pos, vel, acc, _ = pl._ticks_of(plan)
     n = pos.shape[0]
     open_loop = enforce_limits(pos, vel, acc, LIM, pl.dt)
-    resync = enforce_limits(pos, vel, acc, LIM, pl.dt, resync=True)
+    resync = certify_ticks(pos, vel, acc, LIM, pl.dt)
     lag = np.max(np.abs(open_loop.position[:n] - pos))
-    err = np.max(np.abs(resync.position[:n] - pos))
     assert lag > 1e-6 or open_loop.time.size > n + 1
-    assert err <= 5e-9 and resync.time.size <= n + 1
+    # from the plan's state every tick is reached (none refused, the last one at rest)
+    assert resync.refused_tick is None and resync.position <= 5e-9 and resync.ok(5e-9, LIM, pl.dt)

@@ -1,16 +1,16 @@
 """ruckig at the control rate: the last gate of every trajectory (online pass, point to point).
 
-* :func:`enforce_limits` - the pass at the control rate. Every tick, ruckig (community edition;
-  no position limits, no intermediate waypoints) receives the *planned* state (position,
-  velocity, acceleration) of the next tick as its target, with ``minimum_duration`` = one tick,
-  and advances one tick: each emitted transition is ruckig's own jerk-limited profile. With
-  ``resync=True`` (the planner's choice) ruckig starts every tick from the planned state of the
-  previous tick rather than from its own output: the two agree to ~1e-11 m, but ruckig's
+* :func:`certify_ticks` - the planner's pass at the control rate: for every tick, ruckig
+  (community edition; no position limits, no intermediate waypoints) starts from the *planned*
+  state of the previous tick and targets the planned state of this one with
+  ``minimum_duration`` = one tick; the verdict is how far ruckig lands from the plan. Starting
+  from the plan, not from ruckig's own output, matters: the two agree to ~1e-11 m, but ruckig's
   fixed-duration profiles sit next to "blocked" duration intervals when the time-optimal
   connection of a tick takes almost exactly one tick (generic for a smooth plan), and a
-  1e-13 m rounding difference then tips it into a lag it can never recover (measured:
-  0.027 m behind, 0.37 s late). The planner refuses any tick whose emitted state differs from
-  the plan by more than 1e-9 m.
+  1e-13 m rounding difference then tips open-loop tracking into a lag it never recovers
+  (measured: 0.027 m behind, 0.37 s late).
+* :func:`enforce_limits` - that open-loop tracking (online ruckig fed the next planned tick),
+  kept to show the above and for plans that are not the planner's.
 * :func:`ruckig_motion` - ruckig's own time-optimal, time-synchronised motion to a target state
   (point to point, braking), computed once offline and sampled at the ticks and, for the
   verification, ``dense`` times per tick.
@@ -115,24 +115,14 @@ def _check_state(v0, a0, limits, what="start"):
                                 f"{limits.a_max[k]:.6g} m/s^2", constraint=f"a_max[{ax}]")
 
 
-def _at_rest(out, target, limits: ActuatorLimits, dt: float) -> bool:
-    """ruckig still 'Working' on a remainder it could drop within this tick's limits counts as
-    arrived. ruckig's profile from a state 1e-11 m and 1e-9 m/s from rest can take a tick longer
-    than the plan's own (seen: 1.05 ms for what the plan does in 0.29 ms); the final sample is then
-    the rest state, and the finite differences into it stay far inside v/a/j (they are verified
-    with every other tick)."""
-    return (max(abs(p - q) for p, q in zip(out.new_position, target)) <= 1e-9
-            and all(abs(v) <= 0.1 * am * dt for v, am in zip(out.new_velocity, limits.a_max))
-            and all(abs(a) <= 0.1 * jm * dt for a, jm in zip(out.new_acceleration, limits.j_max)))
-
-
 def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt: float, *, initial=None,
-                   max_extra: float = 2.0, resync: bool = False) -> EnforcedSamples:
+                   max_extra: float = 2.0) -> EnforcedSamples:
     """Run planned tick samples ([N, 2] each, SI, one per ``dt`` [s]) through online ruckig.
 
     ``initial`` = (p, v, a) [2] each: the actuators' state at the first tick (default: the first
     planned sample). After the last sample ruckig keeps the last one (at rest) as its target
-    until it arrives. ``resync``: start each tick from the planned state (see the module doc).
+    until it arrives. Open-loop tracking: the planner uses :func:`certify_ticks` instead (see the
+    module doc for why).
 
     Raises
     ------
@@ -165,10 +155,6 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
     k = 1
     while True:
         i = k if k < n else n - 1
-        if resync and k < n:
-            inp.current_position = tp[k - 1]
-            inp.current_velocity = tv[k - 1]
-            inp.current_acceleration = ta[k - 1]
         inp.target_position = tp[i]
         inp.target_velocity = tv[i]
         inp.target_acceleration = ta[i]
@@ -185,14 +171,14 @@ def enforce_limits(position, velocity, acceleration, limits: ActuatorLimits, dt:
         P.append(out.new_position); V.append(out.new_velocity); A.append(out.new_acceleration)
         out.pass_to_input(inp)
         k += 1
-        if k >= n and (res == finished or _at_rest(out, tp[-1], limits, dt)):
+        if k >= n and res == finished:
             break
         if k > limit_steps:
             raise PlanningError(f"ruckig did not reach the final target within {max_extra} x the planned "
                                 f"duration ({n * dt:.6g} s)", constraint="ruckig settling")
     Pa, Va, Aa = np.array(P), np.array(V), np.array(A)
-    # ruckig ends within its own tolerance of the target (seen: 1e-10 m/s) or within what one
-    # tick can drop (_at_rest); the last sample is the target itself, at rest
+    # ruckig ends within its own tolerance of the target (seen: 1e-10 m/s); the last sample is
+    # the target itself, at rest
     gap = (np.max(np.abs(Pa[-1] - tp[-1])), np.max(np.abs(Va[-1])), np.max(np.abs(Aa[-1])))
     if gap[0] > 1e-9 or gap[1] > 0.1 * max(limits.a_max) * dt or gap[2] > 0.1 * max(limits.j_max) * dt:
         raise PlanningError(f"ruckig finished {gap[0]:.3g} m, {gap[1]:.3g} m/s, {gap[2]:.3g} m/s^2 away from the "
@@ -321,14 +307,11 @@ def ruckig_motion(p0, v0, a0, limits: ActuatorLimits, dt: float, *, target=None,
     dense = max(1, min(int(dense), dense_budget // max(n, 1)))
     td = np.minimum(np.arange((n - 1) * max(dense, 1) + 1) * (dt / max(dense, 1)), T)
 
-    def sample(times):
-        return sample_ruckig(tr, times)
-
-    P, V, A = sample(t)
+    P, V, A = sample_ruckig(tr, t)
     P[-1] = P[-1] if target is None else np.asarray(target, float)
     V[-1] = 0.0
     A[-1] = 0.0
-    dP, dV, dA = sample(td)
+    dP, dV, dA = sample_ruckig(tr, td)
     time = np.arange(n) * dt
     return EnforcedSamples(time, P, V, A, _tick_jerk(A, dt), np.arange(td.size) * (dt / max(dense, 1)), dP, dV, dA)
 

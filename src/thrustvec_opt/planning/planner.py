@@ -734,7 +734,7 @@ def ruckig_margins(limits: ActuatorLimits, dt: float) -> ActuatorLimits:
     tick whose connection needs the full jerk limit can fall into one of ruckig's blocked
     duration intervals. Planning with j_max (1 - 1e-3), a_max - 0.05 j_max dt (at most 2 % of
     a_max) and v_max - 0.05 j_max dt^2 keeps ruckig on the plan: measured on the benchmark paths
-    (ruckig resynchronised each tick), without the acceleration margin ruckig's ticks are off the
+    (ruckig started from the plan each tick), without the acceleration margin ruckig's ticks are off the
     plan by up to 3.3e-9 m at j_max = 20 m/s^3, with it by at most 7e-10 m; the cost in
     duration is 0.01-0.2 % (``tests/test_planning_enforce.py``).
     """
