@@ -53,8 +53,8 @@ def test_intervals_resolve_the_shortest_jerk_phase(planner):
     phase = min(a / j for a, j in zip(lim.a_max, lim.j_max))
     for duration in (0.5, 2.0, 8.0, 100.0):
         n = intervals_for(duration, lim)
-        assert n % 20 == 0 and 60 <= n <= 800
-        if 60 < n < 800:
+        assert n % 20 == 0 and 60 <= n <= 400
+        if 60 < n < 400:
             assert duration / n <= 0.25 * phase + 1e-12   # four intervals per jerk phase at least
 
 

@@ -213,3 +213,45 @@ def test_export_written_atomically(tmp_path, planner):
     sp = read_setpoints(out)
     np.testing.assert_array_equal(sp.strokes, traj.strokes)
     assert [p.name for p in tmp_path.iterdir()] == ["p.csv"]
+
+
+@pytest.mark.slow
+def test_a_cruise_dominated_slew_is_not_slowed_by_chatter():
+    # at 5 mm/s the slew is a long cruise at v_max; the jerk limit adds only its phases at the
+    # two ends (a_max / j_max = 0.1 s each), so the plan must stay next to the v/a optimum (a
+    # lower bound). With node-only limits the plan chattered and came out 6.7 % above it.
+    mech = Mechanism(Geometry.table1())
+    path = GreatCirclePath((math.radians(40), math.radians(30)), (math.radians(220), math.radians(30)))
+    pl = Planner(mech, ActuatorLimits.from_mm(5, 200, 2000))
+    va = pl.parameterise(path, jerk=False).duration
+    plan = pl.parameterise(path)
+    assert va > 20.0  # really cruise-dominated
+    assert va <= plan.duration <= va + 4 * 0.1
+
+
+def test_the_jerk_stage_start_guess_holds_the_end_states():
+    # the guess built from a v/a profile must start in the start state and end at rest at the
+    # path's end: its first version kept a_max at the last node (IPOPT then crawled)
+    from thrustvec_opt.planning.planner import _smoothed
+
+    T, L, a = 2.0, 1.5, 3.0  # a trapezoid in s_dot: accelerate, cruise, brake at +-a
+
+    def warm(t):
+        t = np.asarray(t, dtype=float)
+        ta = 0.4
+        v = a * ta
+        sdd = np.where(t < ta, a, np.where(t > T - ta, -a, 0.0))
+        sd = np.where(t < ta, a * t, np.where(t > T - ta, a * (T - t), v))
+        s = np.where(t < ta, a * t**2 / 2, np.where(t > T - ta, v * (T - ta) - a * (T - t) ** 2 / 2,
+                                                      v * t - v * ta / 2))
+        return s, sd, sdd
+    warm.duration = T
+    g = _smoothed(warm, L, width=0.1)
+    assert g.duration == pytest.approx(T + 0.1, rel=1e-3)
+    s, sd, sdd = g(np.array([0.0, g.duration]))
+    assert s[0] == pytest.approx(0.0, abs=1e-12) and s[1] == pytest.approx(L, rel=1e-12)
+    assert sd == pytest.approx([0.0, 0.0], abs=1e-9 * a) and sdd == pytest.approx([0.0, 0.0], abs=1e-9 * a)
+    # the averaged acceleration ramps: its jerk is the step over the window, a / 0.1 s
+    t = np.linspace(0.0, g.duration, 20001)
+    jerk = np.diff(g(t)[2]) / np.diff(t)
+    assert np.max(np.abs(jerk)) <= 1.01 * (L / (a * 0.4 * (T - 0.4))) * a / 0.1

@@ -637,7 +637,8 @@ class Mechanism:
         backend : ``"auto"``, ``"c"`` or ``"casadi"``
             Where the Newton loop runs: the compiled C library (same algorithm, see
             :mod:`thrustvec_opt.compiled`) or the CasADi VM; ``"auto"`` takes C for batches of
-            at least ``COMPILED_FK_MIN`` points when a compiler is available.
+            at least ``COMPILED_FK_MIN`` points when a compiler is available (building the
+            library if needed), and for any batch once the library is open.
 
         Returns
         -------
@@ -702,7 +703,9 @@ class Mechanism:
         if backend not in ("auto", "c", "casadi"):
             raise InputError(f"backend must be 'auto', 'c' or 'casadi', got {backend!r}")
         ck = None
-        if backend == "c" or (backend == "auto" and n >= COMPILED_FK_MIN):
+        # a batch too small to pay for a build still takes the library once it is open: the
+        # CasADi VM's Newton costs ~12 us a point against ~2 us (975 ticks of a re-target: 12 -> 2 ms)
+        if backend == "c" or (backend == "auto" and (n >= COMPILED_FK_MIN or self._ck)):
             ck = self.compiled()
             if ck is None and backend == "c":
                 raise BackendError("backend='c' needs a C compiler (see thrustvec_opt.compiled)")

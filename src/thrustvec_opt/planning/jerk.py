@@ -17,8 +17,9 @@ minimise T. What makes it fast:
 * **Re-centred.** After a solve the centres move to the solution's nodes and IPOPT restarts
   warm; at convergence ds = 0, so the constraints are the exact ones at the nodes (the models
   are exact at their centres).
-* **Limits between the nodes.** For long intervals (``midpoints``) the limits are also imposed
-  at the middle of every interval, which keeps the solution from chattering; the caller samples
+* **Limits between the nodes.** With ``midpoints`` (the planner's choice on every path) the
+  limits are also imposed at the middle of every interval, which keeps the solution from
+  chattering; the caller samples
   the profile densely and, where it exceeds a limit between two nodes, lowers that limit at those
   nodes by twice the measured excess (per-node scale parameters) and re-solves warm
   (:func:`solve_jerk`).
@@ -130,8 +131,11 @@ def sample_time_profile(profile: TimeProfile, t):
 # MUMPS orders the KKT matrix by AMD (pivot order 0) rather than its automatic choice: its
 # analysis phase runs on every solve, and a one-iteration re-solve at N = 800 (1 mm/s) spent
 # 0.26 of 0.33 s in it; measured, same durations: follow() -25 % at 1 mm/s, -10 % median
+# MUMPS's own row/column scaling (its default, automatic choice) is recomputed at every
+# factorisation and does not pay on these well-scaled rows: measured 2026-12-15, the 800-interval
+# solve of the 1 mm/s benchmark 2.9-3.0 s -> 1.2-1.6 s, the same iterations and durations
 _IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-8,
-          "ipopt.mumps_pivot_order": 0,
+          "ipopt.mumps_pivot_order": 0, "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
           "ipopt.acceptable_tol": 1e-6, "ipopt.max_iter": 400, "ipopt.mu_strategy": "adaptive",
           "ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
           "ipopt.warm_start_mult_bound_push": 1e-9}
@@ -213,10 +217,14 @@ def _nlp(n: int, warm: bool = False, midpoints: bool = False, forces: bool = Fal
     return solver, lbg, ubg, names
 
 
-def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int = 800) -> int:
+def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int = 400) -> int:
     """Default number of time intervals: one per quarter of the shortest jerk phase a_max / j_max
     over ``duration`` [s], in [lo, hi], rounded up to a multiple of 20 (fewer distinct cached
     NLPs). Halving them lengthened the benchmark plans by 0.2-1.8 % against the reference NLP.
+    The cap binds on slow manoeuvres (a v/a duration above ~10 s at the benchmark's limits),
+    where the plan is mostly a cruise: measured on 2026-12-15, 400 instead of 800 intervals
+    lengthened slews at 1, 2.5, 5 and 8 mm/s by 0.25, 0.28, 0.07 and 0.06 % and halved the
+    solve time (``Planner(intervals=...)`` sets any count).
 
     Parameters
     ----------
@@ -226,7 +234,7 @@ def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int
         Per-axis a_max [m/s^2] and j_max [m/s^3]; the shortest a_max / j_max [s] of the two
         axes is the jerk phase.
     lo, hi : int
-        Bounds of the count before the rounding (defaults 60 and 800).
+        Bounds of the count before the rounding (defaults 60 and 400).
 
     Returns
     -------
@@ -273,8 +281,8 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         ``warm`` is close to the solution (a coarser jerk-limited one): IPOPT starts with a
         small barrier parameter (ignored with ``previous``, which does that anyway).
     midpoints : bool
-        Also impose the limits at the middle of every interval (for intervals longer than a
-        fraction of a jerk phase, where node-only limits let the solution chatter).
+        Also impose the limits at the middle of every interval (node-only limits let the
+        solution chatter on velocity-limited arcs; the planner always sets it).
     recentre : int
         Maximum number of solves with re-centred Taylor models (default 3; at least one solve;
         1 when ``previous`` carries multipliers).

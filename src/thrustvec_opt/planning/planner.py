@@ -505,7 +505,7 @@ class Planner:
             c = va.duration / T0
             return s, sd * c, sdd * c * c
         warm.duration = T0
-        warm = _smoothed(warm, path.length, st.speed, min(a / j for a, j in zip(self.plan_limits.a_max,
+        warm = _smoothed(warm, path.length, min(a / j for a, j in zip(self.plan_limits.a_max,
                                                                               self.plan_limits.j_max)))
 
         def jets(s):
@@ -519,23 +519,29 @@ class Planner:
         scales = [np.ones((n + 1, 2)) for _ in range(4 if force_model else 3)]
         plim = self.plan_limits
         solve_time = va.solve_time
-        phase = min(a / j for a, j in zip(plim.a_max, plim.j_max))
-        # intervals longer than ~0.3 jerk phases (the interval cap on a slow manoeuvre) get the
-        # limits at their middles too; shorter ones do not need them (and run faster without)
-        mid = va.duration / n > 0.3 * phase
+        # the limits at every interval's middle too, on every path: with node-only limits the
+        # solution can chatter on a velocity-limited arc (s_ddot alternating sign from node to
+        # node) and exceed v_max between the nodes, which the refinement then turns into a slower
+        # plan. The first rule (midpoints only for intervals over 0.3 jerk phases) was measured
+        # on 2026-12-15 to give a slew at 8 mm/s (600 intervals, 0.24 phases) 2.2 % and one at
+        # 5 mm/s (800 intervals, 0.29 phases) 6.7 % above the v/a optimum, against 0.4 % and
+        # 0.01 % with midpoints; a chatter test (re-solve with midpoints where the node-only plan
+        # exceeds v_max by 1 % between its nodes) still left slews at 12 and 16 mm/s 1.5 % and
+        # 0.9 % slower than with midpoints. They cost ~1.5x the solve time.
+        mid = True
         if n >= 120:
             # coarse to fine: a solve on a quarter of the intervals is cheap and a much better
             # start for the fine one than the v/a profile (measured: about half the total time)
             coarse = solve_jerk(jets, plim, warm, length=path.length, intervals=max(40, int(math.ceil(n / 80)) * 20),
                                 sd_start=st.speed, sdd_start=st.acceleration, describe=path.describe,
-                                midpoints=True, force_model=force_model)
+                                midpoints=True, force_model=force_model, recentre=1)
             solve_time += coarse.solve_time
 
             def warm(t, coarse=coarse):
                 return sample_time_profile(coarse, t)[:3]
             warm.duration = coarse.duration
         prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
-                          sdd_start=st.acceleration, describe=path.describe, near=n >= 120, midpoints=mid,
+                          sdd_start=st.acceleration, describe=path.describe, near=False, midpoints=mid,
                           force_model=force_model)
         solve_time += prof.solve_time
         def holds(per):
@@ -1051,34 +1057,46 @@ def path_deviation(path: ChartPath, axes: np.ndarray, s_guess: np.ndarray, windo
     return attitude.angle_between(axes, attitude.chart_to_axis(path.jets(s)[0]))
 
 
-def _smoothed(warm, length: float, sd_start: float, width: float, samples: int = 4000):
-    """The start profile ``warm`` (s, s_dot, s_ddot of t over [0, ``warm.duration``]) with its
-    s_ddot averaged over a window of ``width`` [s] (one jerk phase a_max / j_max), integrated
-    again from ``sd_start`` [rad/s] and scaled to end at ``length`` [rad].
+def _smoothed(warm, length: float, width: float, samples: int = 4000):
+    """The start profile ``warm`` (s, s_dot, s_ddot of t over [0, ``warm.duration``]) made
+    dynamically consistent and jerk-bounded: extended before its start at its start speed
+    and after its end at rest, its s_ddot averaged over a window of ``width`` [s] (one jerk
+    phase a_max / j_max) and integrated again, then scaled to end at ``length`` [rad]. The
+    result lasts ``warm.duration + width`` and ends exactly at rest.
 
-    The v/a profile's s_ddot jumps at its switches (unbounded jerk); averaged over a jerk phase
-    its jumps become ramps near the jerk limit, and IPOPT's cold solve starts next to a
-    jerk-feasible profile: measured on the six benchmark paths, 10-20 % fewer iterations
-    (508 -> 429 in total), durations equal to 6e-7.
+    The v/a profile's s_ddot jumps at its switches (unbounded jerk) and at its two ends (from
+    the start state and to rest). Averaged with edge padding, as the first version did, the
+    guess kept a_max at its last node, where the plan must be at rest: the last interval's
+    dynamics row was off by 30 (scaled) and IPOPT's cold solve spent ~45 iterations on steps of
+    1e-7 before it reached that state. Padded with the states the profile is really in before
+    (its own start speed) and after (rest), every row of the guess holds to the discretisation
+    error; measured once (2026-12-15) over the six benchmark paths, with the coarse stage
+    solved once instead of re-centred: 678 -> 426 IPOPT iterations in all, same durations.
     """
     T0 = warm.duration
-    t = np.linspace(0.0, T0, samples + 1)
-    h = T0 / samples
-    w = int(round(width / h))
-    if w < 2:
+    w = float(width)
+    m = int(round(w / (T0 / samples)))
+    if m < 2:
         return warm
-    sdd = warm(t)[2]
-    sdd = np.convolve(np.pad(sdd, (w // 2, w - 1 - w // 2), mode="edge"), np.ones(w) / w, mode="valid")
-    sd = sd_start + np.concatenate([[0.0], np.cumsum((sdd[1:] + sdd[:-1]) * (h / 2))])
+    h = w / m
+    t = -w + h * np.arange(int(math.ceil((T0 + 2 * w) / h)) + 1)
+    sdd = warm(np.clip(t, 0.0, T0))[2]
+    sdd[(t < 0.0) | (t > T0)] = 0.0
+    sd0 = float(warm(np.array([0.0]))[1][0])
+    # window centred on each output time: averages over [t - w/2, t + w/2)
+    sdd = np.convolve(sdd, np.ones(m) / m, mode="valid")
+    sd = sd0 + np.concatenate([[0.0], np.cumsum((sdd[1:] + sdd[:-1]) * (h / 2))])
+    sd = np.maximum(sd, 0.0)
     s = np.concatenate([[0.0], np.cumsum((sd[1:] + sd[:-1]) * (h / 2))])
     if not s[-1] > 0.0:
         return warm
     c = length / s[-1]
+    tt = h * np.arange(s.size)
     prof = (s * c, sd * c, sdd * c)
 
     def smooth(tq):
-        return tuple(np.interp(tq, t, q) for q in prof)
-    smooth.duration = T0
+        return tuple(np.interp(tq, tt, q) for q in prof)
+    smooth.duration = float(tt[-1])
     return smooth
 
 
