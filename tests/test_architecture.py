@@ -280,6 +280,43 @@ def test_no_imports_inside_function_bodies():
                        f"(the import is gone): {stale}")
 
 
+# ----------------------------------------------------------------------------- private names
+def private_imports(root: Path = SRC) -> list[str]:
+    """``file:line: name from module`` for every import of a private name (one leading
+    underscore) from another module of the package. A subpackage's modules may import their
+    own package's private helpers (``from . import _plain`` in ``cli/sweep.py``): a package is
+    one unit; everything else that is shared is public, documented API."""
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.ImportFrom) or not node.level:
+                continue
+            own_package = node.level == 1 and node.module is None and path.name != "__init__.py"
+            source = _resolve(node, path, root)[0]
+            if node.module is None:  # "from .. import name": the name is in that package
+                source = source.rsplit(".", 1)[0]
+            for alias in node.names:
+                if alias.name.startswith("_") and not alias.name.startswith("__") and not own_package:
+                    found.append(f"{path.relative_to(root).as_posix()}:{node.lineno}: {alias.name} from {source}")
+    return found
+
+
+def test_the_private_name_scanner_sees_them(tmp_path):
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "a.py").write_text("from .b import _hidden, public\nfrom .b import public as _alias\n")
+    (tmp_path / "pkg" / "__init__.py").write_text("_helper = 1\n")
+    (tmp_path / "pkg" / "m.py").write_text("from . import _helper\nfrom .. import _top\n")
+    assert private_imports(tmp_path) == ["a.py:1: _hidden from thrustvec_opt.b",
+                                         "pkg/m.py:2: _top from thrustvec_opt"]
+
+
+def test_no_module_imports_another_modules_private_names():
+    found = private_imports()
+    assert not found, ("a module uses another module's private name: make it public API there (a numpy "
+                       "docstring, listed in __all__) or keep the helper local:\n    " + "\n    ".join(found))
+
+
 # ----------------------------------------------------------------------------- the layer list
 def read_layers(text: str | None = None) -> list[tuple[str, list[str]]]:
     """``[(layer name, [module, ...]), ...]`` of the layer block of docs/architecture.md."""

@@ -29,10 +29,7 @@ def _exception_classes_defined_outside_errors():
 
 
 def test_every_exception_class_lives_in_errors_py():
-    # the C toolchain signals a failed build internally with an OSError subclass that never
-    # leaves the module (it becomes a warning and the VM fallback): it is the one allowed
-    allowed = {"_CompilerFailed"}
-    stray = [(m, c) for m, c in _exception_classes_defined_outside_errors() if c not in allowed]
+    stray = _exception_classes_defined_outside_errors()
     assert stray == [], f"exception classes outside errors.py: {stray}"
 
 

@@ -98,7 +98,7 @@ def _dead_pid():
 
 
 def test_compiled_library_build_removes_the_build_folders_of_killed_builds(tmp_path):
-    from thrustvec_opt.toolchain import _build_library, find_compiler
+    from thrustvec_opt.toolchain import build_library, find_compiler
 
     compiler = find_compiler()
     if compiler is None:
@@ -107,7 +107,7 @@ def test_compiled_library_build_removes_the_build_folders_of_killed_builds(tmp_p
     stale = tmp_path / f".libx.so.{_dead_pid()}-abc.tmp"
     stale.mkdir()
     (stale / "half.o").write_bytes(b"\0" * 10)
-    _build_library({"x.c": "int f(void) { return 1; }\n"}, compiler, target)
+    build_library({"x.c": "int f(void) { return 1; }\n"}, compiler, target)
     assert target.exists()
     assert [p.name for p in tmp_path.iterdir()] == ["libx.so"]
 

@@ -8,6 +8,7 @@ from .errors import (
     ActuatorLimitsError,
     BackendError,
     CompiledFallbackWarning,
+    CompilerError,
     ConvergenceError,
     DesignSpaceError,
     DeviceLimitsError,
@@ -37,6 +38,7 @@ __all__ = [
     "HomeInfeasibleError", "DesignSpaceError", "ActuatorLimitsError", "WorkspaceError", "PlanningError",
     "ExportError", "OutputPathError", "ResourceLimitError", "SweepStoreError", "SweepError", "ConvergenceError",
     "BackendError",
+    "CompilerError",
     "DocsBlockError", "CompiledFallbackWarning",
     "__version__",
 ]

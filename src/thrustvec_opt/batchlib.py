@@ -29,21 +29,13 @@ import casadi as ca
 import numpy as np
 
 from .codegen import c_sources
-from .errors import InputError, WorkspaceError
+from .errors import CompilerError, InputError, WorkspaceError
 from .geometry import Geometry
 from .symbolic import KinematicFunctions
-from .toolchain import (
-    CFLAGS,
-    _build_library,
-    _compiler_version,
-    _CompilerFailed,
-    _warn_fallback,
-    cache_directory,
-    find_compiler,
-)
+from .toolchain import CFLAGS, build_library, cache_directory, compiler_version, find_compiler, warn_fallback
 from .version import __version__
 
-__all__ = ["BatchLibrary", "open_library"]
+__all__ = ["BatchLibrary", "open_library", "library_key"]
 
 _PREFIX = "tvc"
 _FK_CODES = {0: "ok", 1: "input", 2: "unreachable", 3: "stroke range", 4: "not converged", 5: "guess",
@@ -117,10 +109,28 @@ int64_t tvc_batch_fk(const double *d, const double *guess, int64_t n, double tol
 """
 
 
-def _library_key(sources: dict[str, str], compiler: str, geometry: Geometry) -> str:
+def library_key(sources: dict[str, str], compiler: str, geometry: Geometry) -> str:
+    """Cache key of a compiled library: a digest of everything its binary depends on.
+
+    Parameters
+    ----------
+    sources : dict of str to str
+        The library's C sources (file name -> text).
+    compiler : str
+        Path or command of the C compiler (its ``--version`` text enters the key too).
+    geometry : Geometry
+        The geometry baked into the library (its parameters and stroke range).
+
+    Returns
+    -------
+    str
+        32 hexadecimal digits of a SHA-256 over the geometry, the CasADi and package versions,
+        the compiler and its version, :data:`~thrustvec_opt.toolchain.CFLAGS`, the machine and
+        platform, and the sources.
+    """
     h = hashlib.sha256()
     for part in (repr(geometry.parameters), repr((geometry.stroke_min, geometry.stroke_max)),
-                 ca.__version__, __version__, compiler, _compiler_version(compiler), repr(CFLAGS),
+                 ca.__version__, __version__, compiler, compiler_version(compiler), repr(CFLAGS),
                  platform.machine(), sys.platform):
         h.update(part.encode())
         h.update(b"\0")
@@ -137,18 +147,18 @@ _load_lock = threading.Lock()
 
 
 def _load(sources, compiler, geometry, cache_dir: Path) -> tuple[ctypes.CDLL, Path]:
-    key = _library_key(sources, compiler, geometry)
+    key = library_key(sources, compiler, geometry)
     path = cache_dir / f"thrustvec_{key}{'.dll' if os.name == 'nt' else '.so'}"
     with _load_lock:
         if str(path) in _loaded:
             return _loaded[str(path)], path
         if not path.exists():
-            _build_library(sources, compiler, path)
+            build_library(sources, compiler, path)
         try:
             lib = ctypes.CDLL(str(path))
         except OSError:
             # A library from a foreign machine sharing the home directory, say: rebuild it.
-            _build_library(sources, compiler, path)
+            build_library(sources, compiler, path)
             lib = ctypes.CDLL(str(path))
         _declare(lib)
         _loaded[str(path)] = lib
@@ -433,16 +443,16 @@ def open_library(geometry: Geometry, functions: KinematicFunctions, *, cache_dir
     cache_dir = Path(cache_dir) if cache_dir is not None else cache_directory()
     compiler = compiler if compiler is not None else find_compiler()
     if compiler is None:
-        _warn_fallback("no C compiler found")
+        warn_fallback("no C compiler found")
         return None
     try:
         return BatchLibrary(geometry, functions, compiler=compiler, cache_dir=cache_dir)
-    except _CompilerFailed as exc:
-        _warn_fallback(f"could not build the compiled library ({exc})",
+    except CompilerError as exc:
+        warn_fallback(f"could not build the compiled library ({exc})",
                        "Check the compiler, or set THRUSTVEC_CC to another one (THRUSTVEC_CC=none "
                        "silences this).")
     except OSError as exc:
         # the compiler is fine; the cache directory is not (read-only, full, not a folder)
-        _warn_fallback(f"cannot use the cache directory {cache_dir} ({exc})",
+        warn_fallback(f"cannot use the cache directory {cache_dir} ({exc})",
                        "Set THRUSTVEC_CACHE_DIR to a writable directory.")
     return None

@@ -32,10 +32,10 @@ import numpy as np
 from .attitude import real_array
 from .errors import BackendError, InputError, InputTypeError, ShapeError
 from .geometry import Geometry
-from .kinematics import BETA_LIMIT, ForwardResult, Mechanism, _broadcast
+from .kinematics import BETA_LIMIT, ForwardResult, Mechanism, broadcast_pair
 
 # re-exported: the toolchain's public names were defined here before it had a module of its own
-from .toolchain import CFLAGS, CompiledFallbackWarning, _warn_fallback, cache_directory, find_compiler
+from .toolchain import CFLAGS, CompiledFallbackWarning, cache_directory, find_compiler, warn_fallback
 
 __all__ = ["CompiledKinematics", "compiled_inverse", "CompiledFallbackWarning", "find_compiler",
            "cache_directory", "CFLAGS"]
@@ -94,7 +94,7 @@ class CompiledKinematics:
         self._lib = None
         self.backend = "casadi"
         if self.compiler is None:
-            _warn_fallback("no C compiler found")
+            warn_fallback("no C compiler found")
             return
         # the mechanism's library: its large batches and this object share one
         self._lib = self.mechanism.compiled(cache_dir=self.cache_dir, compiler=self.compiler)
@@ -165,7 +165,7 @@ class CompiledKinematics:
         if self._lib is None:
             return self._copy_out(self.mechanism.inverse(a, b, check_range=check_range), out)
         if a.shape != b.shape:
-            a, b = _broadcast("alpha", a, "beta", b)
+            a, b = broadcast_pair("alpha", a, "beta", b)
         shape = a.shape
         af = np.ascontiguousarray(a, dtype=np.float64).reshape(-1)
         bf = np.ascontiguousarray(b, dtype=np.float64).reshape(-1)

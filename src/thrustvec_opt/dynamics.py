@@ -55,7 +55,7 @@ import casadi as ca
 import numpy as np
 
 from . import attitude
-from .batchlib import _library_key
+from .batchlib import library_key
 from .codegen import casadi_c_source
 from .errors import InputError, ShapeError, WorkspaceError
 from .export import DriveTrain
@@ -63,7 +63,7 @@ from .geometry import Geometry
 from .kinematics import Mechanism
 from .resources import check_samples
 from .symbolic import axis_expressions
-from .toolchain import _build_library, _warn_fallback, cache_directory, find_compiler
+from .toolchain import build_library, cache_directory, find_compiler, warn_fallback
 
 __all__ = [
     "Payload",
@@ -673,15 +673,15 @@ def _library(geometry: Geometry):
             for k, m in (("SZ_ARG", "sz_arg"), ("SZ_RES", "sz_res"), ("SZ_IW", "sz_iw"), ("SZ_W", "sz_w"))
         }
         sources = {"tvd_dyn.c": src, "tvd_dyn.h": hdr, "tvd_batch.c": _BATCH.substitute(sizes)}
-        key = _library_key(sources, compiler, geometry)
+        key = library_key(sources, compiler, geometry)
         path = cache_directory() / f"thrustvec_dyn_{key}{'.dll' if os.name == 'nt' else '.so'}"
         lib = None
         try:
             if not path.exists():
-                _build_library(sources, compiler, path)
+                build_library(sources, compiler, path)
             lib = ctypes.CDLL(str(path))
         except OSError as exc:
-            _warn_fallback(f"cannot build the dynamics library ({exc})")
+            warn_fallback(f"cannot build the dynamics library ({exc})")
         if lib is not None:
             vp, i64 = ctypes.c_void_p, ctypes.c_int64
             for name in (f"tvd_batch_{k}" for k in _functions(geometry)):

@@ -44,7 +44,7 @@ __all__ = ["ThrustvecError", "InputError", "ShapeError", "InputTypeError", "Geom
            "DeviceLimitsError", "HomeInfeasibleError", "DesignSpaceError", "ActuatorLimitsError",
            "WorkspaceError", "PlanningError", "ExportError", "OutputPathError", "ResourceLimitError",
            "SweepStoreError", "SweepError",
-           "ConvergenceError", "BackendError", "DocsBlockError", "CompiledFallbackWarning",
+           "ConvergenceError", "BackendError", "CompilerError", "DocsBlockError", "CompiledFallbackWarning",
            "fmt_attitude", "renamed"]
 
 
@@ -236,6 +236,13 @@ class ConvergenceError(ThrustvecError, RuntimeError):
 
 class BackendError(ThrustvecError, RuntimeError):
     """A backend that was asked for explicitly is not available (e.g. no C compiler)."""
+
+
+class CompilerError(BackendError, OSError):
+    """The C compiler could not be run, or ran and failed (its output is in the message).
+
+    An ``OSError`` too, like the cache directory that cannot be written: the compiled paths
+    catch both and fall back to the CasADi VM with one :class:`CompiledFallbackWarning`."""
 
 
 class DocsBlockError(ValueError):

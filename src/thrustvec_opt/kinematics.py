@@ -22,7 +22,7 @@ from .native import PointKernels
 # the Newton constants shared with the generated C, re-exported here where they were defined first
 from .symbolic import BRANCHES, FK_HALVINGS, FK_UNREACHABLE_RESIDUAL, POSE_OUTPUTS, build_functions
 
-__all__ = ["Mechanism", "Pose", "ForwardResult", "mechanism_of"]
+__all__ = ["Mechanism", "Pose", "ForwardResult", "mechanism_of", "broadcast_pair"]
 
 #: Largest nutation accepted by the Euler-angle entry points [rad]; the axis chart ends at 90 deg.
 BETA_LIMIT = np.pi / 2
@@ -118,8 +118,26 @@ def _as_float(name: str, x) -> np.ndarray:
     return arr
 
 
-def _broadcast(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray):
-    """np.broadcast_arrays(a, b), with a ShapeError naming both inputs when they do not fit."""
+def broadcast_pair(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray):
+    """``np.broadcast_arrays(a, b)``, with a :class:`ShapeError` naming both inputs when they do not fit.
+
+    Parameters
+    ----------
+    name_a, name_b : str
+        The inputs' names in the error message (e.g. ``"alpha"``, ``"beta"``).
+    a, b : numpy.ndarray
+        The arrays (any units; they are not changed).
+
+    Returns
+    -------
+    list of numpy.ndarray
+        The two arrays broadcast to their common shape (read-only views).
+
+    Raises
+    ------
+    ShapeError
+        If the shapes do not broadcast together (both shapes in the message).
+    """
     try:
         return np.broadcast_arrays(a, b)
     except ValueError:
@@ -242,7 +260,7 @@ class Mechanism:
     def _euler_inputs(self, alpha, beta):
         a = _as_float("alpha", alpha)
         b = _as_float("beta", beta)
-        a, b = _broadcast("alpha", a, "beta", b)
+        a, b = broadcast_pair("alpha", a, "beta", b)
         shape = a.shape
         a = np.ascontiguousarray(a).ravel()
         b = np.ascontiguousarray(b).ravel()
@@ -681,7 +699,7 @@ class Mechanism:
             if d.shape[-1:] != (2,):
                 raise ShapeError(f"strokes must have a last dimension of 2, got shape {d.shape}")
         else:
-            s2, s3 = _broadcast("d2", _as_float("d2", d2), "d3", _as_float("d3", d3))
+            s2, s3 = broadcast_pair("d2", _as_float("d2", d2), "d3", _as_float("d3", d3))
             d = np.stack([s2, s3], axis=-1)
         shape = d.shape[:-1]
         target = np.ascontiguousarray(d).reshape(-1, 2)

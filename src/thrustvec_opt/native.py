@@ -32,7 +32,7 @@ import numpy as np
 from .codegen import casadi_c_source  # the generator shared with thrustvec codegen
 from .errors import BackendError, InputError
 from .symbolic import axis_expressions, chart_axis, euler_axis
-from .toolchain import _build_library, cache_directory, find_compiler
+from .toolchain import build_library, cache_directory, find_compiler
 
 __all__ = ["jet_function", "point_functions", "stroke_jets", "reach", "native_available", "PointKernels",
            "JET_ORDER"]
@@ -282,7 +282,7 @@ def _library():
         path = cache_directory() / f"thrustvec_native_{h.hexdigest()[:24]}{'.dll' if os.name == 'nt' else '.so'}"
         try:
             if not path.exists():
-                _build_library(sources, compiler, path)
+                build_library(sources, compiler, path)
             lib = ctypes.CDLL(str(path))
         except OSError:
             _lib = False

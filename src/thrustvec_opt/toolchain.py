@@ -24,10 +24,11 @@ import threading
 import warnings
 from pathlib import Path
 
-from .errors import CompiledFallbackWarning
+from .errors import CompiledFallbackWarning, CompilerError
 from .fileio import remove_stale_temporaries
 
-__all__ = ["CFLAGS", "CompiledFallbackWarning", "find_compiler", "cache_directory"]
+__all__ = ["CFLAGS", "CompiledFallbackWarning", "find_compiler", "cache_directory", "compiler_version",
+           "build_library", "warn_fallback"]
 
 #: Flags of the cached library. -fno-math-errno lets sqrt compile to one instruction; it does
 #: not change any result (IEEE sqrt is correctly rounded either way), only errno.
@@ -38,8 +39,17 @@ _warned = False
 _warn_lock = threading.Lock()
 
 
-def _warn_fallback(reason: str, advice: str = "Install a C compiler (cc/gcc/clang) or set THRUSTVEC_CC "
-                                               "to enable the compiled path.") -> None:
+def warn_fallback(reason: str, advice: str = "Install a C compiler (cc/gcc/clang) or set THRUSTVEC_CC "
+                                              "to enable the compiled path.") -> None:
+    """Issue the process's one :class:`CompiledFallbackWarning` (later calls do nothing).
+
+    Parameters
+    ----------
+    reason : str
+        Why the compiled path is not used (e.g. ``"no C compiler found"``).
+    advice : str
+        What the user can do about it (default: install a compiler or set ``THRUSTVEC_CC``).
+    """
     global _warned
     with _warn_lock:
         if _warned:
@@ -92,7 +102,20 @@ def cache_directory() -> Path:
 
 
 @functools.lru_cache(maxsize=8)
-def _compiler_version(compiler: str) -> str:
+def compiler_version(compiler: str) -> str:
+    """The compiler's ``--version`` text (part of every cache key), or ``"unknown (...)"``.
+
+    Parameters
+    ----------
+    compiler : str
+        Path or command of the C compiler.
+
+    Returns
+    -------
+    str
+        Its first output of ``--version`` (stdout, else stderr), stripped; ``"unknown (why)"``
+        when it cannot be run within 30 s.
+    """
     try:
         out = subprocess.run([compiler, "--version"], capture_output=True, text=True, timeout=30)
         return out.stdout.strip() or out.stderr.strip()
@@ -100,12 +123,31 @@ def _compiler_version(compiler: str) -> str:
         return f"unknown ({exc})"
 
 
-class _CompilerFailed(OSError):
-    """The C compiler ran and failed (as opposed to a cache directory that cannot be written)."""
+def build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
+    """Compile C ``sources`` into the shared library ``target`` atomically.
 
+    The build runs in a private directory next to ``target`` (named like
+    :mod:`~thrustvec_opt.fileio`'s temporaries, so that the folders of killed builds are
+    removed later) and the library is published with one rename: concurrent processes never
+    load a half-written file.
 
-def _build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
-    """Compile ``sources`` into ``target`` atomically (build in a private dir, then rename)."""
+    Parameters
+    ----------
+    sources : dict of str to str
+        File name -> text; every ``*.c`` is compiled (headers are found in the same folder).
+    compiler : str
+        Path or command of the C compiler (run with :data:`CFLAGS` and ``-lm``).
+    target : pathlib.Path
+        Where the library goes; its folder is created if needed.
+
+    Raises
+    ------
+    CompilerError
+        The compiler cannot be run (or does not finish within 300 s), or fails (its output,
+        up to 2000 characters, in the message).
+    OSError
+        The target folder cannot be created or written.
+    """
     target.parent.mkdir(parents=True, exist_ok=True)
     # named like fileio's temporaries, so that the build folders of killed builds are removed
     remove_stale_temporaries(target)
@@ -119,10 +161,10 @@ def _build_library(sources: dict[str, str], compiler: str, target: Path) -> None
             proc = subprocess.run([compiler, *CFLAGS, "-I", str(tmp), "-o", str(out), *cfiles, "-lm"],
                                   capture_output=True, text=True, timeout=300)
         except (OSError, subprocess.SubprocessError) as exc:
-            raise _CompilerFailed(f"cannot run the C compiler {compiler}: {exc}") from None
+            raise CompilerError(f"cannot run the C compiler {compiler}: {exc}") from None
         if proc.returncode != 0:
-            raise _CompilerFailed(f"C compiler {compiler} failed (exit {proc.returncode}): "
-                          f"{(proc.stderr or proc.stdout).strip()[:2000]}")
+            raise CompilerError(f"C compiler {compiler} failed (exit {proc.returncode}): "
+                                f"{(proc.stderr or proc.stdout).strip()[:2000]}")
         os.replace(out, target)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
