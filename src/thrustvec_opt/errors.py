@@ -26,6 +26,8 @@ error names the offending value and the limit it violates::
     |-- ConvergenceError (RuntimeError)    an iterative solve ran out of budget (carries the
     |                                      residual): not a value problem, the input may be fine
     `-- BackendError (RuntimeError)        a requested backend (the C compiler) is unavailable
+        `-- CompilerError (OSError)        the C compiler could not be run, or failed (the
+                                           compiled paths catch it and fall back to the VM)
 
     DocsBlockError (ValueError)            a generated block of a document is missing or malformed
                                            (maintenance tooling; not a ThrustvecError)
