@@ -21,6 +21,7 @@ from thrustvec_opt.planning import (
     PlanningError,
     WaypointPath,
 )
+from thrustvec_opt.planning.planner import _smoothed
 
 LIM = ActuatorLimits(0.05, 0.2, 2.0)
 
@@ -232,8 +233,6 @@ def test_a_cruise_dominated_slew_is_not_slowed_by_chatter():
 def test_the_jerk_stage_start_guess_holds_the_end_states():
     # the guess built from a v/a profile must start in the start state and end at rest at the
     # path's end: its first version kept a_max at the last node (IPOPT then crawled)
-    from thrustvec_opt.planning.planner import _smoothed
-
     T, L, a = 2.0, 1.5, 3.0  # a trapezoid in s_dot: accelerate, cruise, brake at +-a
 
     def warm(t):

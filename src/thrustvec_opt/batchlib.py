@@ -449,10 +449,10 @@ def open_library(geometry: Geometry, functions: KinematicFunctions, *, cache_dir
         return BatchLibrary(geometry, functions, compiler=compiler, cache_dir=cache_dir)
     except CompilerError as exc:
         warn_fallback(f"could not build the compiled library ({exc})",
-                       "Check the compiler, or set THRUSTVEC_CC to another one (THRUSTVEC_CC=none "
-                       "silences this).")
+                      "Check the compiler, or set THRUSTVEC_CC to another one (THRUSTVEC_CC=none "
+                      "silences this).")
     except OSError as exc:
         # the compiler is fine; the cache directory is not (read-only, full, not a folder)
         warn_fallback(f"cannot use the cache directory {cache_dir} ({exc})",
-                       "Set THRUSTVEC_CACHE_DIR to a writable directory.")
+                      "Set THRUSTVEC_CACHE_DIR to a writable directory.")
     return None

@@ -519,16 +519,16 @@ class Planner:
         scales = [np.ones((n + 1, 2)) for _ in range(4 if force_model else 3)]
         plim = self.plan_limits
         solve_time = va.solve_time
-        # the limits at every interval's middle too, on every path: with node-only limits the
-        # solution can chatter on a velocity-limited arc (s_ddot alternating sign from node to
-        # node) and exceed v_max between the nodes, which the refinement then turns into a slower
-        # plan. The first rule (midpoints only for intervals over 0.3 jerk phases) was measured
-        # on 2026-12-15 to give a slew at 8 mm/s (600 intervals, 0.24 phases) 2.2 % and one at
-        # 5 mm/s (800 intervals, 0.29 phases) 6.7 % above the v/a optimum, against 0.4 % and
-        # 0.01 % with midpoints; a chatter test (re-solve with midpoints where the node-only plan
-        # exceeds v_max by 1 % between its nodes) still left slews at 12 and 16 mm/s 1.5 % and
-        # 0.9 % slower than with midpoints. They cost ~1.5x the solve time.
-        mid = True
+        # midpoints=True in every solve below: the limits at every interval's middle too, on every
+        # path. With node-only limits the solution can chatter on a velocity-limited arc (s_ddot
+        # alternating sign from node to node) and exceed v_max between the nodes, which the
+        # refinement then turns into a slower plan. The first rule (midpoints only for intervals
+        # over 0.3 jerk phases) was measured on 2026-12-15 to give a slew at 8 mm/s (600
+        # intervals, 0.24 phases) 2.2 % and one at 5 mm/s (800 intervals, 0.29 phases) 6.7 %
+        # above the v/a optimum, against 0.4 % and 0.01 % with midpoints; a chatter test
+        # (re-solve with midpoints where the node-only plan exceeds v_max by 1 % between its
+        # nodes) still left slews at 12 and 16 mm/s 1.5 % and 0.9 % slower than with midpoints.
+        # They cost ~1.5x the solve time.
         if n >= 120:
             # coarse to fine: a solve on a quarter of the intervals is cheap and a much better
             # start for the fine one than the v/a profile (measured: about half the total time)
@@ -540,8 +540,10 @@ class Planner:
             def warm(t, coarse=coarse):
                 return sample_time_profile(coarse, t)[:3]
             warm.duration = coarse.duration
+        # from the coarse profile with IPOPT's default barrier (near=False): measured fewer
+        # iterations than its small warm-start barrier without multipliers
         prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
-                          sdd_start=st.acceleration, describe=path.describe, near=False, midpoints=mid,
+                          sdd_start=st.acceleration, describe=path.describe, midpoints=True,
                           force_model=force_model)
         solve_time += prof.solve_time
         def holds(per):
@@ -581,7 +583,7 @@ class Planner:
                 scales[q][1:] = np.minimum(scales[q][1:], scales[q][1:] * f)
             prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
                               sdd_start=st.acceleration, scales=scales, previous=prof, describe=path.describe,
-                              midpoints=mid, force_model=force_model)
+                              midpoints=True, force_model=force_model)
             solve_time += prof.solve_time
         name = max(per, key=lambda q: per[q].max())
         k = int(np.unravel_index(np.argmax(per[name]), per[name].shape)[0])
@@ -1080,9 +1082,9 @@ def _smoothed(warm, length: float, width: float, samples: int = 4000):
         return warm
     h = w / m
     t = -w + h * np.arange(int(math.ceil((T0 + 2 * w) / h)) + 1)
-    sdd = warm(np.clip(t, 0.0, T0))[2]
+    _, sd_w, sdd = warm(np.clip(t, 0.0, T0))
     sdd[(t < 0.0) | (t > T0)] = 0.0
-    sd0 = float(warm(np.array([0.0]))[1][0])
+    sd0 = float(sd_w[0])  # the profile's own start speed (t[0] < 0 is clipped to 0)
     # window centred on each output time: averages over [t - w/2, t + w/2)
     sdd = np.convolve(sdd, np.ones(m) / m, mode="valid")
     sd = sd0 + np.concatenate([[0.0], np.cumsum((sdd[1:] + sdd[:-1]) * (h / 2))])
