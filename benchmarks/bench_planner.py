@@ -172,12 +172,40 @@ def _follow_rows(size) -> list[Row]:
                               "plan limit ratio "
                               f"{traj.planned_verification.max_ratio:.9f}; path deviation "
                               f"{traj.path_deviation_deg:.1e} deg")))
+        rows += _cruise_rows(mech)
         t0 = time.perf_counter()
         traj = slow.point_to_point((0.0, 0.0), (r(127.5), r(36.6)))
         t_slow = time.perf_counter() - t0
         rows.append(Row(NAME, f"point to point at 1 mm/s ({traj.duration:.1f} s, {traj.time.size} ticks)", 1,
                         "Planner.point_to_point", t_slow, "issue target 2 s", 2.0, goal=1.0,
                         note="vectorised sampling of ruckig's profile, one workspace evaluation"))
+    return rows
+
+
+def _cruise_rows(mech) -> list[Row]:
+    """Slow, cruise-dominated slews: the default interval cap (400) against 800 intervals, both
+    against the v/a optimum (a lower bound up to the discretisation of both grids)."""
+    rows = []
+    path = GreatCirclePath((r(40), r(30)), (r(220), r(30)), name="slew through home")
+    for v in (1.0, 2.5, 5.0, 8.0):
+        lim = ActuatorLimits.from_mm(v, 200, 2000)
+        default, fine = Planner(mech, lim), Planner(mech, lim, intervals=800)
+        va = default.parameterise(path, jerk=False).duration
+        default.parameterise(path)  # builds the NLPs of these sizes (once per process)
+        fine.parameterise(path)
+        t0 = time.perf_counter()
+        plan = default.parameterise(path)
+        t_default = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        plan_fine = fine.parameterise(path)
+        t_fine = time.perf_counter() - t0
+        rows.append(Row(NAME, f"cruise: {path.name} at {v:g} mm/s, jerk-limited plan", 1,
+                        f"Planner.parameterise ({plan.intervals} intervals)", t_default,
+                        "the same with 800 intervals", t_fine,
+                        note=(f"plan {plan.duration:.4f} s vs {plan_fine.duration:.4f} s with 800 intervals "
+                              f"({(plan.duration / plan_fine.duration - 1) * 100:+.2f}%); v/a lower bound "
+                              f"{va:.4f} s, gaps {(plan.duration / va - 1) * 100:+.2f}% and "
+                              f"{(plan_fine.duration / va - 1) * 100:+.2f}%")))
     return rows
 
 
