@@ -22,6 +22,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import hashlib
+import importlib.resources
 import os
 import sys
 import threading
@@ -35,7 +36,8 @@ from .symbolic import axis_expressions, chart_axis, euler_axis
 from .toolchain import build_library, cache_directory, find_compiler
 
 __all__ = ["jet_function", "point_functions", "stroke_jets", "reach", "native_available", "PointKernels",
-           "JET_ORDER"]
+           "JET_ORDER", "jerk_node_functions", "jerk_nodes", "JERK_NODE_ROWS", "jerk_ipm",
+           "JERK_IPM_STATUS"]
 
 #: Highest stroke derivative delivered by :func:`stroke_jets`.
 JET_ORDER = 3
@@ -95,9 +97,207 @@ def point_functions() -> dict[str, ca.Function]:
             "tvn_jacc": ca.Function("tvn_jacc", [u, p], [ca.jacobian(ec["strokes"], u)], opts)}
 
 
+#: Limit rows of one node of the jerk stage (see :func:`jerk_node_functions`).
+JERK_NODE_ROWS = 14
+
+
+@functools.lru_cache(maxsize=1)
+def jerk_node_functions() -> dict[str, ca.Function]:
+    """The limit rows of one node of the jerk stage's NLP and their derivatives (cached).
+
+    The rows of :mod:`thrustvec_opt.planning.jerk` with midpoint limits, for one node k, in the
+    NLP's scaled variables z = (S, SD, SDD, SG after, SG before, TT) (s / L, s_dot T1 / L,
+    s_ddot T1^2 / L, the path jerk of the intervals after and before the node times T1^3 / L,
+    T / T1) and the node's parameters q = (centre s_bar [rad], first, second and third stroke
+    derivatives at the centre (2 each) [m/rad, m/rad^2, m/rad^3], v_max (2) [m/s], a_max (2)
+    [m/s^2], j_max (2) [m/s^3], L [rad], T1 [s], N): per axis v, a, the jerk after and before
+    the node, each over its limit; then per axis v, a, j at the middle of the interval after
+    the node (with node k's Taylor model of the stroke derivatives about s_bar).
+
+    Returns
+    -------
+    dict of str to casadi.Function
+        ``tvn_jnode(z, q, y) -> (g, dg/dz, d2(y.g)/dz2)`` with g the 14 rows (dimensionless),
+        the 14 x 6 Jacobian and the 6 x 6 Hessian of y.g (dense, column-major);
+        ``tvn_jnodeg(z, q) -> g``.
+    """
+    z = ca.SX.sym("z", 6)
+    q = ca.SX.sym("q", 16)
+    y = ca.SX.sym("y", JERK_NODE_ROWS)
+    S, SD, SDD, SGa, SGb, TT = (z[i] for i in range(6))
+    SB = q[0]
+    J1, J2, J3, KV, KA, KJ = ((q[1 + 2 * i], q[2 + 2 * i]) for i in range(6))
+    L, T1, N = q[13], q[14], q[15]
+    s_, sd_, sdd_ = S * L, SD * (L / T1), SDD * (L / T1**2)
+    sga, sgb = SGa * (L / T1**3), SGb * (L / T1**3)
+    h = TT * T1 / N / 2
+    ds = s_ - SB
+    s_m = s_ + sd_ * h + sdd_ * h**2 / 2 + sga * h**3 / 6
+    sd_m = sd_ + sdd_ * h + sga * h**2 / 2
+    sdd_m = sdd_ + sga * h
+    dm = s_m - SB
+    node, mid = [], []
+    for j in range(2):
+        d3 = J3[j]
+        d2 = J2[j] + d3 * ds
+        d1 = J1[j] + J2[j] * ds + d3 * ds**2 / 2
+        common = 3 * d2 * sd_ * sdd_ + d3 * sd_**3
+        node += [d1 * sd_ / KV[j], (d1 * sdd_ + d2 * sd_**2) / KA[j],
+                 (d1 * sga + common) / KJ[j], (d1 * sgb + common) / KJ[j]]
+        d2m = J2[j] + d3 * dm
+        d1m = J1[j] + J2[j] * dm + d3 * dm**2 / 2
+        mid += [d1m * sd_m / KV[j], (d1m * sdd_m + d2m * sd_m**2) / KA[j],
+                (d1m * sga + 3 * d2m * sd_m * sdd_m + d3 * sd_m**3) / KJ[j]]
+    g = ca.vertcat(*node, *mid)
+    opts = {"cse": True}
+    full = ca.Function("tvn_jnode", [z, q, y],
+                       [g, ca.densify(ca.jacobian(g, z)), ca.densify(ca.hessian(ca.dot(y, g), z)[0])], opts)
+    return {"tvn_jnode": full, "tvn_jnodeg": ca.Function("tvn_jnodeg", [z, q], [g], opts)}
+
+
+@functools.lru_cache(maxsize=16)
+def _jerk_node_maps(n: int):
+    f = jerk_node_functions()
+    return f["tvn_jnode"].map(n), f["tvn_jnodeg"].map(n)
+
+
+def jerk_nodes(z, q, y=None, *, native: bool | None = None):
+    """The jerk stage's node rows at n nodes, with derivatives when ``y`` is given.
+
+    Parameters
+    ----------
+    z : array_like [n, 6]
+        Scaled variables of every node (see :func:`jerk_node_functions`).
+    q : array_like [n, 16]
+        Parameters of every node (see :func:`jerk_node_functions`).
+    y : array_like [n, 14], optional
+        Multipliers of the rows, for the Hessian of y.g; without it only g is computed.
+    native : bool, optional
+        True: the compiled library (error without a compiler); False: the CasADi VM; None
+        (default): the library when available.
+
+    Returns
+    -------
+    g : ndarray [n, 14]
+        The rows (dimensionless, within [-1, 1] where the limits hold).
+    jac : ndarray [n, 14, 6]
+        dg/dz (only with ``y``).
+    hess : ndarray [n, 6, 6]
+        d2(y.g)/dz2 (only with ``y``).
+
+    Raises
+    ------
+    BackendError
+        ``native=True`` and no compiler.
+    InputError
+        Shapes that do not match.
+    """
+    z = _c(z)
+    q = _c(q)
+    n = z.shape[0]
+    if z.shape != (n, 6) or q.shape != (n, 16) or (y is not None and np.shape(y) != (n, JERK_NODE_ROWS)):
+        raise InputError(f"jerk_nodes needs z [n, 6], q [n, 16] and y [n, {JERK_NODE_ROWS}], got "
+                         f"{z.shape}, {q.shape}" + ("" if y is None else f", {np.shape(y)}"))
+    lib = _library() if native is not False else False
+    if native and not lib:
+        raise BackendError("native=True needs a C compiler (see thrustvec_opt.toolchain)")
+    if lib:
+        g = np.empty((n, JERK_NODE_ROWS))
+        if y is None:
+            lib.tvn_batch_jnode_g(z.ctypes.data, q.ctypes.data, n, g.ctypes.data)
+            return g
+        y = _c(y)
+        jac = np.empty((n, 6, JERK_NODE_ROWS))
+        hess = np.empty((n, 6, 6))
+        lib.tvn_batch_jnode(z.ctypes.data, q.ctypes.data, y.ctypes.data, n, g.ctypes.data, jac.ctypes.data,
+                            hess.ctypes.data)
+        return g, jac.transpose(0, 2, 1), hess
+    full, value = _jerk_node_maps(n)
+    if y is None:
+        return np.asarray(value(z.T, q.T)).T
+    gg, jj, hh = full(z.T, q.T, np.asarray(y, dtype=float).T)
+    return (np.asarray(gg).T, np.asarray(jj).reshape(JERK_NODE_ROWS, n, 6).transpose(1, 0, 2),
+            np.asarray(hh).reshape(6, n, 6).transpose(1, 0, 2))
+
+
+#: Return codes of :func:`jerk_ipm`.
+JERK_IPM_STATUS = {0: "converged", 1: "iteration budget spent", 2: "no usable Newton step",
+                   3: "line search failed", 4: "out of memory"}
+
+
+def jerk_ipm(n: int, q, x, lam, y, s, zl, zu, *, mu: float, tol: float, max_iter: int, mu_min: float,
+             mu_factor: float, mu_power: float, trace: bool = False):
+    """Run the structured interior point of :mod:`thrustvec_opt.planning.structured` in C.
+
+    The iterate (x, lam, y, s, zl, zu) is updated in place; see that module for the algorithm
+    and the meaning of every array (all float64, C-contiguous, shapes below).
+
+    Parameters
+    ----------
+    n : int
+        Number of time intervals N.
+    q : ndarray [N+1, 16]
+        Node parameters (see :func:`jerk_node_functions`).
+    x : ndarray [4N+4]
+        Scaled variables (S, SD, SDD, SG, TT), in and out.
+    lam : ndarray [N, 3]
+        Multipliers of the path dynamics, in and out.
+    y, s, zl, zu : ndarray [N+1, 14]
+        Multipliers, slacks and bound multipliers of the limit rows, in and out.
+    mu : float
+        First barrier parameter (dimensionless).
+    tol : float
+        Tolerance of the scaled optimality error.
+    max_iter : int
+        Iteration budget.
+    mu_min : float
+        Smallest barrier parameter.
+    mu_factor, mu_power : float
+        The barrier update mu <- max(mu_min, min(mu_factor mu, mu^mu_power)).
+    trace : bool
+        Print one line per iteration to stderr (default False).
+
+    Returns
+    -------
+    status : int
+        0 converged; else a key of :data:`JERK_IPM_STATUS`.
+    iterations : int
+        Newton iterations taken.
+    mu : float
+        The last barrier parameter.
+    error : float
+        The last scaled optimality error.
+
+    Raises
+    ------
+    BackendError
+        No compiled library (no C compiler).
+    InputError
+        Arrays whose shapes do not match ``n``.
+    """
+    lib = _library()
+    if not lib:
+        raise BackendError("the structured jerk solver needs a C compiler (see thrustvec_opt.toolchain)")
+    n = int(n)
+    shapes = {"q": (n + 1, 16), "x": (4 * n + 4,), "lam": (n, 3), "y": (n + 1, JERK_NODE_ROWS),
+              "s": (n + 1, JERK_NODE_ROWS), "zl": (n + 1, JERK_NODE_ROWS), "zu": (n + 1, JERK_NODE_ROWS)}
+    arrays = {"q": q, "x": x, "lam": lam, "y": y, "s": s, "zl": zl, "zu": zu}
+    for name, a in arrays.items():
+        if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous
+                and a.shape == shapes[name]):
+            raise InputError(f"jerk_ipm: {name} must be a C-contiguous float64 array of shape {shapes[name]}, "
+                             f"got {getattr(a, 'shape', type(a))}")
+    opt = np.array([mu, tol, max_iter, mu_min, mu_factor, mu_power, float(trace)], dtype=float)
+    info = np.zeros(4)
+    code = lib.tvn_jerk_ipm(n, *(arrays[k].ctypes.data for k in ("q", "x", "lam", "y", "s", "zl", "zu")),
+                            opt.ctypes.data, info.ctypes.data)
+    return int(code), int(info[0]), float(info[1]), float(info[2])
+
+
 _GLUE_C = r"""/* Batch loops for thrustvec_opt.native (ctypes). */
 #include <math.h>
 #include <stdint.h>
+#include <string.h>
 #include "tvn_kin.h"
 
 #define TVN_CALL(F, ARGS, RESS) do { \
@@ -220,6 +420,24 @@ static double tvn_umax(const double *a, const double *b, const double *c, int nr
 /* Backward controllable sets [lo, hi] and greedy forward pass of the discretised TOPP.
  * Returns -1 on success, k >= 0 when the controllable set of node k is empty, -2 when the
  * start value is outside the controllable set of node 0. */
+/* the jerk stage's node rows (thrustvec_opt.planning.structured): z n x 6, q n x 16, y n x 14
+ * row-major; g n x 14, J n x 84 (14 x 6 column-major per node), H n x 36 */
+void tvn_batch_jnode(const double *z, const double *q, const double *y, int64_t n, double *g, double *J,
+                     double *H)
+{
+    int64_t k;
+    for (k = 0; k < n; ++k)
+        TVN_CALL(tvn_jnode, (arg_[0] = z + 6 * k, arg_[1] = q + 16 * k, arg_[2] = y + 14 * k),
+                 (res_[0] = g + 14 * k, res_[1] = J + 84 * k, res_[2] = H + 36 * k));
+}
+
+void tvn_batch_jnode_g(const double *z, const double *q, int64_t n, double *g)
+{
+    int64_t k;
+    for (k = 0; k < n; ++k)
+        TVN_CALL(tvn_jnodeg, (arg_[0] = z + 6 * k, arg_[1] = q + 16 * k), (res_[0] = g + 14 * k));
+}
+
 int64_t tvn_reach(int64_t n, int nr, const double *a, const double *b, const double *c,
                   const double *vmax, const double *h, double x0, double xn, double tol,
                   double *lo, double *hi, double *x)
@@ -253,8 +471,10 @@ int64_t tvn_reach(int64_t n, int nr, const double *a, const double *b, const dou
 
 
 def _sources() -> dict[str, str]:
-    src, hdr = casadi_c_source({"tvn_jets": jet_function(), **point_functions()}, "tvn_kin")
-    return {"tvn_kin.c": src, "tvn_kin.h": hdr, "tvn_glue.c": _GLUE_C}
+    src, hdr = casadi_c_source({"tvn_jets": jet_function(), **point_functions(), **jerk_node_functions()},
+                               "tvn_kin")
+    jerk = (importlib.resources.files("thrustvec_opt") / "csrc" / "tvn_jerk.c").read_text()
+    return {"tvn_kin.c": src, "tvn_kin.h": hdr, "tvn_glue.c": _GLUE_C, "tvn_jerk.c": jerk}
 
 
 _lib = None
@@ -298,6 +518,12 @@ def _library():
         lib.tvn_ik_euler.restype = ctypes.c_int
         lib.tvn_fk.argtypes = [vp, vp, dbl, ctypes.c_int, vp, vp, vp, vp]
         lib.tvn_fk.restype = ctypes.c_int
+        lib.tvn_batch_jnode.argtypes = [vp, vp, vp, i64, vp, vp, vp]
+        lib.tvn_batch_jnode.restype = None
+        lib.tvn_batch_jnode_g.argtypes = [vp, vp, i64, vp]
+        lib.tvn_batch_jnode_g.restype = None
+        lib.tvn_jerk_ipm.argtypes = [i64, vp, vp, vp, vp, vp, vp, vp, vp, vp]
+        lib.tvn_jerk_ipm.restype = ctypes.c_int
         _lib = lib
         return _lib
 

@@ -38,7 +38,9 @@ import casadi as ca
 import numpy as np
 
 from ..interrupt import call_solver
+from ..native import native_available
 from .limits import ActuatorLimits, PlanningError
+from .structured import StructuredState, solve_structured
 
 __all__ = ["TimeProfile", "solve_jerk", "sample_time_profile"]
 
@@ -88,6 +90,8 @@ class TimeProfile:
     # IPOPT's multipliers, for a warm re-solve with the same N (not part of the result's value)
     lam_x: np.ndarray | None = field(default=None, repr=False, compare=False)
     lam_g: np.ndarray | None = field(default=None, repr=False, compare=False)
+    # the structured solver's last iterate, for its warm re-solve (not part of the value)
+    structured: StructuredState | None = field(default=None, repr=False, compare=False)
 
     @property
     def duration(self) -> float:
@@ -217,6 +221,64 @@ def _nlp(n: int, warm: bool = False, midpoints: bool = False, forces: bool = Fal
     return solver, lbg, ubg, names
 
 
+#: Use the structured interior-point solver (:mod:`.structured`) for the kinematic rows with
+#: midpoints; IPOPT when it does not converge, and for force rows.
+STRUCTURED = True
+#: First barrier parameter of the structured solver from a coarser jerk-limited solution.
+NEAR_MU = 1e-4
+
+
+def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start, scales, previous, recentre,
+                           near=False):
+    """:func:`solve_jerk` by :func:`.structured.solve_structured`; None when it does not converge."""
+    L = float(length)
+    T1 = float(warm.duration if previous is None else previous.duration)
+    ones = np.ones((n + 1, 2))
+    kv, ka, kj = scales[:3] if scales is not None else (ones, ones, ones)
+    vmax, amax, jmax = (np.asarray(limits.field(f))[None, :] for f in ("v_max", "a_max", "j_max"))
+    if previous is None:
+        tw = np.linspace(0.0, T1, n + 1)
+        s0, sd0, sdd0 = warm(tw)
+        sg0 = np.diff(sdd0) / (T1 / n)
+    else:
+        s0, sd0, sdd0, sg0 = previous.s, previous.sd, previous.sdd, previous.sigma
+    x0 = np.concatenate([s0 / L, sd0 / (L / T1), sdd0 / (L / T1**2), sg0 / (L / T1**3), [1.0]])
+    for idx, val in ((0, 0.0), (n, 1.0), (n + 1, sd_start / (L / T1)), (2 * n + 1, 0.0),
+                     (2 * n + 2, sdd_start / (L / T1**2)), (3 * n + 2, 0.0)):
+        x0[idx] = val
+    state = previous.structured if previous is not None else None
+    if state is not None and state.x.size != x0.size:
+        state = None
+    if previous is not None and state is None:
+        return None
+    t_start = time.perf_counter()
+    centres = np.clip(x0[:n + 1] * L, 0.0, L)
+    total = 0
+    x = x0
+    for _ in range(max(1, recentre if state is None else 1)):
+        d1, d2, d3 = jets(centres)
+        q = np.empty((16, n + 1))
+        q[0] = centres
+        q[1:3], q[3:5], q[5:7] = d1.T, d2.T, d3.T
+        q[7:9], q[9:11], q[11:13] = (vmax * kv).T, (amax * ka).T, (jmax * kj).T
+        q[13], q[14], q[15] = L, T1, n
+        x, state, ok, its = solve_structured(n, q, x, warm=state,
+                                             mu_init=NEAR_MU if (near and state is None) else None)
+        total += its
+        if not ok:
+            return None
+        new_c = np.clip(x[:n + 1] * L, 0.0, L)
+        moved = float(np.max(np.abs(new_c - centres)))
+        centres = new_c
+        if moved <= 1e-9 * L:
+            break
+    Tn = float(x[-1] * T1)
+    # re-expressed for the next solve with the same N: its time scale is this duration
+    return TimeProfile(np.linspace(0.0, Tn, n + 1), x[:n + 1] * L, x[n + 1:2 * n + 2] * (L / T1),
+                       x[2 * n + 2:3 * n + 3] * (L / T1**2), x[3 * n + 3:4 * n + 3] * (L / T1**3),
+                       time.perf_counter() - t_start, "structured: converged", total, structured=state)
+
+
 def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int = 400) -> int:
     """Default number of time intervals: one per quarter of the shortest jerk phase a_max / j_max
     over ``duration`` [s], in [lo, hi], rounded up to a multiple of 20 (fewer distinct cached
@@ -278,8 +340,8 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         ``describe(s [rad]) -> str``: names a path point in the error message (default
         ``"s=... rad"``).
     near : bool
-        ``warm`` is close to the solution (a coarser jerk-limited one): IPOPT starts with a
-        small barrier parameter (ignored with ``previous``, which does that anyway).
+        ``warm`` is close to the solution (a coarser jerk-limited one): the structured solver
+        starts with a small barrier parameter (:data:`NEAR_MU`; ignored with ``previous``).
     midpoints : bool
         Also impose the limits at the middle of every interval (node-only limits let the
         solution chatter on velocity-limited arcs; the planner always sets it).
@@ -309,10 +371,15 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
     forces = force_model is not None
     if forces and limits.f_max is None:
         raise PlanningError("a force model needs ActuatorLimits.f_max", constraint="f_max")
+    if STRUCTURED and midpoints and not forces and native_available():
+        prof = _solve_jerk_structured(jets, limits, warm, length=length, n=n, sd_start=sd_start,
+                                      sdd_start=sdd_start, scales=scales, previous=previous, recentre=recentre,
+                                      near=near)
+        if prof is not None:
+            return prof
+    # IPOPT from a coarser solution (``near``) keeps its default barrier: measured fewer
+    # iterations than its small warm-start barrier without multipliers
     solver, lbg, ubg, names = _nlp(n, False, midpoints, forces)
-    if near and previous is None:
-        # ``warm`` is already a jerk-limited solution (a coarser one): start with a small barrier
-        solver, lbg, ubg, names = _nlp(n, True, midpoints, forces)
     if previous is not None and previous.lam_x is not None:
         # a re-solve next to a known solution: small barrier parameter, its multipliers, one centring
         solver, lbg, ubg, names = _nlp(n, True, midpoints, forces)

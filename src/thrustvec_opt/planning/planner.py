@@ -24,6 +24,7 @@ Pipeline of :meth:`Planner.follow` (``docs/planning.md``):
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -133,6 +134,9 @@ class Plan:
     solve_time : float
         Wall time of the solves [s]: the v/a stage plus every jerk-stage solve for a
         jerk-limited plan; the last v/a solve only for a v/a plan.
+    notes : tuple of str
+        What the planning had to do besides the plain solve (a re-plan on another grid);
+        carried into the trajectory's ``notes`` (default empty).
     """
 
     bound: object
@@ -142,6 +146,7 @@ class Plan:
     refinements: int
     intervals: int
     solve_time: float
+    notes: tuple = ()
 
     @property
     def duration(self) -> float:
@@ -397,7 +402,23 @@ class Planner:
                                 f"(the v/a optimum {va.duration:.6g} s plus two acceleration ramps a_max / j_max), "
                                 f"{est / self.dt:.0f} ticks at {self.rate:g} Hz (more than {self.max_samples}): raise "
                                 "j_max or lower the control rate", constraint="samples")
-        return self._jerk_plan(path, bound, va, st)
+        try:
+            return self._jerk_plan(path, bound, va, st)
+        except PlanningError as first:
+            if not (st.speed or st.acceleration) or self.intervals:
+                raise
+            # from a moving start that saturates a limit (a re-target in a cruise), both jerk-stage
+            # solvers were measured to end at a locally infeasible point for some time grids and
+            # not for others (IPOPT on one such state: 60 and 120 intervals infeasible, 80 and 100
+            # fine); a second and a third grid before the error
+            n0 = intervals_for(va.duration, self.limits)
+            for n in (n0 + 20, n0 + 40):
+                try:
+                    plan = self._jerk_plan(path, bound, va, st, intervals=n)
+                except PlanningError:
+                    continue
+                return dataclasses.replace(plan, notes=(*plan.notes, f"re-planned on {n} intervals: on {n0}, {first}"))
+            raise
 
     def _check_start(self, bound, st: StartState, path) -> None:
         """A moving start must itself respect v_max and a_max (else no solver can help)."""
@@ -505,8 +526,10 @@ class Planner:
             c = va.duration / T0
             return s, sd * c, sdd * c * c
         warm.duration = T0
-        warm = _smoothed(warm, path.length, min(a / j for a, j in zip(self.plan_limits.a_max,
-                                                                              self.plan_limits.j_max)))
+        phase = min(a / j for a, j in zip(self.plan_limits.a_max, self.plan_limits.j_max))
+        warm = _smoothed(warm, path.length, phase)
+        if st.speed or st.acceleration:
+            warm = _started(warm, st, phase)
 
         def jets(s):
             P = bound.sample(np.clip(s, 0.0, path.length))
@@ -516,8 +539,23 @@ class Planner:
         if self.limits.f_max is not None:
             def force_model(s):
                 return self._force_coefficients(bound.sample(np.clip(s, 0.0, path.length)))
-        scales = [np.ones((n + 1, 2)) for _ in range(4 if force_model else 3)]
         plim = self.plan_limits
+        allow_v = allow_a = 1.0
+        if st.speed or st.acceleration:
+            # the start state is fixed, and a running plan hands it over at its own limits to its
+            # solver's tolerance (measured: a cruise at v_max, 1e-9 over): node 0's v/a limits
+            # admit it, or the NLP is infeasible (the actuators' limits were checked up front and
+            # the emitted motion is verified against them)
+            P0 = bound.sample(np.array([0.0]))
+            allow_v = np.maximum(1.0, np.abs(P0.dd[0] * st.speed) / np.asarray(plim.v_max) * (1.0 + 1e-9))
+            allow_a = np.maximum(1.0, np.abs(P0.dd[0] * st.acceleration + P0.ddd[0] * st.speed**2)
+                                 / np.asarray(plim.a_max) * (1.0 + 1e-9))
+
+        def scales_for(m):
+            out = [np.ones((m + 1, 2)) for _ in range(4 if force_model else 3)]
+            out[0][0], out[1][0] = allow_v, allow_a
+            return out
+        scales = scales_for(n)
         solve_time = va.solve_time
         # midpoints=True in every solve below: the limits at every interval's middle too, on every
         # path. With node-only limits the solution can chatter on a velocity-limited arc (s_ddot
@@ -532,19 +570,18 @@ class Planner:
         if n >= 120:
             # coarse to fine: a solve on a quarter of the intervals is cheap and a much better
             # start for the fine one than the v/a profile (measured: about half the total time)
-            coarse = solve_jerk(jets, plim, warm, length=path.length, intervals=max(40, int(math.ceil(n / 80)) * 20),
-                                sd_start=st.speed, sdd_start=st.acceleration, describe=path.describe,
-                                midpoints=True, force_model=force_model, recentre=1)
+            nc = max(40, int(math.ceil(n / 80)) * 20)
+            coarse = solve_jerk(jets, plim, warm, length=path.length, intervals=nc, sd_start=st.speed,
+                                sdd_start=st.acceleration, describe=path.describe, midpoints=True,
+                                force_model=force_model, recentre=1, scales=scales_for(nc))
             solve_time += coarse.solve_time
 
             def warm(t, coarse=coarse):
                 return sample_time_profile(coarse, t)[:3]
             warm.duration = coarse.duration
-        # from the coarse profile with IPOPT's default barrier (near=False): measured fewer
-        # iterations than its small warm-start barrier without multipliers
         prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
                           sdd_start=st.acceleration, describe=path.describe, midpoints=True,
-                          force_model=force_model)
+                          force_model=force_model, near=n >= 120, scales=scales)
         solve_time += prof.solve_time
         def holds(per):
             worst = max(float(per[name].max()) for name in per)
@@ -571,7 +608,12 @@ class Planner:
                 break
             for q, name in enumerate(("v_max", "a_max", "j_max", "f_max")[:len(scales)]):
                 r = per[name]
-                over = r > 1.0 + PLAN_TOLERANCE
+                # what holds() accepts: the plan's limits to PLAN_TOLERANCE and the actuators' to
+                # LIMIT_TOLERANCE (ruckig's margin can be below PLAN_TOLERANCE: a plan between the
+                # two was never lowered and the rounds repeated the same solve)
+                accept = np.minimum(1.0 + PLAN_TOLERANCE, (1.0 + LIMIT_TOLERANCE) * np.asarray(
+                    self.limits.field(name)) / np.asarray(plim.field(name)))
+                over = r > accept[None, :]
                 if not np.any(over):
                     continue
                 # lower the limit at both nodes of an offending interval by twice the measured excess:
@@ -581,6 +623,9 @@ class Planner:
                 f = np.where(over, 1.0 / (1.0 + np.maximum(2.0 * (r - 1.0), 1e-7)), 1.0)
                 scales[q][:-1] = np.minimum(scales[q][:-1], scales[q][:-1] * f)
                 scales[q][1:] = np.minimum(scales[q][1:], scales[q][1:] * f)
+            # the start state is given: lowering node 0's limits below it makes the NLP infeasible
+            scales[0][0] = np.maximum(scales[0][0], allow_v)
+            scales[1][0] = np.maximum(scales[1][0], allow_a)
             prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
                               sdd_start=st.acceleration, scales=scales, previous=prof, describe=path.describe,
                               midpoints=True, force_model=force_model)
@@ -660,6 +705,7 @@ class Planner:
         """Certify ``plan`` tick by tick with ruckig and build the verified trajectory (re-plans
         with finer intervals where ruckig does not reproduce a tick)."""
         notes = []
+        notes.extend(plan.notes)
         if plan.refinements:
             notes.append(f"limits lowered between plan nodes in {plan.refinements} re-solve(s) so that the plan "
                          "holds them on the dense re-sampling")
@@ -1057,6 +1103,31 @@ def path_deviation(path: ChartPath, axes: np.ndarray, s_guess: np.ndarray, windo
         step = np.where(hss > 0.0, -g / np.where(hss > 0.0, hss, 1.0), 0.0)
         s = np.clip(s + step, lo, hi)
     return attitude.angle_between(axes, attitude.chart_to_axis(path.jets(s)[0]))
+
+
+def _started(warm, st, width: float):
+    """``warm`` (a profile (s, s_dot, s_ddot)(t) with ``.duration``) corrected to start at the
+    state ``st`` (s_dot [rad/s], s_ddot [rad/s^2]): a Hermite blend of the speed error over the
+    first ``width`` [s], which leaves the rest of the profile's speeds as they are (shifted by
+    the blend's small distance). The stretched and smoothed v/a profile starts slower than a
+    moving start; from that inconsistent guess both jerk-stage solvers were measured to end at
+    a locally infeasible point on one in four re-targets of a cruising cone."""
+    _, sd0, sdd0 = (float(v[0]) for v in warm(np.array([0.0])))
+    dv, da = st.speed - sd0, st.acceleration - sdd0
+    w = min(width, 0.5 * warm.duration)
+    if w <= 0.0 or (dv == 0.0 and da == 0.0):
+        return warm
+
+    def started(t):
+        s, sd, sdd = warm(t)
+        u = np.clip(np.asarray(t, dtype=float) / w, 0.0, 1.0)
+        # e(u) = dv h00(u) + da w h10(u): e(0) = dv, e'(0) = da, e(1) = e'(1) = 0
+        e = dv * (2 * u**3 - 3 * u**2 + 1) + da * w * (u**3 - 2 * u**2 + u)
+        de = (dv * (6 * u**2 - 6 * u) + da * w * (3 * u**2 - 4 * u + 1)) / w
+        ie = w * (dv * (u**4 / 2 - u**3 + u) + da * w * (u**4 / 4 - 2 * u**3 / 3 + u**2 / 2))
+        return s + ie, sd + e, sdd + de
+    started.duration = warm.duration
+    return started
 
 
 def _smoothed(warm, length: float, width: float, samples: int = 4000):
