@@ -169,7 +169,8 @@ def test_interrupted_export_leaves_the_previous_set_of_formats(tmp_path):
     old = {f"setpoints.{f}": f"old {f}" for f in ("csv", "json", "npz")}
     for name, text in old.items():
         (out / name).write_text(text)
-    code, stdout, err, _ = interrupt_cli(["export", "--slew", "40", "30", "220", "30", "--out", str(out)],
+    # at 2 mm/s the plan takes seconds (at 50 mm/s the whole export now ends before the signal)
+    code, stdout, err, _ = interrupt_cli(["export", "--slew", "40", "30", "220", "30", "--v-max", "2", "--out", str(out)],
                                          signal.SIGTERM, after_cpu=0.5, cwd=tmp_path)
     assert code == 143, err
     assert err.strip().splitlines()[-1] == "thrustvec export: terminated (SIGTERM)" and "Traceback" not in err

@@ -76,6 +76,9 @@ class TimeProfile:
         IPOPT's multipliers of the variables and constraints of the last solve (scaled NLP),
         for a warm re-solve with the same N; not part of the result's value (excluded from
         ``repr`` and ``==``).
+    structured : StructuredState or None
+        The structured solver's last primal-dual iterate, for its warm re-solve with the same
+        N (not part of the value either); None after an IPOPT solve.
     """
 
     t: np.ndarray

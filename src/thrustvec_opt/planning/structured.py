@@ -236,6 +236,10 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
         Iteration budget.
     mu_init : float, optional
         First barrier parameter (default :data:`MU_COLD` cold, tol / 10 warm).
+    native : bool
+        True (default): the iteration in C (:func:`thrustvec_opt.native.jerk_ipm`; BackendError
+        without a compiler); False: the same algorithm in numpy with LAPACK's banded LU, the
+        slow reference the tests compare it with.
 
     Returns
     -------
