@@ -170,8 +170,8 @@ def test_interrupted_export_leaves_the_previous_set_of_formats(tmp_path):
     for name, text in old.items():
         (out / name).write_text(text)
     # at 2 mm/s the plan takes seconds (at 50 mm/s the whole export now ends before the signal)
-    code, stdout, err, _ = interrupt_cli(["export", "--slew", "40", "30", "220", "30", "--v-max", "2", "--out", str(out)],
-                                         signal.SIGTERM, after_cpu=0.5, cwd=tmp_path)
+    argv = ["export", "--slew", "40", "30", "220", "30", "--v-max", "2", "--out", str(out)]
+    code, stdout, err, _ = interrupt_cli(argv, signal.SIGTERM, after_cpu=0.5, cwd=tmp_path)
     assert code == 143, err
     assert err.strip().splitlines()[-1] == "thrustvec export: terminated (SIGTERM)" and "Traceback" not in err
     assert {p.name: p.read_text() for p in out.iterdir()} == old

@@ -265,11 +265,19 @@ def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start
         q[1:3], q[3:5], q[5:7] = d1.T, d2.T, d3.T
         q[7:9], q[9:11], q[11:13] = (vmax * kv).T, (amax * ka).T, (jmax * kj).T
         q[13], q[14], q[15] = L, T1, n
-        x, state, ok, its = solve_structured(n, q, x, warm=state,
-                                             mu_init=NEAR_MU if (near and state is None) else None)
+        x_in = x
+        x, new_state, ok, its = solve_structured(n, q, x_in, warm=state,
+                                                 mu_init=NEAR_MU if (near and state is None) else None)
         total += its
+        if not ok and state is not None:
+            # a warm re-solve after the refinement lowered some limits can fail in a few steps (the
+            # old slacks pushed against the new bounds, measured on slews at 1-8 mm/s): once more
+            # from the same point without the old multipliers, as from a coarser solution
+            x, new_state, ok, its = solve_structured(n, q, x_in, mu_init=NEAR_MU)
+            total += its
         if not ok:
             return None
+        state = new_state
         new_c = np.clip(x[:n + 1] * L, 0.0, L)
         moved = float(np.max(np.abs(new_c - centres)))
         centres = new_c
