@@ -182,6 +182,26 @@ def test_retarget_onto_a_tangent_path_and_refuse_a_kinked_one(mech, planner):
         planner.retarget(traj, i / traj.rate, GreatCirclePath((a_now, r(25)), (a_now, r(5))))
 
 
+def test_retarget_onto_a_tangent_path_at_many_splice_times(mech, planner):
+    cone = ConingPath(r(25), alpha0=r(30), sweep=r(200))
+    traj = planner.follow(cone)
+    done, refused = 0, []
+    for i in range(150, traj.time.size - 400, 200):
+        a_now = float(traj.alpha[i])
+        try:
+            new = planner.retarget(traj, i / traj.rate, ConingPath(r(25), alpha0=a_now, sweep=r(60)))
+        except PlanningError as exc:
+            refused.append((i, str(exc)))
+            continue
+        done += 1
+        # on the cone, within the limits, jerk-continuous across the splice
+        assert np.allclose(np.degrees(new.beta), 25.0, atol=1e-6)
+        assert new.planned_verification.max_ratio <= 1 + 1e-9
+        assert new.verification.ratios["j_max[d2]"] <= 1 + 1e-6 and new.verification.ratios["j_max[d3]"] <= 1 + 1e-6
+    # measured 2026-12-15: one saturated splice of 30 refused (docs/planning.md, "Not done")
+    assert done >= 0.9 * (done + len(refused)), refused
+
+
 # ----------------------------------------------------------------------------- errors and limits
 def test_bad_planner_inputs_are_named(mech):
     with pytest.raises(PlanningError, match="Mechanism"):
