@@ -33,6 +33,9 @@ DESCRIPTION = "v/a stage vs TOPP-RA, jerk-limited follow() end to end, retarget,
 
 GRID = {"tiny": 100, "small": 400, "full": 400}
 REPEAT = {"tiny": 1, "small": 3, "full": 5}
+#: follow() is timed as the best of this many calls after the warm-up call (a single call on the
+#: shared machine was measured up to 2x its quiet time)
+FOLLOW_REPEAT = {"tiny": 1, "small": 2, "full": 3}
 LIMITS = ActuatorLimits((0.05, 0.04), (0.2, 0.25), 2.0)
 r = math.radians
 
@@ -132,10 +135,8 @@ def _follow_rows(size) -> list[Row]:
     planner = Planner(mech, lim)
     rows, times = [], []
     for path in _follow_paths(size):
-        planner.follow(path)  # builds and caches the jerk NLPs of this size (once per process)
-        t0 = time.perf_counter()
-        traj = planner.follow(path)
-        t_follow = time.perf_counter() - t0
+        traj = planner.follow(path)  # builds and caches the jerk NLPs of this size (once per process)
+        t_follow = best_time(lambda path=path: planner.follow(path), repeat=FOLLOW_REPEAT[size])
         times.append(t_follow)
         plan = planner.parameterise(path)
         t0 = time.perf_counter()
@@ -148,7 +149,8 @@ def _follow_rows(size) -> list[Row]:
                               f"({plan.duration / ref.duration - 1:+.2%}); v/a lower bound {plan.va.duration:.4f} s, "
                               f"gap {plan.duration / plan.va.duration - 1:+.2%}; path deviation "
                               f"{traj.path_deviation_deg:.1e} deg; plan limit ratio "
-                              f"{traj.planned_verification.max_ratio:.9f}; {plan.refinements} refinement(s)")))
+                              f"{traj.planned_verification.max_ratio:.9f}; {plan.refinements} refinement(s); "
+                              f"jerk stage by {_solver(plan)}")))
     med = statistics.median(times)
     rows.append(Row(NAME, f"median follow() over the {len(times)} paths above", 1, "Planner.follow (median)", med,
                     "issue target 150 ms", 0.150, goal=1.0,
@@ -182,6 +184,12 @@ def _follow_rows(size) -> list[Row]:
     return rows
 
 
+def _solver(plan) -> str:
+    """Which solver produced a jerk-limited plan's last solve (the structured one or IPOPT)."""
+    status = plan.profile.status
+    return "the structured solver" if status.startswith("structured") else f"IPOPT ({status})"
+
+
 def _cruise_rows(mech) -> list[Row]:
     """Slow, cruise-dominated slews: the default interval cap (400) against 800 intervals, both
     against the v/a optimum (a lower bound up to the discretisation of both grids)."""
@@ -205,7 +213,8 @@ def _cruise_rows(mech) -> list[Row]:
                         note=(f"plan {plan.duration:.4f} s vs {plan_fine.duration:.4f} s with 800 intervals "
                               f"({(plan.duration / plan_fine.duration - 1) * 100:+.2f}%); v/a lower bound "
                               f"{va:.4f} s, gaps {(plan.duration / va - 1) * 100:+.2f}% and "
-                              f"{(plan_fine.duration / va - 1) * 100:+.2f}%")))
+                              f"{(plan_fine.duration / va - 1) * 100:+.2f}%; last solves by {_solver(plan)} and "
+                              f"{_solver(plan_fine)}")))
     return rows
 
 
