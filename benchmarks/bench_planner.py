@@ -163,15 +163,13 @@ def _follow_rows(size) -> list[Row]:
     if size != "tiny":
         slow = Planner(mech, ActuatorLimits.from_mm(1, 200, 2000))
         crawl = _follow_paths(size)[0]
-        slow.follow(crawl)  # builds and caches the jerk NLPs of this size (once per process)
-        t0 = time.perf_counter()
-        traj = slow.follow(crawl)
-        t_crawl = time.perf_counter() - t0
+        traj = slow.follow(crawl)  # builds and caches the jerk NLPs of this size (once per process)
+        t_crawl = best_time(lambda: slow.follow(crawl), repeat=2)
         what = f"{crawl.name} at 1 mm/s ({traj.duration:.1f} s, {traj.time.size} ticks): follow()"
         rows.append(Row(NAME, what, 1,
                         "Planner.follow", t_crawl, "issue target 2 s", 2.0, goal=1.0,
                         note=(f"of which the solves (v/a + jerk stage) {traj.solve_time:.2f} s; "
-                              "plan limit ratio "
+                              f"jerk stage by {_solver(slow.parameterise(crawl))}; plan limit ratio "
                               f"{traj.planned_verification.max_ratio:.9f}; path deviation "
                               f"{traj.path_deviation_deg:.1e} deg")))
         rows += _cruise_rows(mech)

@@ -100,3 +100,32 @@ def test_jerk_ipm_refuses_arrays_of_the_wrong_shape():
     with pytest.raises(ValueError, match="x must be"):
         native.jerk_ipm(n, *{**good, "x": np.zeros(4 * n + 4, dtype=np.float32)}.values(), mu=1e-3, tol=1e-8,
                         max_iter=5, mu_min=1e-9, mu_factor=0.2, mu_power=1.0)
+
+
+def test_a_stalled_solve_ends_early_and_ipopt_takes_over(table1_mech, monkeypatch):
+    # a cruise at 1 mm/s: a flat optimum on which the monotone barrier iteration drifts
+    slow = Planner(table1_mech, ActuatorLimits.from_mm(1, 200, 2000))
+    runs = []
+    real = jerk_mod.solve_structured
+
+    def spy(n, q, x0, **kw):
+        out = real(n, q, x0, **kw)
+        runs.append((out[2], out[3], kw.get("max_iter", 200)))
+        return out
+
+    monkeypatch.setattr(jerk_mod, "solve_structured", spy)
+    path = WaypointPath([(r(84), r(9)), (r(91), r(15)), (r(140), r(17))])
+    plan = slow.parameterise(path)
+    stalled = [(its, budget) for ok, its, budget in runs if not ok]
+    assert stalled and all(its < budget for its, budget in stalled)   # given up before the budget
+    assert not plan.profile.status.startswith("structured")           # and IPOPT solved it
+    assert plan.duration >= plan.va.duration * (1 - 1e-3) and max(plan.ratios.values()) <= 1 + 1e-9
+
+
+
+def test_the_numpy_reference_and_the_c_iteration_share_the_stall_rule():
+    import importlib.resources
+    import re
+
+    src = (importlib.resources.files("thrustvec_opt") / "csrc" / "tvn_jerk.c").read_text()
+    assert int(re.search(r"#define TVJ_STALL (\d+)", src).group(1)) == structured.STALL

@@ -222,7 +222,7 @@ def jerk_nodes(z, q, y=None, *, native: bool | None = None):
 
 #: Return codes of :func:`jerk_ipm`.
 JERK_IPM_STATUS = {0: "converged", 1: "iteration budget spent", 2: "no usable Newton step",
-                   3: "line search failed", 4: "out of memory"}
+                   3: "line search failed", 4: "out of memory", 6: "stalled (one barrier parameter, no progress)"}
 
 
 def jerk_ipm(n: int, q, x, lam, y, s, zl, zu, *, mu: float, tol: float, max_iter: int, mu_min: float,

@@ -194,7 +194,9 @@ static int tvn_jerk_newton(int64_t n, const double *Jn, const double *Hn, const 
  * y, s, zl, zu: (n+1) x 14 (zero on inactive rows), all in/out; q: (n+1) x 16 node
  * parameters. opt: [mu, tol, max_iter, mu_min]. info (out): [iterations, mu, error, T].
  * Returns 0 converged, 1 iteration budget spent, 2 no usable Newton step, 3 line search
- * failed, 4 out of memory. */
+ * failed, 4 out of memory, 6 stalled (no halving of the error in TVJ_STALL iterations at one
+ * barrier parameter). */
+#define TVJ_STALL 25
 #define TVJ_NR 14
 
 static int tvj_act(int64_t n, int64_t k, int r)
@@ -351,7 +353,8 @@ int tvn_jerk_ipm(int64_t n, const double *q, double *x, double *lam, double *y, 
     const int64_t max_iter = (int64_t)opt[2];
     const double tol = opt[1], mu_min = opt[3];
     double mu = opt[0], theta_max = INFINITY, filter_mu = -1.0, delta_w_last = 0.0, err0 = INFINITY;
-    int64_t it = 0, nf = 0, k, i, a, r, c, z6[6], w8[8];
+    int64_t it = 0, nf = 0, stall_it = 0, k, i, a, r, c, z6[6], w8[8];
+    double stall_mu = -1.0, stall_err = INFINITY;
     int code = 1;
     const int64_t total = 14 * m + 2 * 84 * (n + 1) + 2 * 36 * (n + 1) + 37 * n + 3 * (nb + 1) + 2 * nx
                           + TVJ_LD * nb + 3 * nb + 2 + 2 * (max_iter + 1);
@@ -436,6 +439,16 @@ int tvn_jerk_ipm(int64_t n, const double *q, double *x, double *lam, double *y, 
         s_d = (s_d > 100.0 ? s_d : 100.0) / 100.0;
         err0 = fmax(dual_inf / s_d, fmax(primal_inf, compl / s_d));
         if (err0 <= tol && primal_inf <= tol / 10.0) { code = 0; break; }
+        /* stalled: on a flat optimum (a long cruise at v_max) the regularised full steps can
+         * drift for hundreds of iterations at one barrier parameter with the error constant
+         * (measured: 1.9e-7 at mu = 1.3e-8 from iteration 65 to the budget of 200); a barrier
+         * problem that Newton does not halve in TVJ_STALL steps is given up, so that the
+         * caller's fallback starts sooner */
+        if (mu != stall_mu) { stall_mu = mu; stall_it = 0; stall_err = err0; }
+        if (++stall_it % TVJ_STALL == 0) {
+            if (err0 > 0.5 * stall_err) { code = 6; break; }
+            stall_err = err0;
+        }
         for (i = 0; i < m; ++i) {
             if (act[i] == 0.0) { sigl[i] = sigu[i] = sig[i] = 0.0; continue; }
             sigl[i] = zl[i] / (s[i] + 1.0);

@@ -48,6 +48,10 @@ MU_COLD = 1e-3
 #: decrease, a first barrier parameter of 1e-4 from a coarser solution and mu_min on warm re-solves.
 MU_FACTOR = 0.2
 MU_POWER = 1.0
+#: A barrier problem whose error Newton does not halve in this many steps is given up (a flat
+#: optimum drifts: measured on a 1 mm/s plan, the error constant from iteration 65 to the
+#: budget of 200); the caller falls back to IPOPT. Must equal TVJ_STALL of csrc/tvn_jerk.c.
+STALL = 25
 #: Distance [-] by which a warm start's slacks are pushed inside their bounds.
 WARM_PUSH = 1e-6
 #: Band half-width of the Newton system (node-by-node ordering).
@@ -297,6 +301,7 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
     filter_mu = None
     theta_max = math.inf
     delta_w_last = 0.0
+    stall_mu, stall_it, stall_err = -1.0, 0, math.inf
     mu_min = tol / 10.0
     it = 0
     converged = False
@@ -326,6 +331,15 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
         if err0 <= tol and primal_inf <= tol / 10.0:
             converged = True
             break
+        # stalled: no halving of the error in STALL steps at one barrier parameter (a flat
+        # optimum: the C iteration's status 6)
+        if mu != stall_mu:
+            stall_mu, stall_it, stall_err = mu, 0, err0
+        stall_it += 1
+        if stall_it % STALL == 0:
+            if err0 > 0.5 * stall_err:
+                break
+            stall_err = err0
         # --- barrier parameter: monotone, lowered once the barrier problem is solved well enough
         while True:
             compl_mu = max(float(np.abs((gl * zl - mu)[active]).max()), float(np.abs((gu * zu - mu)[active]).max()))
