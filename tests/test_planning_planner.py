@@ -254,3 +254,18 @@ def test_the_jerk_stage_start_guess_holds_the_end_states():
     t = np.linspace(0.0, g.duration, 20001)
     jerk = np.diff(g(t)[2]) / np.diff(t)
     assert np.max(np.abs(jerk)) <= 1.01 * (L / (a * 0.4 * (T - 0.4))) * a / 0.1
+
+
+def test_the_report_slew_cruises_without_jerk_chatter(table1_mech):
+    # docs/planning.md, "Not done / limits": the time optimum leaves the jerk of a velocity-limited
+    # arc free; with midpoint limits the report's slew through home cruises with a small one
+    from thrustvec_opt import report
+
+    (a0, b0), (a1, b1) = report.MANOEUVRE_DEG
+    lim = ActuatorLimits.from_mm(*report.MANOEUVRE_LIMITS_MM)
+    traj = Planner(table1_mech, lim).follow(GreatCirclePath((math.radians(a0), math.radians(b0)),
+                                                            (math.radians(a1), math.radians(b1))))
+    at_v = np.abs(traj.velocity[:, 1]) >= 0.999 * lim.v_max[1]   # slider 3 at its speed limit
+    inner = np.flatnonzero(at_v)[100:-100]                        # away from entering and leaving it
+    assert inner.size > 1000
+    assert np.abs(traj.jerk[inner]).max() <= 0.1 * max(lim.j_max)

@@ -53,8 +53,8 @@ def trajectory_figure(traj) -> Figure:
                 ax.axhline(-lim[k] * 1000, **style)
         ax.set_ylabel(label)
         legend_right(ax)
-    axs[3].set_title("jerk of the emitted ticks (finite differences): it chatters between the limits on "
-                     "velocity-limited arcs, a known effect of the plan (docs/planning.md)", fontsize=8)
+    axs[3].set_title("jerk of the emitted ticks (finite differences; on velocity-limited arcs the time "
+                     "optimum does not fix it, see docs/planning.md)", fontsize=8)
     ax = axs[4]
     beta = np.degrees(traj.beta)
     ax.plot(t, beta, color="C2", label="nutation beta")
