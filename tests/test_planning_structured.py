@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from thrustvec_opt import native
-from thrustvec_opt.planning import ActuatorLimits, ConingPath, Planner, WaypointPath, structured
+from thrustvec_opt.planning import ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath, structured
 from thrustvec_opt.planning import jerk as jerk_mod
 
 r = math.radians
@@ -97,6 +97,10 @@ def test_jerk_ipm_refuses_arrays_of_the_wrong_shape():
     bad = {**good, "lam": np.zeros((n + 1, 3))}
     with pytest.raises(ValueError, match=r"lam must be .* shape \(4, 3\)"):
         native.jerk_ipm(n, *bad.values(), mu=1e-3, tol=1e-8, max_iter=5, mu_min=1e-9, mu_factor=0.2, mu_power=1.0)
+    with pytest.raises(ValueError, match="at least 2 intervals"):
+        native.jerk_ipm(1, *dict(q=np.zeros((2, 16)), x=np.zeros(8), lam=np.zeros((1, 3)), y=np.zeros((2, 14)),
+                                 s=np.zeros((2, 14)), zl=np.zeros((2, 14)), zu=np.zeros((2, 14))).values(),
+                        mu=1e-3, tol=1e-8, max_iter=5, mu_min=1e-9, mu_factor=0.2, mu_power=1.0)
     with pytest.raises(ValueError, match="x must be"):
         native.jerk_ipm(n, *{**good, "x": np.zeros(4 * n + 4, dtype=np.float32)}.values(), mu=1e-3, tol=1e-8,
                         max_iter=5, mu_min=1e-9, mu_factor=0.2, mu_power=1.0)
@@ -114,7 +118,7 @@ def test_a_stalled_solve_ends_early_and_ipopt_takes_over(table1_mech, monkeypatc
         return out
 
     monkeypatch.setattr(jerk_mod, "solve_structured", spy)
-    path = WaypointPath([(r(84), r(9)), (r(91), r(15)), (r(140), r(17))])
+    path = GreatCirclePath((r(40), r(30)), (r(220), r(30)))   # the benchmark's slew through home
     plan = slow.parameterise(path)
     stalled = [(its, budget) for ok, its, budget in runs if not ok]
     assert stalled and all(its < budget for its, budget in stalled)   # given up before the budget
@@ -123,9 +127,11 @@ def test_a_stalled_solve_ends_early_and_ipopt_takes_over(table1_mech, monkeypatc
 
 
 
-def test_the_numpy_reference_and_the_c_iteration_share_the_stall_rule():
+def test_the_numpy_reference_and_the_c_iteration_share_their_constants():
     import importlib.resources
     import re
 
     src = (importlib.resources.files("thrustvec_opt") / "csrc" / "tvn_jerk.c").read_text()
     assert int(re.search(r"#define TVJ_STALL (\d+)", src).group(1)) == structured.STALL
+    assert float(re.search(r"#define TVJ_CURV (\S+)", src).group(1)) == structured.CURVATURE
+    assert int(re.search(r"#define TVJ_LS_RETRIES (\d+)", src).group(1)) == structured.LS_RETRIES

@@ -273,12 +273,14 @@ def jerk_ipm(n: int, q, x, lam, y, s, zl, zu, *, mu: float, tol: float, max_iter
     BackendError
         No compiled library (no C compiler).
     InputError
-        Arrays whose shapes do not match ``n``.
+        Arrays whose shapes do not match ``n``, n < 2 or max_iter < 1.
     """
     lib = _library()
     if not lib:
         raise BackendError("the structured jerk solver needs a C compiler (see thrustvec_opt.toolchain)")
     n = int(n)
+    if n < 2 or int(max_iter) < 1:
+        raise InputError(f"jerk_ipm needs at least 2 intervals and 1 iteration, got n={n}, max_iter={max_iter}")
     shapes = {"q": (n + 1, 16), "x": (4 * n + 4,), "lam": (n, 3), "y": (n + 1, JERK_NODE_ROWS),
               "s": (n + 1, JERK_NODE_ROWS), "zl": (n + 1, JERK_NODE_ROWS), "zu": (n + 1, JERK_NODE_ROWS)}
     arrays = {"q": q, "x": x, "lam": lam, "y": y, "s": s, "zl": zl, "zu": zu}

@@ -197,6 +197,9 @@ static int tvn_jerk_newton(int64_t n, const double *Jn, const double *Hn, const 
  * failed, 4 out of memory, 6 stalled (no halving of the error in TVJ_STALL iterations at one
  * barrier parameter). */
 #define TVJ_STALL 25
+/* curvature test d'Md >= TVJ_CURV |d|^2 (Chiang and Zavala's inertia-free test) */
+#define TVJ_CURV 1e-12
+#define TVJ_LS_RETRIES 4
 #define TVJ_NR 14
 
 static int tvj_act(int64_t n, int64_t k, int r)
@@ -380,7 +383,8 @@ int tvn_jerk_ipm(int64_t n, const double *q, double *x, double *lam, double *y, 
     for (it = 1; it <= max_iter; ++it) {
         double TT = x[4 * n + 3], dual_inf = 0.0, primal_inf = 0.0, compl = 0.0, sum_m = 0.0, s_d, dTT;
         double delta_w = 0.0, tau, a_p = 1.0, a_d = 1.0, theta0, phi0, Db, alpha;
-        int64_t m_tot = 0, attempt;
+        int64_t m_tot = 0, attempt, ls_try;
+        double dw_min;
         int found = 0, accepted = 0;
         /* node rows with derivatives, path dynamics with theirs */
         for (i = 0; i < m; ++i) ya[i] = act[i] != 0.0 ? y[i] : 0.0;
@@ -472,79 +476,89 @@ int tvn_jerk_ipm(int64_t n, const double *q, double *x, double *lam, double *y, 
             cu[i] = act[i] != 0.0 ? mu / (1.0 - s[i]) : 0.0;
         }
         tvj_rhs(n, Jn, Jw, lam, R, g, s, sig, cl, cu, act, rhs);
-        /* Newton step with the inertia-free curvature test for the regularisation */
-        for (attempt = 0; attempt < 12; ++attempt) {
-            int bad = tvn_jerk_newton(n, Jn, Hn, sig, Jw, cross, tt2, delta_w, rhs, sol, curv, ab, ipiv, B,
-                                      ecol, erow, y2);
-            if (!bad) {
-                for (i = 0; i <= nb; ++i) if (!isfinite(sol[i])) { bad = 1; break; }
-            }
-            if (!bad && (curv[0] >= 1e-8 * curv[1] || curv[1] == 0.0)) { found = 1; break; }
-            /* IPOPT's rule: a third of the last regularisation (1e-4 the first time), then x8
-             * (x100 while none has been needed before) */
-            if (delta_w == 0.0) delta_w = delta_w_last == 0.0 ? 1e-4 : fmax(1e-20, delta_w_last / 3.0);
-            else delta_w *= delta_w_last == 0.0 ? 100.0 : 8.0;
-        }
-        if (!found) { code = 2; break; }
-        if (delta_w > 0.0) delta_w_last = delta_w;
-        dTT = sol[nb];
-        for (k = 0; k < n; ++k)
-            for (r = 0; r < 3; ++r) dlam[3 * k + r] = sol[7 * k + 4 + r];
-        for (k = 0; k <= n; ++k) {
-            dxv[k] = sol[7 * k]; dxv[n + 1 + k] = sol[7 * k + 1]; dxv[2 * n + 2 + k] = sol[7 * k + 2];
-            if (k < n) dxv[3 * n + 3 + k] = sol[7 * k + 3];
-        }
-        dxv[4 * n + 3] = dTT;
-        dxv[0] = dxv[n] = dxv[n + 1] = dxv[2 * n + 1] = dxv[2 * n + 2] = dxv[3 * n + 2] = 0.0;
-        /* slack and bound-multiplier steps; fraction to the boundary */
-        tau = fmax(0.99, 1.0 - mu);
-        tvj_steps(n, Jn, sol, g, s, zl, zu, sigl, sigu, cl, cu, act, tau, ds, dzl, dzu, &a_p, &a_d);
-        /* filter line search (Waechter and Biegler's, without second-order corrections) */
-        theta0 = tvj_theta(R, g, s, act, n);
-        phi0 = tvj_phi(TT, s, act, n, mu);
-        Db = dTT;
-        for (i = 0; i < m; ++i)
-            if (act[i] != 0.0) Db -= mu * (ds[i] / (s[i] + 1.0) - ds[i] / (1.0 - s[i]));
-        if (mu != filter_mu) {
-            nf = 0;
-            filter_mu = mu;
-            theta_max = 1e4 * fmax(1.0, theta0);
-        }
-        alpha = a_p;
-        for (c = 0; c < 40; ++c) {
-            double tht, pht;
-            int ok = 1;
-            for (i = 0; i < nx; ++i) xt[i] = x[i] + alpha * dxv[i];
-            for (i = 0; i < m; ++i) st[i] = s[i] + alpha * ds[i];
-            tvj_g(xt, q, n, gt);
-            tvj_dyn(xt, n, Rt, NULL);
-            tht = tvj_theta(Rt, gt, st, act, n);
-            pht = tvj_phi(xt[4 * n + 3], st, act, n, mu);
-            for (i = 0; i < nf && ok; ++i) ok = tht < filt[2 * i] || pht < filt[2 * i + 1];
-            if (isfinite(pht) && tht <= theta_max && ok) {
-                int switching = Db < 0.0 && alpha * pow(-Db, 2.3) > pow(theta0, 1.1);
-                int armijo = 0;
-                if (switching && theta0 <= 1e-4 * fmax(1.0, theta_max / 1e4)) {
-                    accepted = pht <= phi0 + 1e-4 * alpha * Db;
-                    armijo = 1;
-                } else {
-                    accepted = tht <= (1.0 - 1e-5) * theta0 || pht <= phi0 - 1e-8 * theta0;
+        /* Newton step with the inertia-free curvature test for the regularisation; a step the
+         * line search cannot use (the test passed on a nearly singular matrix) is computed
+         * again with a larger regularisation, TVJ_LS_RETRIES times */
+        for (ls_try = 0, dw_min = 0.0; ; ++ls_try) {
+            delta_w = dw_min;
+            found = 0;
+            accepted = 0;
+            for (attempt = 0; attempt < 12; ++attempt) {
+                int bad = tvn_jerk_newton(n, Jn, Hn, sig, Jw, cross, tt2, delta_w, rhs, sol, curv, ab, ipiv, B,
+                                          ecol, erow, y2);
+                if (!bad) {
+                    for (i = 0; i <= nb; ++i) if (!isfinite(sol[i])) { bad = 1; break; }
                 }
-                if (accepted) {
-                    if (!armijo && nf <= max_iter) {
-                        filt[2 * nf] = (1.0 - 1e-5) * theta0;
-                        filt[2 * nf + 1] = phi0 - 1e-8 * theta0;
-                        ++nf;
+                if (!bad && (curv[0] >= TVJ_CURV * curv[1] || curv[1] == 0.0)) { found = 1; break; }
+                /* IPOPT's rule: a third of the last regularisation (1e-4 the first time), then x8
+                 * (x100 while none has been needed before) */
+                if (delta_w == 0.0) delta_w = delta_w_last == 0.0 ? 1e-4 : fmax(1e-20, delta_w_last / 3.0);
+                else delta_w *= delta_w_last == 0.0 ? 100.0 : 8.0;
+            }
+            if (!found) { code = 2; break; }
+            if (delta_w > 0.0) delta_w_last = delta_w;
+            dTT = sol[nb];
+            for (k = 0; k < n; ++k)
+                for (r = 0; r < 3; ++r) dlam[3 * k + r] = sol[7 * k + 4 + r];
+            for (k = 0; k <= n; ++k) {
+                dxv[k] = sol[7 * k]; dxv[n + 1 + k] = sol[7 * k + 1]; dxv[2 * n + 2 + k] = sol[7 * k + 2];
+                if (k < n) dxv[3 * n + 3 + k] = sol[7 * k + 3];
+            }
+            dxv[4 * n + 3] = dTT;
+            dxv[0] = dxv[n] = dxv[n + 1] = dxv[2 * n + 1] = dxv[2 * n + 2] = dxv[3 * n + 2] = 0.0;
+            /* slack and bound-multiplier steps; fraction to the boundary */
+            tau = fmax(0.99, 1.0 - mu);
+            tvj_steps(n, Jn, sol, g, s, zl, zu, sigl, sigu, cl, cu, act, tau, ds, dzl, dzu, &a_p, &a_d);
+            /* filter line search (Waechter and Biegler's, without second-order corrections) */
+            theta0 = tvj_theta(R, g, s, act, n);
+            phi0 = tvj_phi(TT, s, act, n, mu);
+            Db = dTT;
+            for (i = 0; i < m; ++i)
+                if (act[i] != 0.0) Db -= mu * (ds[i] / (s[i] + 1.0) - ds[i] / (1.0 - s[i]));
+            if (mu != filter_mu) {
+                nf = 0;
+                filter_mu = mu;
+                theta_max = 1e4 * fmax(1.0, theta0);
+            }
+            alpha = a_p;
+            for (c = 0; c < 40; ++c) {
+                double tht, pht;
+                int ok = 1;
+                for (i = 0; i < nx; ++i) xt[i] = x[i] + alpha * dxv[i];
+                for (i = 0; i < m; ++i) st[i] = s[i] + alpha * ds[i];
+                tvj_g(xt, q, n, gt);
+                tvj_dyn(xt, n, Rt, NULL);
+                tht = tvj_theta(Rt, gt, st, act, n);
+                pht = tvj_phi(xt[4 * n + 3], st, act, n, mu);
+                for (i = 0; i < nf && ok; ++i) ok = tht < filt[2 * i] || pht < filt[2 * i + 1];
+                if (isfinite(pht) && tht <= theta_max && ok) {
+                    int switching = Db < 0.0 && alpha * pow(-Db, 2.3) > pow(theta0, 1.1);
+                    int armijo = 0;
+                    if (switching && theta0 <= 1e-4 * fmax(1.0, theta_max / 1e4)) {
+                        accepted = pht <= phi0 + 1e-4 * alpha * Db;
+                        armijo = 1;
+                    } else {
+                        accepted = tht <= (1.0 - 1e-5) * theta0 || pht <= phi0 - 1e-8 * theta0;
                     }
-                    break;
+                    if (accepted) {
+                        if (!armijo && nf <= max_iter) {
+                            filt[2 * nf] = (1.0 - 1e-5) * theta0;
+                            filt[2 * nf + 1] = phi0 - 1e-8 * theta0;
+                            ++nf;
+                        }
+                        break;
+                    }
                 }
+                alpha *= 0.5;
+                if (alpha < 1e-14) break;
             }
-            alpha *= 0.5;
-            if (alpha < 1e-14) break;
+            if (opt[6] != 0.0)
+                fprintf(stderr, "%3d T=%.8f mu=%.2e err=%.2e dual=%.2e primal=%.2e compl=%.2e a_p=%.2e a_d=%.2e alpha=%.2e dw=%.1e acc=%d\n",
+                        (int)it, TT, mu, err0, dual_inf, primal_inf, compl, a_p, a_d, alpha, delta_w, accepted);
+            if (accepted || code == 2 || ls_try >= TVJ_LS_RETRIES) break;
+            dw_min = fmax(1e-4, 100.0 * fmax(delta_w, dw_min));
         }
-        if (opt[6] != 0.0)
-            fprintf(stderr, "%3d T=%.8f mu=%.2e err=%.2e dual=%.2e primal=%.2e compl=%.2e a_p=%.2e a_d=%.2e alpha=%.2e dw=%.1e acc=%d\n",
-                    (int)it, TT, mu, err0, dual_inf, primal_inf, compl, a_p, a_d, alpha, delta_w, accepted);
+        if (code == 2) break;
         if (!accepted) { code = 3; break; }
         memcpy(x, xt, sizeof(double) * (size_t)nx);
         for (i = 0; i < 3 * n; ++i) lam[i] += alpha * dlam[i];

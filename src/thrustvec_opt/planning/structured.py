@@ -52,6 +52,14 @@ MU_POWER = 1.0
 #: optimum drifts: measured on a 1 mm/s plan, the error constant from iteration 65 to the
 #: budget of 200); the caller falls back to IPOPT. Must equal TVJ_STALL of csrc/tvn_jerk.c.
 STALL = 25
+#: The inertia-free curvature test accepts a step d with d'Md >= CURVATURE |d|^2 (Chiang and
+#: Zavala's test; TVJ_CURV of csrc/tvn_jerk.c). With 1e-8 a cruise's flat directions were
+#: regularised at every step and the iteration drifted; measured 2026-12-15 with 1e-12 and the
+#: line-search retries: the six benchmark paths' fine solves 40-79 -> 28-40 iterations, and the
+#: slews at 2.5-8 mm/s solved without IPOPT.
+CURVATURE = 1e-12
+#: Line-search failures answered by a larger regularisation before giving up (TVJ_LS_RETRIES).
+LS_RETRIES = 4
 #: Distance [-] by which a warm start's slacks are pushed inside their bounds.
 WARM_PUSH = 1e-6
 #: Band half-width of the Newton system (node-by-node ordering).
@@ -358,86 +366,95 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
         _scatter_vec(rhs, lay["zidx"], np.einsum("kri,kr->ki", Jn, bar), nb)
         rhs[lay["vlam"].ravel()] = -R.ravel()
         rhs[fixed] = 0.0
-        delta_w = 0.0
-        found = False
         B = Hn + np.einsum("kri,kr,krj->kij", Jn, sig, Jn)
-        for _ in range(12):
-            ab, e_col, e_row, d = _assemble(lay, B, Jw, cross, tt2, delta_w, n)
-            lu, piv, info = dgbtrf(ab, BAND, BAND)
-            ok = info == 0
-            if ok:
-                dx_band, dTT = _solve(lu, piv, e_col, e_row, d, rhs)
-                ok = np.isfinite(dTT) and np.all(np.isfinite(dx_band))
-            if ok:
-                dz = _gather(dx_band, dTT, lay["zidx"])  # [n+1, 6]
-                curv = float(np.einsum("ki,kij,kj->", dz, B, dz))
-                dw = _gather(dx_band, dTT, lay["widx"])
-                curv += float(2 * np.sum(cross * dw[:, 1:4] * dw[:, 7:8]) + np.sum(tt2) * dTT**2)
-                dnorm2 = float(np.sum(dx_band[lay["free_var"]]**2) + dTT**2)
-                curv += delta_w * dnorm2
-            if ok and (curv >= 1e-8 * dnorm2 or dnorm2 == 0.0):
-                found = True
+        # a step the line search cannot use (the curvature test passed on a nearly singular
+        # matrix) is computed again with a larger regularisation, LS_RETRIES times
+        dw_min = 0.0
+        for ls_try in range(LS_RETRIES + 1):
+            delta_w = dw_min
+            found = False
+            for _ in range(12):
+                ab, e_col, e_row, d = _assemble(lay, B, Jw, cross, tt2, delta_w, n)
+                lu, piv, info = dgbtrf(ab, BAND, BAND)
+                ok = info == 0
+                if ok:
+                    dx_band, dTT = _solve(lu, piv, e_col, e_row, d, rhs)
+                    ok = np.isfinite(dTT) and np.all(np.isfinite(dx_band))
+                if ok:
+                    dz = _gather(dx_band, dTT, lay["zidx"])  # [n+1, 6]
+                    curv = float(np.einsum("ki,kij,kj->", dz, B, dz))
+                    dw = _gather(dx_band, dTT, lay["widx"])
+                    curv += float(2 * np.sum(cross * dw[:, 1:4] * dw[:, 7:8]) + np.sum(tt2) * dTT**2)
+                    dnorm2 = float(np.sum(dx_band[lay["free_var"]]**2) + dTT**2)
+                    curv += delta_w * dnorm2
+                if ok and (curv >= CURVATURE * dnorm2 or dnorm2 == 0.0):
+                    found = True
+                    break
+                # IPOPT's rule: start from a third of the last regularisation (1e-4 the first
+                # time), then grow by 8 (by 100 while none has been needed before)
+                if delta_w == 0.0:
+                    delta_w = 1e-4 if delta_w_last == 0.0 else max(1e-20, delta_w_last / 3.0)
+                else:
+                    delta_w *= 100.0 if delta_w_last == 0.0 else 8.0
+            if not found:
+                break  # no usable step: not converged
+            if delta_w > 0.0:
+                delta_w_last = delta_w
+            dlam = dx_band[lay["vlam"]]  # [n, 3]
+            dxv = np.concatenate([dx_band[lay["var_pos"]], [dTT]])  # solve_jerk's x order
+            dxv[[0, n, n + 1, 2 * n + 1, 2 * n + 2, 3 * n + 2]] = 0.0
+            Jdz = np.einsum("kri,ki->kr", Jn, dz)
+            ds = np.where(active, Jdz + (g - s), 0.0)
+            dzl = np.where(active, mu / gl - zl - sig_l * ds, 0.0)
+            dzu = np.where(active, mu / gu - zu + sig_u * ds, 0.0)
+            dy = np.where(active, sig * ds - (y + mu / gl - mu / gu), 0.0)
+            # --- step sizes: fraction to the boundary
+            tau = max(0.99, 1.0 - mu)
+            a_p = _max_step(np.concatenate([gl[active], gu[active]]), np.concatenate([ds[active], -ds[active]]), tau)
+            a_d = _max_step(np.concatenate([zl[active], zu[active]]), np.concatenate([dzl[active], dzu[active]]), tau)
+            # --- filter line search (Waechter and Biegler's, as in IPOPT, without second-order
+            # corrections): an l1 merit function with a penalty from the multipliers rejects most
+            # full steps after a barrier update (measured: 10-15 short steps per barrier level)
+            theta0 = _theta(R, g, s, active)
+            phi0 = TT - mu * float(np.log(gl[active]).sum() + np.log(gu[active]).sum())
+            Db = dTT - mu * float((ds[active] / gl[active]).sum() - (ds[active] / gu[active]).sum())
+            if mu != filter_mu:
+                filt = []
+                filter_mu = mu
+                theta_max = 1e4 * max(1.0, theta0)
+            alpha = a_p
+            accepted = False
+            for _ in range(40):
+                xt = x + alpha * dxv
+                st = s + alpha * ds
+                glt, gut = st + 1.0, 1.0 - st
+                gt = prob.g(xt)
+                St, SDt, SDDt, SGt, TTt = _unpack(xt, n)
+                Rt, _ = _dynamics(St, SDt, SDDt, SGt, TTt, n)
+                tht = _theta(Rt, gt, st, active)
+                pht = TTt - mu * float(np.log(glt[active]).sum() + np.log(gut[active]).sum())
+                if np.isfinite(pht) and tht <= theta_max and all(tht < tj or pht < pj for tj, pj in filt):
+                    switching = Db < 0.0 and alpha * (-Db) ** 2.3 > theta0 ** 1.1
+                    if switching and theta0 <= 1e-4 * max(1.0, theta_max / 1e4):
+                        accepted = pht <= phi0 + 1e-4 * alpha * Db
+                        armijo = True
+                    else:
+                        accepted = tht <= (1.0 - 1e-5) * theta0 or pht <= phi0 - 1e-8 * theta0
+                        armijo = False
+                    if accepted:
+                        if not armijo:
+                            filt.append(((1.0 - 1e-5) * theta0, phi0 - 1e-8 * theta0))
+                        break
+                alpha *= 0.5
+                if alpha < 1e-14:
+                    break
+            if accepted or ls_try == LS_RETRIES:
                 break
-            # IPOPT's rule: start from a third of the last regularisation (1e-4 the first
-            # time), then grow by 8 (by 100 while none has been needed before)
-            if delta_w == 0.0:
-                delta_w = 1e-4 if delta_w_last == 0.0 else max(1e-20, delta_w_last / 3.0)
-            else:
-                delta_w *= 100.0 if delta_w_last == 0.0 else 8.0
+            dw_min = max(1e-4, 100.0 * max(delta_w, dw_min))
         if not found:
             if _DEBUG:
                 print("no usable step")
             break  # no usable step: not converged
-        if delta_w > 0.0:
-            delta_w_last = delta_w
-        dlam = dx_band[lay["vlam"]]  # [n, 3]
-        dxv = np.concatenate([dx_band[lay["var_pos"]], [dTT]])  # solve_jerk's x order
-        dxv[[0, n, n + 1, 2 * n + 1, 2 * n + 2, 3 * n + 2]] = 0.0
-        Jdz = np.einsum("kri,ki->kr", Jn, dz)
-        ds = np.where(active, Jdz + (g - s), 0.0)
-        dzl = np.where(active, mu / gl - zl - sig_l * ds, 0.0)
-        dzu = np.where(active, mu / gu - zu + sig_u * ds, 0.0)
-        dy = np.where(active, sig * ds - (y + mu / gl - mu / gu), 0.0)
-        # --- step sizes: fraction to the boundary
-        tau = max(0.99, 1.0 - mu)
-        a_p = _max_step(np.concatenate([gl[active], gu[active]]), np.concatenate([ds[active], -ds[active]]), tau)
-        a_d = _max_step(np.concatenate([zl[active], zu[active]]), np.concatenate([dzl[active], dzu[active]]), tau)
-        # --- filter line search (Waechter and Biegler's, as in IPOPT, without second-order
-        # corrections): an l1 merit function with a penalty from the multipliers rejects most
-        # full steps after a barrier update (measured: 10-15 short steps per barrier level)
-        theta0 = _theta(R, g, s, active)
-        phi0 = TT - mu * float(np.log(gl[active]).sum() + np.log(gu[active]).sum())
-        Db = dTT - mu * float((ds[active] / gl[active]).sum() - (ds[active] / gu[active]).sum())
-        if mu != filter_mu:
-            filt = []
-            filter_mu = mu
-            theta_max = 1e4 * max(1.0, theta0)
-        alpha = a_p
-        accepted = False
-        for _ in range(40):
-            xt = x + alpha * dxv
-            st = s + alpha * ds
-            glt, gut = st + 1.0, 1.0 - st
-            gt = prob.g(xt)
-            St, SDt, SDDt, SGt, TTt = _unpack(xt, n)
-            Rt, _ = _dynamics(St, SDt, SDDt, SGt, TTt, n)
-            tht = _theta(Rt, gt, st, active)
-            pht = TTt - mu * float(np.log(glt[active]).sum() + np.log(gut[active]).sum())
-            if np.isfinite(pht) and tht <= theta_max and all(tht < tj or pht < pj for tj, pj in filt):
-                switching = Db < 0.0 and alpha * (-Db) ** 2.3 > theta0 ** 1.1
-                if switching and theta0 <= 1e-4 * max(1.0, theta_max / 1e4):
-                    accepted = pht <= phi0 + 1e-4 * alpha * Db
-                    armijo = True
-                else:
-                    accepted = tht <= (1.0 - 1e-5) * theta0 or pht <= phi0 - 1e-8 * theta0
-                    armijo = False
-                if accepted:
-                    if not armijo:
-                        filt.append(((1.0 - 1e-5) * theta0, phi0 - 1e-8 * theta0))
-                    break
-            alpha *= 0.5
-            if alpha < 1e-14:
-                break
         if not accepted:
             if _DEBUG:
                 print("line search failed", Db, alpha, a_p)
