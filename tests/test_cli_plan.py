@@ -60,9 +60,11 @@ def test_plan_checks_the_output_before_planning(tmp_path, capsys):
 
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupted_plan_exits_130_or_143_in_one_line(tmp_path, sig, code):
-    # a long coning manoeuvre keeps the jerk NLP busy for seconds; the signal arrives inside it
+    # a long, slow coning manoeuvre keeps the planner busy for much longer than 4 s (measured
+    # 2026-12-15: over a minute; at 50 mm/s the structured jerk solver now plans it within 4 s)
     proc = subprocess.Popen([sys.executable, "-m", "thrustvec_opt", "plan", "--cone", "30", "--sweep", "1440",
-                             "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             "--v-max", "10", "--out", str(tmp_path)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
     time.sleep(4.0)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)

@@ -185,8 +185,10 @@ def test_retarget_onto_a_tangent_path_and_refuse_a_kinked_one(mech, planner):
 def test_retarget_onto_a_tangent_path_at_many_splice_times(mech, planner):
     cone = ConingPath(r(25), alpha0=r(30), sweep=r(200))
     traj = planner.follow(cone)
-    done, refused = 0, []
-    for i in range(150, traj.time.size - 400, 200):
+    ticks = range(150, traj.time.size - 400, 200)
+    assert len(ticks) >= 12
+    done, refused, retried = 0, [], []
+    for i in ticks:
         a_now = float(traj.alpha[i])
         try:
             new = planner.retarget(traj, i / traj.rate, ConingPath(r(25), alpha0=a_now, sweep=r(60)))
@@ -194,12 +196,32 @@ def test_retarget_onto_a_tangent_path_at_many_splice_times(mech, planner):
             refused.append((i, str(exc)))
             continue
         done += 1
+        retried += [(i, note) for note in new.notes if note.startswith("re-planned on")]
         # on the cone, within the limits, jerk-continuous across the splice
         assert np.allclose(np.degrees(new.beta), 25.0, atol=1e-6)
         assert new.planned_verification.max_ratio <= 1 + 1e-9
         assert new.verification.ratios["j_max[d2]"] <= 1 + 1e-6 and new.verification.ratios["j_max[d3]"] <= 1 + 1e-6
-    # measured 2026-12-15: one saturated splice of 30 refused (docs/planning.md, "Not done")
-    assert done >= 0.9 * (done + len(refused)), refused
+    # measured 2026-12-15 (30 splice times, 15 of them here): all planned on the first grid; before
+    # the start-state handling of Planner._jerk_plan, IPOPT refused 7 of the 30
+    assert refused == [] and retried == [], (refused, retried)
+
+
+def test_a_start_above_the_planning_limits_is_refused_up_front(mech):
+    # between the planning limit (the actuator's less ruckig's margin) and the actuator's own;
+    # at 10 mm/s v_max binds long before a_max on this cone
+    lim = ActuatorLimits.from_mm(10, 200, 2000)
+    slow_rate = Planner(mech, lim, rate=100.0)
+    path = ConingPath(r(25), sweep=r(300))
+    P0 = path.bind(mech).sample([0.0])
+    over = 1.0 + 0.5 * (lim.v_max[0] / slow_rate.plan_limits.v_max[0] - 1.0)   # halfway into the margin
+    sd = over * min(v / abs(d) for v, d in zip(slow_rate.plan_limits.v_max, P0.dd[0]) if d)
+    with pytest.raises(PlanningError, match="planning limit v_max") as exc:
+        slow_rate.follow(path, start_state=StartState(sd, 0.0))
+    assert exc.value.constraint == "v_max"
+    # below the planning limit it plans (at the limit itself, with no deceleration and d' growing
+    # along the cone, no jerk-limited plan can hold v_max)
+    ok = slow_rate.follow(path, start_state=StartState(0.95 * sd / over, 0.0))
+    assert ok.planned_verification.max_ratio <= 1 + 1e-9
 
 
 # ----------------------------------------------------------------------------- errors and limits

@@ -52,15 +52,26 @@ def test_the_plan_came_from_the_structured_solver(recorded):
 
 def test_c_iteration_reproduces_the_numpy_reference(recorded):
     calls, _ = recorded
-    for n, q, x0, kw in calls[:2]:  # a cold solve and a warm re-solve
+    assert len(calls) >= 3 and any(kw.get("warm") is not None for _, _, _, kw in calls)
+    for n, q, x0, kw in calls:  # cold solves, re-centred ones and the refinement's warm re-solves
         x_c, st_c, ok_c, it_c = structured.solve_structured(n, q, x0, native=True, **kw)
         x_p, st_p, ok_p, it_p = structured.solve_structured(n, q, x0, native=False, **kw)
-        assert ok_c and ok_p
-        # same algorithm, same arithmetic up to the order of sums: the same iterations
-        assert abs(it_c - it_p) <= 1
-        assert x_c[-1] == pytest.approx(x_p[-1], rel=1e-7)  # T
-        np.testing.assert_allclose(x_c, x_p, atol=1e-4)
-        np.testing.assert_allclose(st_c.s, st_p.s, atol=1e-4)
+        assert ok_c and ok_p and st_c.status == st_p.status == 0
+        # same algorithm, same arithmetic up to the order of sums: the same iterations, the same point
+        assert it_c == it_p
+        np.testing.assert_allclose(x_c, x_p, atol=1e-8)
+        np.testing.assert_allclose(st_c.s, st_p.s, atol=1e-8)
+
+
+def test_a_nan_row_is_not_convergence(recorded):
+    calls, _ = recorded
+    n, q, x0, kw = calls[0]
+    bad = q.copy()
+    bad[1, 3] = np.nan   # one node's first stroke derivative
+    for native_path in (True, False):
+        with np.errstate(invalid="ignore"):   # the numpy path computes with the NaN before it stops
+            _, state, ok, _ = structured.solve_structured(n, bad, x0, native=native_path, **kw)
+        assert not ok and state.status == 7
 
 
 def test_structured_and_ipopt_find_the_same_minimum_time(planner, monkeypatch):
@@ -97,10 +108,17 @@ def test_jerk_ipm_refuses_arrays_of_the_wrong_shape():
     bad = {**good, "lam": np.zeros((n + 1, 3))}
     with pytest.raises(ValueError, match=r"lam must be .* shape \(4, 3\)"):
         native.jerk_ipm(n, *bad.values(), mu=1e-3, tol=1e-8, max_iter=5, mu_min=1e-9, mu_factor=0.2, mu_power=1.0)
-    with pytest.raises(ValueError, match="at least 2 intervals"):
-        native.jerk_ipm(1, *dict(q=np.zeros((2, 16)), x=np.zeros(8), lam=np.zeros((1, 3)), y=np.zeros((2, 14)),
-                                 s=np.zeros((2, 14)), zl=np.zeros((2, 14)), zu=np.zeros((2, 14))).values(),
-                        mu=1e-3, tol=1e-8, max_iter=5, mu_min=1e-9, mu_factor=0.2, mu_power=1.0)
+    n2 = 2
+    rows = {k: np.zeros((n2 + 1, 14)) for k in ("y", "s", "zl", "zu")}
+    small = dict(q=np.zeros((n2 + 1, 16)), x=np.zeros(4 * n2 + 4), lam=np.zeros((n2, 3)), **rows)
+    with pytest.raises(ValueError, match="at least 3 intervals"):   # singular band at n = 2
+        native.jerk_ipm(n2, *small.values(), mu=1e-3, tol=1e-8, max_iter=5, mu_min=1e-9, mu_factor=0.2, mu_power=1.0)
+    # a barrier that cannot fall would loop inside C, where Ctrl-C cannot stop it
+    with pytest.raises(ValueError, match="mu_factor=1.0"):
+        native.jerk_ipm(n, *good.values(), mu=1e-3, tol=1e-8, max_iter=5, mu_min=1e-9, mu_factor=1.0, mu_power=1.0)
+    with pytest.raises(ValueError, match="mu_min"):
+        native.jerk_ipm(n, *good.values(), mu=1e-3, tol=1e-8, max_iter=5, mu_min=float("nan"), mu_factor=0.2,
+                        mu_power=1.0)
     with pytest.raises(ValueError, match="x must be"):
         native.jerk_ipm(n, *{**good, "x": np.zeros(4 * n + 4, dtype=np.float32)}.values(), mu=1e-3, tol=1e-8,
                         max_iter=5, mu_min=1e-9, mu_factor=0.2, mu_power=1.0)
@@ -114,13 +132,13 @@ def test_a_stalled_solve_ends_early_and_ipopt_takes_over(table1_mech, monkeypatc
 
     def spy(n, q, x0, **kw):
         out = real(n, q, x0, **kw)
-        runs.append((out[2], out[3], kw.get("max_iter", 200)))
+        runs.append((out[2], out[3], kw.get("max_iter", 200), out[1].status))
         return out
 
     monkeypatch.setattr(jerk_mod, "solve_structured", spy)
     path = GreatCirclePath((r(40), r(30)), (r(220), r(30)))   # the benchmark's slew through home
     plan = slow.parameterise(path)
-    stalled = [(its, budget) for ok, its, budget in runs if not ok]
+    stalled = [(its, budget) for ok, its, budget, status in runs if status == 6]
     assert stalled and all(its < budget for its, budget in stalled)   # given up before the budget
     assert not plan.profile.status.startswith("structured")           # and IPOPT solved it
     assert plan.duration >= plan.va.duration * (1 - 1e-3) and max(plan.ratios.values()) <= 1 + 1e-9

@@ -23,6 +23,7 @@ import ctypes
 import functools
 import hashlib
 import importlib.resources
+import math
 import os
 import sys
 import threading
@@ -220,9 +221,12 @@ def jerk_nodes(z, q, y=None, *, native: bool | None = None):
             np.asarray(hh).reshape(6, n, 6).transpose(1, 0, 2))
 
 
+#: Largest iteration budget of :func:`jerk_ipm` (its filter is allocated per iteration).
+MAX_JERK_IPM_ITER = 100_000
 #: Return codes of :func:`jerk_ipm`.
 JERK_IPM_STATUS = {0: "converged", 1: "iteration budget spent", 2: "no usable Newton step",
-                   3: "line search failed", 4: "out of memory", 6: "stalled (one barrier parameter, no progress)"}
+                   3: "line search failed", 4: "out of memory", 6: "stalled (one barrier parameter, no progress)",
+                   7: "non-finite values"}
 
 
 def jerk_ipm(n: int, q, x, lam, y, s, zl, zu, *, mu: float, tol: float, max_iter: int, mu_min: float,
@@ -273,22 +277,32 @@ def jerk_ipm(n: int, q, x, lam, y, s, zl, zu, *, mu: float, tol: float, max_iter
     BackendError
         No compiled library (no C compiler).
     InputError
-        Arrays whose shapes do not match ``n``, n < 2 or max_iter < 1.
+        Arrays whose shapes do not match ``n`` (or read-only ones), n < 3, max_iter outside
+        [1, :data:`MAX_JERK_IPM_ITER`], or barrier parameters outside their ranges.
     """
     lib = _library()
     if not lib:
         raise BackendError("the structured jerk solver needs a C compiler (see thrustvec_opt.toolchain)")
     n = int(n)
-    if n < 2 or int(max_iter) < 1:
-        raise InputError(f"jerk_ipm needs at least 2 intervals and 1 iteration, got n={n}, max_iter={max_iter}")
+    # n = 2 leaves the band with fewer free unknowns than dynamics rows (singular, measured)
+    if n < 3 or not 1 <= int(max_iter) <= MAX_JERK_IPM_ITER:
+        raise InputError(f"jerk_ipm needs at least 3 intervals and 1 to {MAX_JERK_IPM_ITER} iterations, got n={n}, "
+                         f"max_iter={max_iter}")
+    checks = {"tol": (tol, tol > 0.0), "mu_min": (mu_min, 0.0 < mu_min <= mu), "mu": (mu, mu > 0.0),
+              "mu_factor": (mu_factor, 0.0 < mu_factor < 1.0), "mu_power": (mu_power, mu_power >= 1.0)}
+    for name, (val, ok) in checks.items():
+        if not (math.isfinite(val) and ok):
+            # a barrier that cannot fall would loop inside C, where Ctrl-C cannot stop it
+            raise InputError(f"jerk_ipm: {name}={val!r} is outside its range (tol > 0, 0 < mu_min <= mu, "
+                             "0 < mu_factor < 1, mu_power >= 1)")
     shapes = {"q": (n + 1, 16), "x": (4 * n + 4,), "lam": (n, 3), "y": (n + 1, JERK_NODE_ROWS),
               "s": (n + 1, JERK_NODE_ROWS), "zl": (n + 1, JERK_NODE_ROWS), "zu": (n + 1, JERK_NODE_ROWS)}
     arrays = {"q": q, "x": x, "lam": lam, "y": y, "s": s, "zl": zl, "zu": zu}
     for name, a in arrays.items():
         if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous
-                and a.shape == shapes[name]):
-            raise InputError(f"jerk_ipm: {name} must be a C-contiguous float64 array of shape {shapes[name]}, "
-                             f"got {getattr(a, 'shape', type(a))}")
+                and a.flags.writeable and a.shape == shapes[name]):
+            raise InputError(f"jerk_ipm: {name} must be a writeable C-contiguous float64 array of shape "
+                             f"{shapes[name]}, got {getattr(a, 'shape', type(a))}")
     opt = np.array([mu, tol, max_iter, mu_min, mu_factor, mu_power, float(trace)], dtype=float)
     info = np.zeros(4)
     code = lib.tvn_jerk_ipm(n, *(arrays[k].ctypes.data for k in ("q", "x", "lam", "y", "s", "zl", "zu")),
@@ -419,9 +433,6 @@ static double tvn_umax(const double *a, const double *b, const double *c, int nr
     return um;
 }
 
-/* Backward controllable sets [lo, hi] and greedy forward pass of the discretised TOPP.
- * Returns -1 on success, k >= 0 when the controllable set of node k is empty, -2 when the
- * start value is outside the controllable set of node 0. */
 /* the jerk stage's node rows (thrustvec_opt.planning.structured): z n x 6, q n x 16, y n x 14
  * row-major; g n x 14, J n x 84 (14 x 6 column-major per node), H n x 36 */
 void tvn_batch_jnode(const double *z, const double *q, const double *y, int64_t n, double *g, double *J,
@@ -440,6 +451,9 @@ void tvn_batch_jnode_g(const double *z, const double *q, int64_t n, double *g)
         TVN_CALL(tvn_jnodeg, (arg_[0] = z + 6 * k, arg_[1] = q + 16 * k), (res_[0] = g + 14 * k));
 }
 
+/* Backward controllable sets [lo, hi] and greedy forward pass of the discretised TOPP.
+ * Returns -1 on success, k >= 0 when the controllable set of node k is empty, -2 when the
+ * start value is outside the controllable set of node 0. */
 int64_t tvn_reach(int64_t n, int nr, const double *a, const double *b, const double *c,
                   const double *vmax, const double *h, double x0, double xn, double tol,
                   double *lo, double *hi, double *x)

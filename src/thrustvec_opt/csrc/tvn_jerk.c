@@ -192,10 +192,11 @@ static int tvn_jerk_newton(int64_t n, const double *Jn, const double *Hn, const 
  * Primal-dual barrier method on the jerk stage's NLP (see structured.py for the algorithm and
  * the meaning of every quantity). x: 4n+4 scaled variables (S, SD, SDD, SG, TT), lam: n x 3,
  * y, s, zl, zu: (n+1) x 14 (zero on inactive rows), all in/out; q: (n+1) x 16 node
- * parameters. opt: [mu, tol, max_iter, mu_min]. info (out): [iterations, mu, error, T].
+ * parameters. opt: [mu, tol, max_iter, mu_min, mu_factor, mu_power, trace]. info (out):
+ * [iterations, mu, error, T].
  * Returns 0 converged, 1 iteration budget spent, 2 no usable Newton step, 3 line search
  * failed, 4 out of memory, 6 stalled (no halving of the error in TVJ_STALL iterations at one
- * barrier parameter). */
+ * barrier parameter), 7 non-finite values (NaN or inf in the rows or T). */
 #define TVJ_STALL 25
 /* curvature test d'Md >= TVJ_CURV |d|^2 (Chiang and Zavala's inertia-free test) */
 #define TVJ_CURV 1e-12
@@ -442,6 +443,13 @@ int tvn_jerk_ipm(int64_t n, const double *q, double *x, double *lam, double *y, 
         s_d = sum_m / (double)(3 * n + 2 * m_tot);
         s_d = (s_d > 100.0 ? s_d : 100.0) / 100.0;
         err0 = fmax(dual_inf / s_d, fmax(primal_inf, compl / s_d));
+        /* the maxima above skip NaN (fabs(NaN) > v is false): a sum does not */
+        {
+            double probe = x[4 * n + 3];
+            for (i = 0; i < m; ++i) probe += g[i];
+            for (i = 0; i <= nb; ++i) probe += grad[i];
+            if (!isfinite(probe) || !isfinite(err0)) { code = 7; break; }
+        }
         if (err0 <= tol && primal_inf <= tol / 10.0) { code = 0; break; }
         /* stalled: on a flat optimum (a long cruise at v_max) the regularised full steps can
          * drift for hundreds of iterations at one barrier parameter with the error constant

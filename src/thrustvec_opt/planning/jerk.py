@@ -67,9 +67,10 @@ class TimeProfile:
     solve_time : float
         Wall time of all (re-)solves of this profile [s].
     status : str
-        IPOPT's return status of the last solve.
+        How the last solve ended: ``"structured: converged"`` (the structured solver,
+        :mod:`.structured`) or IPOPT's return status (the fallback).
     iterations : int
-        IPOPT iterations over all (re-)solves (default 0).
+        Solver iterations over all (re-)solves of this call (default 0).
     jerk_limited : bool
         Always True (the v/a stage returns a :class:`~.topp.ToppResult`, whose flag is False).
     lam_x, lam_g : ndarray or None
@@ -224,6 +225,8 @@ def _nlp(n: int, warm: bool = False, midpoints: bool = False, forces: bool = Fal
     return solver, lbg, ubg, names
 
 
+#: How the message of the PlanningError of a solve that found no feasible profile begins.
+INFEASIBLE = "no feasible jerk-limited profile"
 #: Use the structured interior-point solver (:mod:`.structured`) for the kinematic rows with
 #: midpoints; IPOPT when it does not converge, and for force rows.
 STRUCTURED = True
@@ -444,7 +447,7 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
             kind, node = names[int(np.argmax(viol))]
             sv = float(np.clip(np.asarray(sol["x"]).ravel()[node] * L, 0.0, L))
             where = describe(sv) if describe else f"s={sv:.6g} rad"
-            raise PlanningError(f"no feasible jerk-limited profile ({status}): {kind} cannot be met near {where}",
+            raise PlanningError(f"{INFEASIBLE} ({status}): {kind} cannot be met near {where}",
                                 constraint=kind, s=sv)
         x0 = np.asarray(sol["x"]).ravel()
         lam_x = np.asarray(sol["lam_x"]).ravel()

@@ -39,7 +39,7 @@ from ..interrupt import interruptible
 from ..kinematics import Mechanism
 from ..resources import progress_enabled
 from .enforce import MAX_SAMPLES, EnforcedSamples, certify_ticks, ruckig_motion
-from .jerk import TimeProfile, intervals_for, sample_time_profile, solve_jerk
+from .jerk import INFEASIBLE, TimeProfile, intervals_for, sample_time_profile, solve_jerk
 from .limits import AXES, ActuatorLimits, PlanningError
 from .path import ChartPath, GreatCirclePath, WaypointPath
 from .reachability import solve_force_limited
@@ -405,14 +405,14 @@ class Planner:
         try:
             return self._jerk_plan(path, bound, va, st)
         except PlanningError as first:
-            if not (st.speed or st.acceleration) or self.intervals:
+            if not (st.speed or st.acceleration) or self.intervals or not str(first).startswith(INFEASIBLE):
                 raise
             # from a moving start that saturates a limit (a re-target in a cruise), both jerk-stage
             # solvers were measured to end at a locally infeasible point for some time grids and
             # not for others (IPOPT on one such state: 60 and 120 intervals infeasible, 80 and 100
             # fine); a second and a third grid before the error
             n0 = intervals_for(va.duration, self.limits)
-            for n in (n0 + 20, n0 + 40):
+            for n in [m for m in (n0 + 20, n0 + 40, n0 - 20, n0 - 40) if 60 <= m <= 400][:2]:
                 try:
                     plan = self._jerk_plan(path, bound, va, st, intervals=n)
                 except PlanningError:
@@ -540,20 +540,27 @@ class Planner:
             def force_model(s):
                 return self._force_coefficients(bound.sample(np.clip(s, 0.0, path.length)))
         plim = self.plan_limits
-        allow_v = allow_a = 1.0
-        if st.speed or st.acceleration:
-            # the start state is fixed, and a running plan hands it over at its own limits to its
-            # solver's tolerance (measured: a cruise at v_max, 1e-9 over): node 0's v/a limits
-            # admit it, or the NLP is infeasible (the actuators' limits were checked up front and
-            # the emitted motion is verified against them)
-            P0 = bound.sample(np.array([0.0]))
-            allow_v = np.maximum(1.0, np.abs(P0.dd[0] * st.speed) / np.asarray(plim.v_max) * (1.0 + 1e-9))
-            allow_a = np.maximum(1.0, np.abs(P0.dd[0] * st.acceleration + P0.ddd[0] * st.speed**2)
-                                 / np.asarray(plim.a_max) * (1.0 + 1e-9))
+        # the start state is fixed, and a running plan hands it over at its own limits to its
+        # solver's tolerance (measured: a cruise at v_max, 1e-9 over): node 0's v/a limits admit
+        # it, or the NLP is infeasible, and the refinement may lower them only down to it (the
+        # actuators' limits were checked up front and the emitted motion is verified against them)
+        P0 = bound.sample(np.array([0.0]))
+        need_v = np.abs(P0.dd[0] * st.speed) / np.asarray(plim.v_max) * (1.0 + 1e-9)
+        need_a = np.abs(P0.dd[0] * st.acceleration + P0.ddd[0] * st.speed**2) / np.asarray(plim.a_max) * (1.0 + 1e-9)
+        for name, need in (("v_max", need_v), ("a_max", need_a)):
+            k = int(np.argmax(need))
+            if need[k] > 1.0 + PLAN_TOLERANCE:
+                # within the actuators' limits (checked before) but above what ruckig can reproduce:
+                # no plan from here can pass the acceptance test; say so instead of 16 rounds
+                raise PlanningError(
+                    f"the start state (s_dot={st.speed:.6g} rad/s, s_ddot={st.acceleration:.6g} rad/s^2) is at "
+                    f"{need[k] / (1.0 + 1e-9):.9g} of the planning limit {name}[{AXES[k]}] (the actuators' limit less "
+                    f"ruckig's margin at {self.rate:g} Hz, ruckig_margins): start at most 1 + {PLAN_TOLERANCE:g} of it",
+                    constraint=name)
 
         def scales_for(m):
             out = [np.ones((m + 1, 2)) for _ in range(4 if force_model else 3)]
-            out[0][0], out[1][0] = allow_v, allow_a
+            out[0][0], out[1][0] = np.maximum(1.0, need_v), np.maximum(1.0, need_a)
             return out
         scales = scales_for(n)
         solve_time = va.solve_time
@@ -624,8 +631,8 @@ class Planner:
                 scales[q][:-1] = np.minimum(scales[q][:-1], scales[q][:-1] * f)
                 scales[q][1:] = np.minimum(scales[q][1:], scales[q][1:] * f)
             # the start state is given: lowering node 0's limits below it makes the NLP infeasible
-            scales[0][0] = np.maximum(scales[0][0], allow_v)
-            scales[1][0] = np.maximum(scales[1][0], allow_a)
+            scales[0][0] = np.maximum(scales[0][0], need_v)
+            scales[1][0] = np.maximum(scales[1][0], need_a)
             prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
                               sdd_start=st.acceleration, scales=scales, previous=prof, describe=path.describe,
                               midpoints=True, force_model=force_model)

@@ -1,15 +1,17 @@
 """A structure-exploiting interior-point solver for the jerk stage's NLP.
 
-It solves exactly the problem of :func:`thrustvec_opt.planning.jerk.solve_jerk` with midpoint
-limits (same variables, same scaling, same rows, same tolerances as its IPOPT instance), but
-uses what IPOPT with a general sparse factorisation cannot:
+It solves the problem of :func:`thrustvec_opt.planning.jerk.solve_jerk` with midpoint limits
+(same variables, same scaling, same rows, same tolerances as its IPOPT instance; without that
+instance's simple bounds 0 <= S <= 1, SD >= 0, TT >= 1e-6, which the limit rows and the
+dynamics keep on the measured solves), but uses what IPOPT with a general sparse
+factorisation cannot:
 
 * **Banded Newton systems.** The unknowns are ordered node by node, (s, s_dot, s_ddot, sigma)
   of node k followed by the three multipliers of interval k's path dynamics, with T as a
   border; the inequality rows (limits at the nodes and at the interval middles) are
   condensed into the node blocks. Every Newton system is then banded with 7 sub- and
   super-diagonals, plus one dense row and column for T: one banded LU (LAPACK ``dgbtrf``) and
-  two solves, O(N) -- for 400 intervals ~0.1 ms, where MUMPS takes several.
+  two solves, O(N).
 * **Derivatives per node.** The 14 limit rows of a node (v, a and the jerk after and before
   it, per axis; v, a, j at the middle of the interval after it) and their Jacobian and
   Hessian are one small CasADi function of 6 variables, mapped over the nodes; the path
@@ -17,11 +19,13 @@ uses what IPOPT with a general sparse factorisation cannot:
 
 The algorithm is a primal-dual barrier method in the manner of IPOPT's: slacks for the
 limit rows, a monotone barrier parameter (Fiacco-McCormick), fraction-to-the-boundary step
-rules, an l1 merit function with Armijo backtracking, and Hessian regularisation chosen by the
-inertia-free curvature test of Chiang and Zavala (2016). It has no restoration phase: when a
-solve does not converge in its iteration budget it says so (``converged`` is False) and the
-caller falls back to IPOPT. The planner's dense re-sampling and ruckig pass check every
-result either way.
+rules, Waechter and Biegler's filter line search (without second-order corrections), and
+Hessian regularisation chosen by the inertia-free curvature test of Chiang and Zavala (2016).
+It has no restoration phase: when a solve does not converge it says so (``converged`` False,
+``StructuredState.status`` why: :data:`thrustvec_opt.native.JERK_IPM_STATUS`) and the caller
+falls back to IPOPT. The iteration runs in C (:func:`thrustvec_opt.native.jerk_ipm`); the numpy
+code here is the same algorithm, kept as the tests' reference. The planner's dense
+re-sampling and ruckig pass check every result either way.
 """
 from __future__ import annotations
 
@@ -32,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
+from ..errors import InputError
 from ..interrupt import checkpoint
 from ..native import JERK_NODE_ROWS as NODE_ROWS
 from ..native import jerk_ipm, jerk_nodes
@@ -85,6 +90,10 @@ class StructuredState:
         Slacks of the limit rows (in (-1, 1)).
     zl, zu : ndarray [N+1, 14]
         Multipliers of the slacks' lower and upper bounds.
+    status : int
+        How the solve ended: a key of :data:`thrustvec_opt.native.JERK_IPM_STATUS` (0 converged,
+        1 iteration budget, 2 no usable Newton step, 3 line search failed, 6 stalled, 7 non-finite
+        values; default 0).
     """
 
     x: np.ndarray
@@ -93,6 +102,7 @@ class StructuredState:
     s: np.ndarray
     zl: np.ndarray
     zu: np.ndarray
+    status: int = 0
 
 
 @functools.lru_cache(maxsize=16)
@@ -266,9 +276,15 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
 
     Raises
     ------
+    InputError
+        Fewer than 3 intervals (or, on the C path, arrays or parameters out of range).
     KeyboardInterrupt
-        On SIGINT / SIGTERM between two iterations.
+        On SIGINT / SIGTERM: between two iterations of the numpy path; after the C call
+        returns on the C path (a solve takes milliseconds).
     """
+    if int(n) < 3:
+        # with T as the border, n = 2 leaves fewer free unknowns than dynamics rows (singular)
+        raise InputError(f"the structured jerk solver needs at least 3 intervals, got {n}")
     lay = _layout(n)
     prob = _Problem(n, q)
     nb = lay["nb"]
@@ -304,7 +320,7 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
                                    mu_factor=MU_FACTOR, mu_power=MU_POWER, trace=_DEBUG)
         checkpoint()
         qq, x, lam, y, s, zl, zu = arr
-        return x, StructuredState(x=x, lam=lam, y=y, s=s, zl=zl, zu=zu), code == 0, it
+        return x, StructuredState(x=x, lam=lam, y=y, s=s, zl=zl, zu=zu, status=code), code == 0, it
     filt: list[tuple[float, float]] = []
     filter_mu = None
     theta_max = math.inf
@@ -313,6 +329,7 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
     mu_min = tol / 10.0
     it = 0
     converged = False
+    status = 1  # the iteration budget, unless the loop ends otherwise
     for it in range(1, max_iter + 1):
         checkpoint()  # a signal a C extension recorded (plain Python raises on its own)
         S, SD, SDD, SG, TT = _unpack(x, n)
@@ -336,8 +353,12 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
         if _DEBUG:
             print(f"{it:3d} T={TT:.8f} mu={mu:.1e} dual={dual_inf:.2e} primal={primal_inf:.2e} compl={compl:.2e}"
                   f" dw={delta_w_last:.1e}")
+        if not (math.isfinite(err0) and math.isfinite(TT)):
+            status = 7
+            break
         if err0 <= tol and primal_inf <= tol / 10.0:
             converged = True
+            status = 0
             break
         # stalled: no halving of the error in STALL steps at one barrier parameter (a flat
         # optimum: the C iteration's status 6)
@@ -346,6 +367,7 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
         stall_it += 1
         if stall_it % STALL == 0:
             if err0 > 0.5 * stall_err:
+                status = 6
                 break
             stall_err = err0
         # --- barrier parameter: monotone, lowered once the barrier problem is solved well enough
@@ -413,7 +435,7 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
             a_p = _max_step(np.concatenate([gl[active], gu[active]]), np.concatenate([ds[active], -ds[active]]), tau)
             a_d = _max_step(np.concatenate([zl[active], zu[active]]), np.concatenate([dzl[active], dzu[active]]), tau)
             # --- filter line search (Waechter and Biegler's, as in IPOPT, without second-order
-            # corrections): an l1 merit function with a penalty from the multipliers rejects most
+            # corrections): a merit function with a penalty from the multipliers rejected most
             # full steps after a barrier update (measured: 10-15 short steps per barrier level)
             theta0 = _theta(R, g, s, active)
             phi0 = TT - mu * float(np.log(gl[active]).sum() + np.log(gu[active]).sum())
@@ -454,10 +476,12 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
         if not found:
             if _DEBUG:
                 print("no usable step")
+            status = 2
             break  # no usable step: not converged
         if not accepted:
             if _DEBUG:
                 print("line search failed", Db, alpha, a_p)
+            status = 3
             break
         if _DEBUG:
             print(f"     alpha={alpha:.2e} a_p={a_p:.2e} a_d={a_d:.2e} Db={Db:.2e} dT={dTT:.2e} th0={theta0:.1e}")
@@ -471,7 +495,7 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
         gl, gu = s + 1.0, 1.0 - s
         zl = np.where(active, np.clip(zl, mu / (1e10 * gl), 1e10 * mu / gl), 0.0)
         zu = np.where(active, np.clip(zu, mu / (1e10 * gu), 1e10 * mu / gu), 0.0)
-    state = StructuredState(x=x, lam=lam, y=y, s=s, zl=zl, zu=zu)
+    state = StructuredState(x=x, lam=lam, y=y, s=s, zl=zl, zu=zu, status=status)
     return x, state, converged, it
 
 
