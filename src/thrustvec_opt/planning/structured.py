@@ -454,7 +454,8 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
                 St, SDt, SDDt, SGt, TTt = _unpack(xt, n)
                 Rt, _ = _dynamics(St, SDt, SDDt, SGt, TTt, n)
                 tht = _theta(Rt, gt, st, active)
-                pht = TTt - mu * float(np.log(glt[active]).sum() + np.log(gut[active]).sum())
+                with np.errstate(divide="ignore", invalid="ignore"):  # a trial on a bound: rejected below
+                    pht = TTt - mu * float(np.log(glt[active]).sum() + np.log(gut[active]).sum())
                 if np.isfinite(pht) and tht <= theta_max and all(tht < tj or pht < pj for tj, pj in filt):
                     switching = Db < 0.0 and alpha * (-Db) ** 2.3 > theta0 ** 1.1
                     if switching and theta0 <= 1e-4 * max(1.0, theta_max / 1e4):
