@@ -132,14 +132,27 @@ def test_a_stalled_solve_ends_early_and_ipopt_takes_over(table1_mech, monkeypatc
 
     def spy(n, q, x0, **kw):
         out = real(n, q, x0, **kw)
-        runs.append((out[2], out[3], kw.get("max_iter", 200), out[1].status))
+        runs.append((out[2], out[3], kw.get("max_iter", 200), out[1].status, out[0]))
         return out
 
+    ipopt_starts = []
+    real_call = jerk_mod.call_solver
+
+    def ipopt_spy(solver, **kw):
+        ipopt_starts.append(np.array(kw["x0"]))
+        return real_call(solver, **kw)
+
     monkeypatch.setattr(jerk_mod, "solve_structured", spy)
+    monkeypatch.setattr(jerk_mod, "call_solver", ipopt_spy)
     path = GreatCirclePath((r(40), r(30)), (r(220), r(30)))   # the benchmark's slew through home
     plan = slow.parameterise(path)
-    stalled = [(its, budget) for ok, its, budget, status in runs if status == 6]
-    assert stalled and all(its < budget for its, budget in stalled)   # given up before the budget
+    stalled = [(its, budget, x) for ok, its, budget, status, x in runs if status == 6]
+    assert stalled and all(its < budget for its, budget, _ in stalled)   # given up before the budget
+    # IPOPT starts from the stalled iterate (path parameter at the nodes, scaled by the length)
+    x_stalled = stalled[0][2]
+    n = (x_stalled.size - 4) // 4
+    assert any(s.size == x_stalled.size and np.allclose(s[:n + 1], x_stalled[:n + 1], atol=1e-12)
+               for s in ipopt_starts)
     assert not plan.profile.status.startswith("structured")           # and IPOPT solved it
     assert plan.duration >= plan.va.duration * (1 - 1e-3) and max(plan.ratios.values()) <= 1 + 1e-9
 

@@ -232,11 +232,17 @@ INFEASIBLE = "no feasible jerk-limited profile"
 STRUCTURED = True
 #: First barrier parameter of the structured solver from a coarser jerk-limited solution.
 NEAR_MU = 1e-4
+#: ``TimeProfile.status`` of a structured solve that stalled (status 6, typically on a flat
+#: cruise optimum); such a profile is never returned: it is IPOPT's start instead of the solve's
+#: own start. Measured 2026-12-15: a 134.6 s coning manoeuvre at 10 mm/s, 19 s -> 4.6 s per
+#: follow() (the same duration); a 27.5 s spline through five waypoints at 8 mm/s, 13.3 -> 11.5 s.
+STALLED = "structured: stalled"
 
 
 def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start, scales, previous, recentre,
                            near=False):
-    """:func:`solve_jerk` by :func:`.structured.solve_structured`; None when it does not converge."""
+    """:func:`solve_jerk` by :func:`.structured.solve_structured`; None when it does not converge,
+    or a profile with status :data:`STALLED` (IPOPT's start) when it stalled."""
     L = float(length)
     T1 = float(warm.duration if previous is None else previous.duration)
     ones = np.ones((n + 1, 2))
@@ -279,6 +285,12 @@ def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start
             x, new_state, ok, its = solve_structured(n, q, x_in, mu_init=NEAR_MU)
             total += its
         if not ok:
+            if new_state.status == 6:
+                # stalled (see STALLED): IPOPT starts from this iterate
+                Tn = float(x[-1] * T1)
+                return TimeProfile(np.linspace(0.0, Tn, n + 1), x[:n + 1] * L, x[n + 1:2 * n + 2] * (L / T1),
+                                   x[2 * n + 2:3 * n + 3] * (L / T1**2), x[3 * n + 3:4 * n + 3] * (L / T1**3),
+                                   time.perf_counter() - t_start, STALLED, total)
             return None
         state = new_state
         new_c = np.clip(x[:n + 1] * L, 0.0, L)
@@ -389,8 +401,11 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         prof = _solve_jerk_structured(jets, limits, warm, length=length, n=n, sd_start=sd_start,
                                       sdd_start=sdd_start, scales=scales, previous=previous, recentre=recentre,
                                       near=near)
-        if prof is not None:
+        if prof is not None and prof.status != STALLED:
             return prof
+        if prof is not None:
+            # IPOPT from the stalled iterate, with its own cold barrier (no multipliers to reuse)
+            previous = prof
     # IPOPT from a coarser solution (``near``) keeps its default barrier: measured fewer
     # iterations than its small warm-start barrier without multipliers
     solver, lbg, ubg, names = _nlp(n, False, midpoints, forces)

@@ -94,6 +94,7 @@ class StructuredState:
         How the solve ended: a key of :data:`thrustvec_opt.native.JERK_IPM_STATUS` (0 converged,
         1 iteration budget, 2 no usable Newton step, 3 line search failed, 6 stalled, 7 non-finite
         values; default 0).
+
     """
 
     x: np.ndarray
