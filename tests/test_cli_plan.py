@@ -3,12 +3,10 @@ from __future__ import annotations
 
 import json
 import signal
-import subprocess
-import sys
-import time
 
 import numpy as np
 import pytest
+from signal_helpers import interrupt_cli
 
 from thrustvec_opt.cli import main
 from thrustvec_opt.export import read_setpoints
@@ -60,14 +58,10 @@ def test_plan_checks_the_output_before_planning(tmp_path, capsys):
 
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupted_plan_exits_130_or_143_in_one_line(tmp_path, sig, code):
-    # a long, slow coning manoeuvre keeps the planner busy for much longer than 4 s (measured
-    # 2026-12-15: over a minute; at 50 mm/s the structured jerk solver now plans it within 4 s)
-    proc = subprocess.Popen([sys.executable, "-m", "thrustvec_opt", "plan", "--cone", "30", "--sweep", "1440",
-                             "--v-max", "10", "--out", str(tmp_path)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)
-    proc.send_signal(sig)
-    out, err = proc.communicate(timeout=60)
-    assert proc.returncode == code, (out, err)
+    # a long, slow coning manoeuvre (a 134.6 s plan, seconds of work); the signal arrives once
+    # the command has spent a second of CPU on it (at 50 mm/s the whole plan now takes ~0.3 s)
+    argv = ["plan", "--cone", "30", "--sweep", "1440", "--v-max", "10", "--out", str(tmp_path)]
+    proc_code, out, err, _ = interrupt_cli(argv, sig, after_cpu=1.0, cwd=tmp_path)
+    assert proc_code == code, (out, err)
     assert "Traceback" not in err and "feasible" not in err and err.count("\n") <= 1
     assert not (tmp_path / "plan.csv").exists()
