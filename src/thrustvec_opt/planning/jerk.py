@@ -239,6 +239,33 @@ NEAR_MU = 1e-4
 STALLED = "structured: stalled"
 
 
+def _start_point(warm, previous, n: int, L: float, T1: float) -> np.ndarray:
+    """The NLP's scaled start (S, SD, SDD, SG, TT = 1) for n intervals on the time scale T1 [s]
+    of a path of length L [rad]: ``warm`` sampled at the nodes, or ``previous``'s nodes."""
+    if previous is None:
+        s0, sd0, sdd0 = warm(np.linspace(0.0, T1, n + 1))
+        sg0 = np.diff(sdd0) / (T1 / n)
+    else:
+        s0, sd0, sdd0, sg0 = previous.s, previous.sd, previous.sdd, previous.sigma
+    return np.concatenate([s0 / L, sd0 / (L / T1), sdd0 / (L / T1**2), sg0 / (L / T1**3), [1.0]])
+
+
+def _end_conditions(n: int, L: float, T1: float, sd_start: float, sdd_start: float):
+    """(index, scaled value) of the NLP's fixed entries: s = 0, s_dot = ``sd_start`` [rad/s],
+    s_ddot = ``sdd_start`` [rad/s^2] at the start; s = L, at rest at the end."""
+    return ((0, 0.0), (n, 1.0), (n + 1, sd_start / (L / T1)), (2 * n + 1, 0.0),
+            (2 * n + 2, sdd_start / (L / T1**2)), (3 * n + 2, 0.0))
+
+
+def _profile(x, n: int, L: float, T1: float, solve_time: float, status: str, iterations: int,
+             **extra) -> TimeProfile:
+    """The :class:`TimeProfile` of a scaled iterate x (see :func:`_start_point`), re-expressed
+    in SI so that the next solve with the same N takes its duration as the time scale."""
+    return TimeProfile(np.linspace(0.0, float(x[-1] * T1), n + 1), x[:n + 1] * L, x[n + 1:2 * n + 2] * (L / T1),
+                       x[2 * n + 2:3 * n + 3] * (L / T1**2), x[3 * n + 3:4 * n + 3] * (L / T1**3),
+                       solve_time, status, iterations, **extra)
+
+
 def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start, scales, previous, recentre,
                            near=False):
     """:func:`solve_jerk` by :func:`.structured.solve_structured`; None when it does not converge,
@@ -248,15 +275,8 @@ def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start
     ones = np.ones((n + 1, 2))
     kv, ka, kj = scales[:3] if scales is not None else (ones, ones, ones)
     vmax, amax, jmax = (np.asarray(limits.field(f))[None, :] for f in ("v_max", "a_max", "j_max"))
-    if previous is None:
-        tw = np.linspace(0.0, T1, n + 1)
-        s0, sd0, sdd0 = warm(tw)
-        sg0 = np.diff(sdd0) / (T1 / n)
-    else:
-        s0, sd0, sdd0, sg0 = previous.s, previous.sd, previous.sdd, previous.sigma
-    x0 = np.concatenate([s0 / L, sd0 / (L / T1), sdd0 / (L / T1**2), sg0 / (L / T1**3), [1.0]])
-    for idx, val in ((0, 0.0), (n, 1.0), (n + 1, sd_start / (L / T1)), (2 * n + 1, 0.0),
-                     (2 * n + 2, sdd_start / (L / T1**2)), (3 * n + 2, 0.0)):
+    x0 = _start_point(warm, previous, n, L, T1)
+    for idx, val in _end_conditions(n, L, T1, sd_start, sdd_start):
         x0[idx] = val
     state = previous.structured if previous is not None else None
     if state is not None and state.x.size != x0.size:
@@ -287,10 +307,7 @@ def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start
         if not ok:
             if new_state.status == 6:
                 # stalled (see STALLED): IPOPT starts from this iterate
-                Tn = float(x[-1] * T1)
-                return TimeProfile(np.linspace(0.0, Tn, n + 1), x[:n + 1] * L, x[n + 1:2 * n + 2] * (L / T1),
-                                   x[2 * n + 2:3 * n + 3] * (L / T1**2), x[3 * n + 3:4 * n + 3] * (L / T1**3),
-                                   time.perf_counter() - t_start, STALLED, total)
+                return _profile(x, n, L, T1, time.perf_counter() - t_start, STALLED, total)
             return None
         state = new_state
         new_c = np.clip(x[:n + 1] * L, 0.0, L)
@@ -298,11 +315,7 @@ def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start
         centres = new_c
         if moved <= 1e-9 * L:
             break
-    Tn = float(x[-1] * T1)
-    # re-expressed for the next solve with the same N: its time scale is this duration
-    return TimeProfile(np.linspace(0.0, Tn, n + 1), x[:n + 1] * L, x[n + 1:2 * n + 2] * (L / T1),
-                       x[2 * n + 2:3 * n + 3] * (L / T1**2), x[3 * n + 3:4 * n + 3] * (L / T1**3),
-                       time.perf_counter() - t_start, "structured: converged", total, structured=state)
+    return _profile(x, n, L, T1, time.perf_counter() - t_start, "structured: converged", total, structured=state)
 
 
 def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int = 400) -> int:
@@ -419,18 +432,11 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
     kv, ka, kj = scales[:3] if scales is not None else (ones, ones, ones)
     kf = scales[3] if scales is not None and len(scales) > 3 else ones
     vmax, amax, jmax = (np.asarray(limits.field(f))[None, :] for f in ("v_max", "a_max", "j_max"))
-    if previous is None:
-        tw = np.linspace(0.0, T1, n + 1)
-        s0, sd0, sdd0 = warm(tw)
-        sg0 = np.diff(sdd0) / (T1 / n)
-    else:
-        s0, sd0, sdd0, sg0 = previous.s, previous.sd, previous.sdd, previous.sigma
-    x0 = np.concatenate([s0 / L, sd0 / (L / T1), sdd0 / (L / T1**2), sg0 / (L / T1**3), [1.0]])
+    x0 = _start_point(warm, previous, n, L, T1)
     inf = np.inf
     lbx = np.concatenate([np.zeros(n + 1), np.zeros(n + 1), -inf * np.ones(2 * n + 1), [1e-6]])
     ubx = np.concatenate([np.ones(n + 1), inf * np.ones(n + 1), inf * np.ones(2 * n + 1), [inf]])
-    for idx, val in ((0, 0.0), (n, 1.0), (n + 1, sd_start / (L / T1)), (2 * n + 1, 0.0),
-                     (2 * n + 2, sdd_start / (L / T1**2)), (3 * n + 2, 0.0)):
+    for idx, val in _end_conditions(n, L, T1, sd_start, sdd_start):
         lbx[idx] = ubx[idx] = val
     x0 = np.clip(x0, lbx, ubx)
     lam_x = lam_g = None
@@ -472,8 +478,4 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         centres = new_c
         if moved <= 1e-9 * L:
             break
-    xs = x0
-    Tn = float(xs[-1] * T1)
-    return TimeProfile(np.linspace(0.0, Tn, n + 1), xs[:n + 1] * L, xs[n + 1:2 * n + 2] * (L / T1),
-                       xs[2 * n + 2:3 * n + 3] * (L / T1**2), xs[3 * n + 3:4 * n + 3] * (L / T1**3),
-                       time.perf_counter() - t_start, status, total_iter, lam_x=lam_x, lam_g=lam_g)
+    return _profile(x0, n, L, T1, time.perf_counter() - t_start, status, total_iter, lam_x=lam_x, lam_g=lam_g)

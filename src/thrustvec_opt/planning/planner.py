@@ -424,9 +424,7 @@ class Planner:
         """A moving start must itself respect v_max and a_max (else no solver can help)."""
         if st.speed == 0.0 and st.acceleration == 0.0:
             return
-        P = bound.sample([0.0])
-        vel = np.abs(P.dd[0] * st.speed)
-        acc = np.abs(P.dd[0] * st.acceleration + P.ddd[0] * st.speed**2)
+        vel, acc = _start_rates(bound, st)
         for q, lim, name, unit in ((vel, self.limits.v_max, "v_max", "m/s"), (acc, self.limits.a_max, "a_max",
                                                                               "m/s^2")):
             for k, ax in enumerate(AXES):
@@ -544,9 +542,9 @@ class Planner:
         # solver's tolerance (measured: a cruise at v_max, 1e-9 over): node 0's v/a limits admit
         # it, or the NLP is infeasible, and the refinement may lower them only down to it (the
         # actuators' limits were checked up front and the emitted motion is verified against them)
-        P0 = bound.sample(np.array([0.0]))
-        need_v = np.abs(P0.dd[0] * st.speed) / np.asarray(plim.v_max) * (1.0 + 1e-9)
-        need_a = np.abs(P0.dd[0] * st.acceleration + P0.ddd[0] * st.speed**2) / np.asarray(plim.a_max) * (1.0 + 1e-9)
+        vel, acc = _start_rates(bound, st)
+        need_v = vel / np.asarray(plim.v_max) * (1.0 + 1e-9)
+        need_a = acc / np.asarray(plim.a_max) * (1.0 + 1e-9)
         for name, need in (("v_max", need_v), ("a_max", need_a)):
             k = int(np.argmax(need))
             if need[k] > 1.0 + PLAN_TOLERANCE:
@@ -1110,6 +1108,13 @@ def path_deviation(path: ChartPath, axes: np.ndarray, s_guess: np.ndarray, windo
         step = np.where(hss > 0.0, -g / np.where(hss > 0.0, hss, 1.0), 0.0)
         s = np.clip(s + step, lo, hi)
     return attitude.angle_between(axes, attitude.chart_to_axis(path.jets(s)[0]))
+
+
+def _start_rates(bound, st):
+    """|stroke velocity| [m/s] and |stroke acceleration| [m/s^2] per axis [2] of the start
+    state ``st`` (s_dot [rad/s], s_ddot [rad/s^2]) at s = 0 of the bound path ``bound``."""
+    P = bound.sample(np.array([0.0]))
+    return np.abs(P.dd[0] * st.speed), np.abs(P.dd[0] * st.acceleration + P.ddd[0] * st.speed**2)
 
 
 def _started(warm, st, width: float):
