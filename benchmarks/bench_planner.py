@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 from common import Row, best_time
+from oracles.topp_nlp import solve_jerk_limited, solve_topp_nlp
 
 from thrustvec_opt import Geometry, Mechanism, attitude
 from thrustvec_opt.planning import (
@@ -23,9 +24,7 @@ from thrustvec_opt.planning import (
     GreatCirclePath,
     Planner,
     WaypointPath,
-    solve_jerk_limited,
     solve_topp,
-    solve_topp_nlp,
 )
 
 NAME = "planner"

@@ -1,4 +1,5 @@
-"""Tables in README.md and docs/ generated from ``benchmarks/results.md`` (one source).
+"""Tables in README.md and docs/ generated from ``benchmarks/results.md`` and
+``benchmarks/first_run.json`` (one source each).
 
 Documentation quotes benchmark figures only inside marked blocks::
 
@@ -10,16 +11,21 @@ Documentation quotes benchmark figures only inside marked blocks::
 them into the files (``run.py`` does so after a full run; ``run.py --docs-only`` from the
 existing ``results.md``). ``tests/test_benchmarks_smoke.py`` checks that the committed blocks
 equal what this module renders from the committed ``benchmarks/results.md``, so a figure in
-the docs cannot drift from the measured one.
+the docs cannot drift from the measured one. The README's "what it takes" block comes from
+``benchmarks/first_run.json``, written by ``python3 .ci/ship_check.py --record
+benchmarks/first_run.json`` (the checks every CI run makes: a fresh clone's first report, a
+wheel installed elsewhere, the report without a C compiler).
 """
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
 from thrustvec_opt.docblocks import DocsBlockError, read_block, update_blocks  # noqa: F401 (re-exported)
 
 ROOT = Path(__file__).resolve().parents[1]
+FIRST_RUN = ROOT / "benchmarks" / "first_run.json"
 COLUMNS = ("benchmark", "case", "project", "project per item", "baseline", "baseline per item",
            "speedup", "goal", "met", "note")
 
@@ -110,12 +116,37 @@ BLOCKS = {("README.md", "bench"): readme_block, ("docs/codegen.md", "bench"): co
           ("docs/dynamics.md", "bench:dynamics"): _noted_block("dynamics")}
 
 
-def blocks(results_text: str) -> dict[tuple[str, str], str]:
-    """Every documentation block rendered from the text of a results file."""
+def first_run_block(data: dict) -> str:
+    """README: what the first run takes (times and disk measured by ``.ci/ship_check.py``)."""
+    return "\n".join([
+        f"Measured by `python3 .ci/ship_check.py --record benchmarks/first_run.json` (CI makes the same "
+        f"checks on every run) on {data['date']}: {data['platform']}, {data['cpu_count']} cores, Python "
+        f"{data['python']}, {data['compiler']}.",
+        "",
+        "| step | time | disk |",
+        "|---|---|---|",
+        f"| first `python3 run.py report` in a fresh clone: virtual environment, base install (pip's cache "
+        f"off: every package downloaded), C compile, report | {data['first_run_s']:.0f} s | "
+        f"`.venv` {data['venv_mb']} MB, compiled cache {data['cache_mb']} MB, report {data['report_mb']} MB |",
+        f"| the report again (environment and compiled cache in place) | {data['warm_report_s']:.0f} s | |",
+        f"| the report without a C compiler (Python and CasADi-VM fallbacks, one warning line) | "
+        f"{data['no_compiler_report_s']:.0f} s | no compiled cache |",
+        f"| `pip install` of the wheel into a new environment (base dependencies only) | "
+        f"{data['wheel_install_s']:.0f} s | {data['wheel_env_mb']} MB |",
+    ])
+
+
+def blocks(results_text: str, first_run_text: str | None = None) -> dict[tuple[str, str], str]:
+    """Every documentation block rendered from the text of a results file (and of
+    ``first_run.json``; default the committed one)."""
     facts, rows = parse_results(results_text)
-    return {key: render(facts, rows) for key, render in BLOCKS.items()}
+    out = {key: render(facts, rows) for key, render in BLOCKS.items()}
+    first_run = json.loads(FIRST_RUN.read_text() if first_run_text is None else first_run_text)
+    out[("README.md", "first-run")] = first_run_block(first_run)
+    return out
 
 
-def update_docs(results_text: str, root: Path = ROOT) -> list[Path]:
-    """Rewrite every benchmark block under ``root`` from ``results_text``; returns changed files."""
-    return update_blocks(blocks(results_text), root)
+def update_docs(results_text: str, root: Path = ROOT, first_run_text: str | None = None) -> list[Path]:
+    """Rewrite every generated block under ``root`` from ``results_text`` (and ``first_run.json``);
+    returns the changed files."""
+    return update_blocks(blocks(results_text, first_run_text), root)

@@ -27,8 +27,11 @@ import traceback
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-if str(HERE) not in sys.path:
-    sys.path.insert(0, str(HERE))
+# the benchmarks' own helpers, and the tests' oracles (tests/oracles: the reference NLPs that a
+# benchmark row compares against; they are not part of the package)
+for folder in (HERE, HERE.parent / "tests"):
+    if str(folder) not in sys.path:
+        sys.path.insert(0, str(folder))
 
 import docs_tables  # noqa: E402
 from common import SIZES, Row, atomic_write, fmt_time, machine_info  # noqa: E402

@@ -16,6 +16,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 def test_update_docs_rewrites_a_stale_block_and_reports_it(tmp_path, monkeypatch, capsys):
     (tmp_path / "docs").mkdir()
     shutil.copy(ROOT / "docs" / "paper.md", tmp_path / "docs" / "paper.md")
+    shutil.copy(ROOT / "README.md", tmp_path / "README.md")
     stale = tmp_path / "docs" / "paper.md"
     stale.write_text(replace_block(stale.read_text(), "claims", "stale numbers"))
     monkeypatch.setattr(cli_report, "update_docs", lambda: report.update_docs(tmp_path))

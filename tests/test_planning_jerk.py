@@ -10,8 +10,9 @@ import math
 
 import numpy as np
 import pytest
+from oracles.topp_nlp import solve_jerk_limited
 
-from thrustvec_opt.planning import ActuatorLimits, GreatCirclePath, Planner, WaypointPath, solve_jerk_limited
+from thrustvec_opt.planning import ActuatorLimits, GreatCirclePath, Planner, WaypointPath
 from thrustvec_opt.planning.jerk import intervals_for, sample_time_profile
 
 r = math.radians

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from oracles.topp_nlp import solve_topp_nlp
 
 from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.planning import (
@@ -19,9 +20,8 @@ from thrustvec_opt.planning import (
     WaypointPath,
     solve_reachability,
     solve_topp,
-    solve_topp_nlp,
 )
-from thrustvec_opt.planning.topp import _node_times
+from thrustvec_opt.planning.topp import node_times
 
 r = math.radians
 LIM = ActuatorLimits((0.05, 0.04), (0.2, 0.25), 2.0)
@@ -69,7 +69,7 @@ def test_profile_respects_the_limits_at_the_nodes(mech):
     acc = np.abs(S.dd[:-1] * res.a[:, None] + S.ddd[:-1] * res.b[:-1, None])
     assert np.all(v <= np.asarray(LIM.v_max) * (1 + 1e-9))
     assert np.all(acc <= np.asarray(LIM.a_max) * (1 + 1e-9))
-    assert res.t[-1] == pytest.approx(_node_times(S.s, res.b)[-1])
+    assert res.t[-1] == pytest.approx(node_times(S.s, res.b)[-1])
 
 
 def test_a_start_speed_over_the_limit_is_named(mech):

@@ -1,7 +1,7 @@
 """planning.structured: the jerk stage's structured interior point (compiled C iteration).
 
-Independent checks: the same algorithm written in numpy with LAPACK's banded LU (the module's
-reference path) must take the same iterations to the same point; IPOPT on the same NLP must find
+Independent checks: the same algorithm written in numpy with LAPACK's banded LU (the oracle
+``tests/oracles/structured_ipm.py``) must take the same iterations to the same point; IPOPT on the same NLP must find
 the same minimum time; a solve the C iteration cannot finish falls back to IPOPT and says so.
 """
 from __future__ import annotations
@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from oracles.structured_ipm import solve_reference
 
 from thrustvec_opt import native
 from thrustvec_opt.planning import ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath, structured
@@ -54,8 +55,8 @@ def test_c_iteration_reproduces_the_numpy_reference(recorded):
     calls, _ = recorded
     assert len(calls) >= 3 and any(kw.get("warm") is not None for _, _, _, kw in calls)
     for n, q, x0, kw in calls:  # cold solves, re-centred ones and the refinement's warm re-solves
-        x_c, st_c, ok_c, it_c = structured.solve_structured(n, q, x0, native=True, **kw)
-        x_p, st_p, ok_p, it_p = structured.solve_structured(n, q, x0, native=False, **kw)
+        x_c, st_c, ok_c, it_c = structured.solve_structured(n, q, x0, **kw)
+        x_p, st_p, ok_p, it_p = solve_reference(n, q, x0, **kw)
         assert ok_c and ok_p and st_c.status == st_p.status == 0
         # same algorithm, same arithmetic up to the order of sums: the same iterations, the same point
         assert it_c == it_p
@@ -68,9 +69,9 @@ def test_a_nan_row_is_not_convergence(recorded):
     n, q, x0, kw = calls[0]
     bad = q.copy()
     bad[1, 3] = np.nan   # one node's first stroke derivative
-    for native_path in (True, False):
+    for solve in (structured.solve_structured, solve_reference):
         with np.errstate(invalid="ignore"):   # the numpy path computes with the NaN before it stops
-            _, state, ok, _ = structured.solve_structured(n, bad, x0, native=native_path, **kw)
+            _, state, ok, _ = solve(n, bad, x0, **kw)
         assert not ok and state.status == 7
 
 

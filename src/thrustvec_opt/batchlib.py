@@ -6,8 +6,9 @@ tens of nanoseconds. :class:`BatchLibrary` builds that loop into a shared librar
 system C compiler (:mod:`thrustvec_opt.toolchain`), caches it and calls it through ctypes on
 numpy buffers (no copies for contiguous float64 input; the output is written in place).
 
-A library is keyed by a SHA-256 of its C source (which embeds the geometry), the compiler and
-its version, the flags, the CasADi and package versions and the platform.
+A library is built, keyed and loaded by :func:`thrustvec_opt.toolchain.load_library` (the key:
+its C source, which embeds the geometry, the compiler and its version, the flags, the CasADi
+and package versions and the platform).
 
 This module knows nothing about :class:`~thrustvec_opt.kinematics.Mechanism`: the caller passes
 the reference implementation's calls (``whole``, ``single``) with which a batch the C loop
@@ -18,26 +19,21 @@ array API.
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import platform
-import sys
-import threading
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from .codegen import c_sources
-from .errors import CompilerError, InputError, WorkspaceError
+from .errors import InputError, WorkspaceError
 from .geometry import Geometry
 from .symbolic import KinematicFunctions
-from .toolchain import CFLAGS, build_library, cache_directory, compiler_version, find_compiler, warn_fallback
-from .version import __version__
+from .toolchain import load_library
+from .toolchain import open_library as _open_cached
 
-__all__ = ["BatchLibrary", "open_library", "library_key"]
+__all__ = ["BatchLibrary", "open_library", "geometry_key"]
 
 _PREFIX = "tvc"
+_STEM = "thrustvec_batch"
 _FK_CODES = {0: "ok", 1: "input", 2: "unreachable", 3: "stroke range", 4: "not converged", 5: "guess",
              6: "other branch"}
 
@@ -109,60 +105,26 @@ int64_t tvc_batch_fk(const double *d, const double *guess, int64_t n, double tol
 """
 
 
-def library_key(sources: dict[str, str], compiler: str, geometry: Geometry) -> str:
-    """Cache key of a compiled library: a digest of everything its binary depends on.
+def geometry_key(geometry: Geometry) -> tuple[str, str]:
+    """The parts of a library's cache key that a geometry baked into its code adds.
 
     Parameters
     ----------
-    sources : dict of str to str
-        The library's C sources (file name -> text).
-    compiler : str
-        Path or command of the C compiler (its ``--version`` text enters the key too).
     geometry : Geometry
-        The geometry baked into the library (its parameters and stroke range).
+        The geometry.
 
     Returns
     -------
-    str
-        32 hexadecimal digits of a SHA-256 over the geometry, the CasADi and package versions,
-        the compiler and its version, :data:`~thrustvec_opt.toolchain.CFLAGS`, the machine and
-        platform, and the sources.
+    tuple of str
+        Its parameters and its stroke range, as ``repr`` text (exact floats).
     """
-    h = hashlib.sha256()
-    for part in (repr(geometry.parameters), repr((geometry.stroke_min, geometry.stroke_max)),
-                 ca.__version__, __version__, compiler, compiler_version(compiler), repr(CFLAGS),
-                 platform.machine(), sys.platform):
-        h.update(part.encode())
-        h.update(b"\0")
-    for name in sorted(sources):
-        h.update(name.encode())
-        h.update(b"\0")
-        h.update(sources[name].encode())
-        h.update(b"\0")
-    return h.hexdigest()[:32]
+    return repr(geometry.parameters), repr((geometry.stroke_min, geometry.stroke_max))
 
 
-_loaded: dict[str, ctypes.CDLL] = {}
-_load_lock = threading.Lock()
-
-
-def _load(sources, compiler, geometry, cache_dir: Path) -> tuple[ctypes.CDLL, Path]:
-    key = library_key(sources, compiler, geometry)
-    path = cache_dir / f"thrustvec_{key}{'.dll' if os.name == 'nt' else '.so'}"
-    with _load_lock:
-        if str(path) in _loaded:
-            return _loaded[str(path)], path
-        if not path.exists():
-            build_library(sources, compiler, path)
-        try:
-            lib = ctypes.CDLL(str(path))
-        except OSError:
-            # A library from a foreign machine sharing the home directory, say: rebuild it.
-            build_library(sources, compiler, path)
-            lib = ctypes.CDLL(str(path))
-        _declare(lib)
-        _loaded[str(path)] = lib
-        return lib, path
+def _sources(geometry: Geometry, functions: KinematicFunctions) -> dict[str, str]:
+    sources = c_sources(geometry, prefix=_PREFIX, functions=functions)
+    sources["tvc_batch.c"] = _BATCH_C
+    return sources
 
 
 def _declare(lib: ctypes.CDLL) -> None:
@@ -216,10 +178,15 @@ class BatchLibrary:
     """
 
     def __init__(self, geometry: Geometry, functions: KinematicFunctions, *, compiler: str, cache_dir):
-        sources = c_sources(geometry, prefix=_PREFIX, functions=functions)
-        sources["tvc_batch.c"] = _BATCH_C
         self.geometry = geometry
-        self.lib, self.library_path = _load(sources, compiler, geometry, Path(cache_dir))
+        self.lib, self.library_path = load_library(_STEM, _sources(geometry, functions), _declare, compiler=compiler,
+                                                   cache_dir=cache_dir, parts=geometry_key(geometry))
+
+    @classmethod
+    def _of(cls, geometry: Geometry, lib: ctypes.CDLL, path: Path) -> BatchLibrary:
+        self = cls.__new__(cls)
+        self.geometry, self.lib, self.library_path = geometry, lib, path
+        return self
 
     def __repr__(self) -> str:
         return f"BatchLibrary({self.geometry!r}, {str(self.library_path)!r})"
@@ -440,19 +407,6 @@ def open_library(geometry: Geometry, functions: KinematicFunctions, *, cache_dir
         None when there is no compiler, the compiler fails or the cache directory is unusable;
         the warning says which.
     """
-    cache_dir = Path(cache_dir) if cache_dir is not None else cache_directory()
-    compiler = compiler if compiler is not None else find_compiler()
-    if compiler is None:
-        warn_fallback("no C compiler found")
-        return None
-    try:
-        return BatchLibrary(geometry, functions, compiler=compiler, cache_dir=cache_dir)
-    except CompilerError as exc:
-        warn_fallback(f"could not build the compiled library ({exc})",
-                      "Check the compiler, or set THRUSTVEC_CC to another one (THRUSTVEC_CC=none "
-                      "silences this).")
-    except OSError as exc:
-        # the compiler is fine; the cache directory is not (read-only, full, not a folder)
-        warn_fallback(f"cannot use the cache directory {cache_dir} ({exc})",
-                      "Set THRUSTVEC_CACHE_DIR to a writable directory.")
-    return None
+    opened = _open_cached(_STEM, lambda: _sources(geometry, functions), _declare, what="the batch kinematics library",
+                          compiler=compiler, cache_dir=cache_dir, parts=geometry_key(geometry))
+    return None if opened is None else BatchLibrary._of(geometry, *opened)

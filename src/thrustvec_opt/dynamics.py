@@ -46,7 +46,6 @@ from __future__ import annotations
 import ctypes
 import functools
 import math
-import os
 import threading
 from dataclasses import dataclass, fields
 from string import Template
@@ -55,7 +54,7 @@ import casadi as ca
 import numpy as np
 
 from . import attitude
-from .batchlib import library_key
+from .batchlib import geometry_key
 from .codegen import casadi_c_source
 from .errors import InputError, ShapeError, WorkspaceError
 from .export import DriveTrain
@@ -63,7 +62,7 @@ from .geometry import Geometry
 from .kinematics import Mechanism
 from .resources import check_samples
 from .symbolic import axis_expressions
-from .toolchain import build_library, cache_directory, find_compiler, warn_fallback
+from .toolchain import open_library
 
 __all__ = [
     "Payload",
@@ -656,40 +655,36 @@ _libraries: dict = {}
 
 def _library(geometry: Geometry):
     """The compiled batch library of ``geometry`` (cached on disk like :mod:`.compiled`), or None
-    without a C compiler (then the CasADi VM evaluates, ~50x slower, same results)."""
+    without one (no compiler, or it failed: the process's one fallback warning says which; then
+    the CasADi VM evaluates, ~50x slower, same results)."""
     if geometry in _libraries:  # without the lock: a dict read is atomic, and the common case
         return _libraries[geometry]
-    compiler = find_compiler()
-    if compiler is None:
-        return None
     with _lock:
-        if geometry in _libraries:
-            return _libraries[geometry]
-        fns = _functions(geometry)
-        kernels = {f"tvd_{k}": fn for k, fn in fns.items()}
-        src, hdr = casadi_c_source(kernels, "tvd_dyn")
-        sizes = {
-            k: max(max(getattr(f, m)() for f in kernels.values()), 1)
-            for k, m in (("SZ_ARG", "sz_arg"), ("SZ_RES", "sz_res"), ("SZ_IW", "sz_iw"), ("SZ_W", "sz_w"))
-        }
-        sources = {"tvd_dyn.c": src, "tvd_dyn.h": hdr, "tvd_batch.c": _BATCH.substitute(sizes)}
-        key = library_key(sources, compiler, geometry)
-        path = cache_directory() / f"thrustvec_dyn_{key}{'.dll' if os.name == 'nt' else '.so'}"
-        lib = None
-        try:
-            if not path.exists():
-                build_library(sources, compiler, path)
-            lib = ctypes.CDLL(str(path))
-        except OSError as exc:
-            warn_fallback(f"cannot build the dynamics library ({exc})")
-        if lib is not None:
-            vp, i64 = ctypes.c_void_p, ctypes.c_int64
-            for name in (f"tvd_batch_{k}" for k in _functions(geometry)):
-                fn = getattr(lib, name)
-                fn.argtypes = [vp, vp, vp, i64, vp, vp, vp, vp]
-                fn.restype = i64
-        _libraries[geometry] = lib
-        return lib
+        if geometry not in _libraries:
+            opened = open_library("thrustvec_dyn", lambda: _sources(geometry), _declare_for(geometry),
+                                  what="the dynamics library", parts=geometry_key(geometry))
+            _libraries[geometry] = None if opened is None else opened[0]
+        return _libraries[geometry]
+
+
+def _sources(geometry: Geometry) -> dict[str, str]:
+    kernels = {f"tvd_{k}": fn for k, fn in _functions(geometry).items()}
+    src, hdr = casadi_c_source(kernels, "tvd_dyn")
+    sizes = {
+        k: max(max(getattr(f, m)() for f in kernels.values()), 1)
+        for k, m in (("SZ_ARG", "sz_arg"), ("SZ_RES", "sz_res"), ("SZ_IW", "sz_iw"), ("SZ_W", "sz_w"))
+    }
+    return {"tvd_dyn.c": src, "tvd_dyn.h": hdr, "tvd_batch.c": _BATCH.substitute(sizes)}
+
+
+def _declare_for(geometry: Geometry):
+    def declare(lib: ctypes.CDLL) -> None:
+        vp, i64 = ctypes.c_void_p, ctypes.c_int64
+        for name in (f"tvd_batch_{k}" for k in _functions(geometry)):
+            fn = getattr(lib, name)
+            fn.argtypes = [vp, vp, vp, i64, vp, vp, vp, vp]
+            fn.restype = i64
+    return declare
 
 
 def _run(kind: str, geometry: Geometry, u, a, b, p):

@@ -11,9 +11,10 @@ Two kernels sit on the planner's hot path:
   the backward controllable sets and the greedy forward pass, each step a two-variable LP solved
   in closed form.
 
-Both are compiled with the system C compiler into one shared library, cached on disk in
-:func:`thrustvec_opt.toolchain.cache_directory` under a hash of its source (so a new CasADi or a
-changed kernel rebuilds it) and called through ctypes. Without a compiler the same algorithms
+Both are compiled with the system C compiler into one shared library, cached on disk by
+:func:`thrustvec_opt.toolchain.load_library` (keyed by its sources, the compiler and its version,
+the flags, the platform and the CasADi and package versions: a change of any rebuilds it) and
+called through ctypes. Without a compiler the same algorithms
 run in Python (the CasADi VM for the jets, a Python loop for the passes): same results to
 rounding, slower; ``THRUSTVEC_CC=none`` forces that path, and the tests compare the two.
 """
@@ -21,11 +22,8 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import hashlib
 import importlib.resources
 import math
-import os
-import sys
 import threading
 
 import casadi as ca
@@ -34,7 +32,7 @@ import numpy as np
 from .codegen import casadi_c_source  # the generator shared with thrustvec codegen
 from .errors import BackendError, InputError
 from .symbolic import axis_expressions, chart_axis, euler_axis
-from .toolchain import build_library, cache_directory, find_compiler
+from .toolchain import open_library
 
 __all__ = ["jet_function", "point_functions", "stroke_jets", "reach", "native_available", "PointKernels",
            "JET_ORDER", "jerk_node_functions", "jerk_nodes", "JERK_NODE_ROWS", "jerk_ipm",
@@ -493,54 +491,38 @@ def _sources() -> dict[str, str]:
     return {"tvn_kin.c": src, "tvn_kin.h": hdr, "tvn_glue.c": _GLUE_C, "tvn_jerk.c": jerk}
 
 
+def _declare(lib: ctypes.CDLL) -> None:
+    vp, i64, dbl = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
+    lib.tvn_batch_jets.argtypes = [vp, vp, vp, vp, vp, i64, vp]
+    lib.tvn_batch_jets.restype = None
+    lib.tvn_reach.argtypes = [i64, ctypes.c_int, vp, vp, vp, vp, vp, dbl, dbl, dbl, vp, vp, vp]
+    lib.tvn_reach.restype = i64
+    lib.tvn_ik_euler.argtypes = [dbl, dbl, vp, vp, vp]
+    lib.tvn_ik_euler.restype = ctypes.c_int
+    lib.tvn_fk.argtypes = [vp, vp, dbl, ctypes.c_int, vp, vp, vp, vp]
+    lib.tvn_fk.restype = ctypes.c_int
+    lib.tvn_batch_jnode.argtypes = [vp, vp, vp, i64, vp, vp, vp]
+    lib.tvn_batch_jnode.restype = None
+    lib.tvn_batch_jnode_g.argtypes = [vp, vp, i64, vp]
+    lib.tvn_batch_jnode_g.restype = None
+    lib.tvn_jerk_ipm.argtypes = [i64, vp, vp, vp, vp, vp, vp, vp, vp, vp]
+    lib.tvn_jerk_ipm.restype = ctypes.c_int
+
+
 _lib = None
 _lib_lock = threading.Lock()
 
 
 def _library():
-    """The loaded native library, or False when there is no compiler (or it failed)."""
+    """The loaded native library, or False without one (no compiler, or it failed: the
+    process's one fallback warning says which)."""
     global _lib
     if _lib is not None:
         return _lib
     with _lib_lock:
-        if _lib is not None:
-            return _lib
-        compiler = find_compiler()
-        if compiler is None:
-            _lib = False
-            return _lib
-        sources = _sources()
-        h = hashlib.sha256()
-        for part in (ca.__version__, compiler, sys.platform, os.uname().machine if hasattr(os, "uname") else ""):
-            h.update(part.encode() + b"\0")
-        for name in sorted(sources):
-            h.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
-        path = cache_directory() / f"thrustvec_native_{h.hexdigest()[:24]}{'.dll' if os.name == 'nt' else '.so'}"
-        try:
-            if not path.exists():
-                build_library(sources, compiler, path)
-            lib = ctypes.CDLL(str(path))
-        except OSError:
-            _lib = False
-            return _lib
-        vp, i64 = ctypes.c_void_p, ctypes.c_int64
-        lib.tvn_batch_jets.argtypes = [vp, vp, vp, vp, vp, i64, vp]
-        lib.tvn_batch_jets.restype = None
-        lib.tvn_reach.argtypes = [i64, ctypes.c_int, vp, vp, vp, vp, vp, ctypes.c_double, ctypes.c_double,
-                                  ctypes.c_double, vp, vp, vp]
-        lib.tvn_reach.restype = i64
-        dbl = ctypes.c_double
-        lib.tvn_ik_euler.argtypes = [dbl, dbl, vp, vp, vp]
-        lib.tvn_ik_euler.restype = ctypes.c_int
-        lib.tvn_fk.argtypes = [vp, vp, dbl, ctypes.c_int, vp, vp, vp, vp]
-        lib.tvn_fk.restype = ctypes.c_int
-        lib.tvn_batch_jnode.argtypes = [vp, vp, vp, i64, vp, vp, vp]
-        lib.tvn_batch_jnode.restype = None
-        lib.tvn_batch_jnode_g.argtypes = [vp, vp, i64, vp]
-        lib.tvn_batch_jnode_g.restype = None
-        lib.tvn_jerk_ipm.argtypes = [i64, vp, vp, vp, vp, vp, vp, vp, vp, vp]
-        lib.tvn_jerk_ipm.restype = ctypes.c_int
-        _lib = lib
+        if _lib is None:
+            opened = open_library("thrustvec_native", _sources, _declare, what="the planner kernels")
+            _lib = False if opened is None else opened[0]
         return _lib
 
 

@@ -280,20 +280,23 @@ def _claims_table(claims: list[dict]) -> list[str]:
 def docs_blocks() -> dict[tuple[str, str], str]:
     """Generated blocks of the documentation: the paper's quantitative claims checked on both
     geometries, as in the report's summary.md (without the workspace claim, which needs the full
-    boundary).
+    boundary), and the report's file list in the README.
 
     Returns
     -------
     dict of {(str, str): str}
         ``{(file relative to the checkout, marker): Markdown text}`` (see
         :mod:`thrustvec_opt.docblocks`); the claims tables (lengths in mm, angles in deg) of
-        ``Geometry.table1()`` and ``Geometry.paper()`` under ``("docs/paper.md", "claims")``.
+        ``Geometry.table1()`` and ``Geometry.paper()`` under ``("docs/paper.md", "claims")``, and
+        the list of :func:`report_files` under ``("README.md", "report-files")``.
     """
     parts = []
     for g in (Geometry.table1(), Geometry.paper()):
         parts += [f"`Geometry.{g.name}()`:", "",
                   *_claims_table([dataclasses.asdict(c) for c in paper.check_claims(g)]), ""]
-    return {("docs/paper.md", "claims"): "\n".join(parts).rstrip("\n")}
+    files = ("The report folder holds exactly these files (`.ci/ship_check.py` checks each: present, "
+             "non-empty, parseable): " + ", ".join(f"`{name}`" for name in report_files()) + ".")
+    return {("docs/paper.md", "claims"): "\n".join(parts).rstrip("\n"), ("README.md", "report-files"): files}
 
 
 def update_docs(root=None) -> list[Path]:

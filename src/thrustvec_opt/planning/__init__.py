@@ -27,7 +27,7 @@ from .planner import (
     plan_point_to_point,
 )
 from .reachability import solve_reachability
-from .topp import ToppResult, solve_jerk_limited, solve_topp, solve_topp_nlp
+from .topp import ToppResult, solve_topp
 from .trajectory import Trajectory, Verification
 from .workspace import ChartConstraints, WorkspaceModel
 
@@ -36,8 +36,8 @@ __all__ = [
     "ChartPath", "WaypointPath", "GreatCirclePath", "ConingPath", "BoundPath", "PathSamples",
     "Planner", "Plan", "StartState", "plan_path", "plan_point_to_point", "path_deviation",
     "PATH_TOLERANCE_DEG", "LIMIT_TOLERANCE",
-    "ToppResult", "TimeProfile", "solve_topp", "solve_topp_nlp", "solve_reachability", "solve_jerk",
-    "solve_jerk_limited", "Trajectory", "Verification", "WorkspaceModel", "ChartConstraints",
+    "ToppResult", "TimeProfile", "solve_topp", "solve_reachability", "solve_jerk",
+    "Trajectory", "Verification", "WorkspaceModel", "ChartConstraints",
 ]
 
 

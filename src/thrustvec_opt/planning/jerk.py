@@ -1,6 +1,6 @@
 """Jerk-limited time parameterisation: a structured time-domain NLP, built once per size.
 
-Formulation (the same as the reference :func:`thrustvec_opt.planning.topp.solve_jerk_limited`):
+Formulation (the same as the reference ``solve_jerk_limited`` of ``tests/oracles/topp_nlp.py``):
 N equal time intervals of length tau = T / N, unknowns T and (s, s_dot, s_ddot) at the nodes
 with a constant path jerk sigma_k per interval (exact triple-integrator steps); at every node
 

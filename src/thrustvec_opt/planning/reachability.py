@@ -11,7 +11,7 @@ Two schemes say where the acceleration rows of step k are imposed:
 
 ``"collocation"``
     at node k only (with u_k); the scheme of TOPP-RA's ``Collocation`` and of the convex NLP
-    :func:`thrustvec_opt.planning.topp.solve_topp_nlp` (the test oracle).
+    ``solve_topp_nlp`` of ``tests/oracles/topp_nlp.py`` (the test oracle).
 ``"interpolation"``
     at node k *and* at node k+1, both with the segment's u_k (there x_{k+1} = x_k + 2 h u_k):
     TOPP-RA's ``Interpolation`` (its default), a little more conservative.

@@ -1,0 +1,1 @@
+"""Test oracles: independent (slow) solutions of problems the package solves one way."""
