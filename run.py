@@ -45,7 +45,8 @@ def main(argv: list[str]) -> int:
     else:
         ensure_env("test")
         # the linter first (seconds): a finding fails the test command, after the tests have run
-        lint = subprocess.call([str(PY), "-m", "ruff", "check", "src", "tests", "benchmarks", "run.py"], cwd=ROOT)
+        # the whole repository (docs/ scripts, .ci/ included; notebooks are excluded in pyproject.toml)
+        lint = subprocess.call([str(PY), "-m", "ruff", "check", "."], cwd=ROOT)
         tests = subprocess.call([str(PY), "-m", "pytest", *rest], cwd=ROOT)
         return tests or lint
     # the report writes relative to where the user stands

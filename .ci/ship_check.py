@@ -237,7 +237,7 @@ def check_report(folder: Path, compare: Path | None) -> None:
     ``compare``, matches that report within :data:`TOLERANCES`)."""
     from PIL import Image  # noqa: PLC0415 - matplotlib's dependency, present wherever the package is
 
-    from thrustvec_opt.export import read_setpoints  # noqa: PLC0415
+    from thrustvec_opt.io.setpoints import read_setpoints  # noqa: PLC0415
     from thrustvec_opt.report import report_files  # noqa: PLC0415
 
     readme = ROOT / "README.md"
@@ -326,7 +326,7 @@ def check_plan(folder: Path, compare: Path | None) -> None:
     """``thrustvec plan``'s outputs: a readable picture and a setpoint file that reads back."""
     from PIL import Image  # noqa: PLC0415
 
-    from thrustvec_opt.export import read_setpoints  # noqa: PLC0415
+    from thrustvec_opt.io.setpoints import read_setpoints  # noqa: PLC0415
 
     names = sorted(p.name for p in folder.iterdir())
     if names != ["plan.csv", "plan.png"]:
@@ -365,9 +365,9 @@ def check_imports(thrustvec: Path) -> None:
         proc = subprocess.run([sys.executable, "-m", prog, "--help"], capture_output=True, text=True, timeout=120)
         if proc.returncode != 0 or "usage:" not in proc.stdout:
             raise CheckFailed(f"python -m {prog} --help: exit {proc.returncode}: {proc.stderr.strip()[-2000:]}")
-    data = sorted(p.name for p in (where.parent / "csrc").glob("*.c"))
+    data = sorted(p.name for p in (where.parent / "native" / "csrc").glob("*.c"))
     if not data:
-        raise CheckFailed("the wheel has no C sources (thrustvec_opt/csrc/*.c)")
+        raise CheckFailed("the wheel has no C sources (thrustvec_opt/native/csrc/*.c)")
     for cmd in ("--help", *[(c, "--help") for c in COMMANDS]):
         args = [cmd] if isinstance(cmd, str) else list(cmd)
         proc = subprocess.run([str(thrustvec), *args], capture_output=True, text=True, timeout=120)

@@ -8,7 +8,7 @@ import numpy as np
 from common import Row, best_time, build_program, c_compiler
 
 from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.codegen import c_sources
+from thrustvec_opt.native.codegen import c_sources
 
 NAME = "codegen"
 DESCRIPTION = "generated C99: cost per IK call, Jacobian call and FK solve"

@@ -17,7 +17,7 @@ import numpy as np
 from common import Row, best_time
 
 from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.dynamics import (
+from thrustvec_opt.dynamics.inverse import (
     Payload,
     PropellerLoad,
     _functions,

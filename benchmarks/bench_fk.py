@@ -9,8 +9,8 @@ import numpy as np
 from common import Row, best_time
 
 from thrustvec_opt import Geometry
-from thrustvec_opt.compiled import CompiledFallbackWarning, CompiledKinematics
-from thrustvec_opt.kinematics import COMPILED_FK_MIN
+from thrustvec_opt.kinematics.compiled import CompiledFallbackWarning, CompiledKinematics
+from thrustvec_opt.kinematics.mechanism import COMPILED_FK_MIN
 
 NAME = "fk"
 DESCRIPTION = "forward kinematics (d2, d3) -> (alpha, beta)"

@@ -9,8 +9,8 @@ import numpy as np
 from common import Row, best_time, build_shared, c_compiler
 
 from thrustvec_opt import Geometry
-from thrustvec_opt.compiled import CompiledFallbackWarning, CompiledKinematics
-from thrustvec_opt.kinematics import COMPILED_IK_MIN
+from thrustvec_opt.kinematics.compiled import CompiledFallbackWarning, CompiledKinematics
+from thrustvec_opt.kinematics.mechanism import COMPILED_IK_MIN
 
 NAME = "ik"
 DESCRIPTION = "batch inverse kinematics (alpha, beta) -> (d2, d3)"

@@ -17,7 +17,8 @@ import numpy as np
 from common import Row, best_time
 from oracles.topp_nlp import solve_jerk_limited, solve_topp_nlp
 
-from thrustvec_opt import Geometry, Mechanism, attitude
+from thrustvec_opt import Geometry, Mechanism
+from thrustvec_opt.model import attitude
 from thrustvec_opt.planning import (
     ActuatorLimits,
     ConingPath,

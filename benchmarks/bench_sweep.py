@@ -15,7 +15,7 @@ from common import Row, best_time
 from numpy.lib import recfunctions
 
 from thrustvec_opt import Geometry
-from thrustvec_opt.design import _row_dtype, evaluate_design, open_store, sweep
+from thrustvec_opt.studies.design import _row_dtype, evaluate_design, open_store, sweep
 
 NAME = "sweep"
 DESCRIPTION = "design sweeps: local pool vs serial loop, Dask overhead per point, resume of a stored table"

@@ -14,9 +14,10 @@ import time
 import numpy as np
 from common import Row, best_time
 
-from thrustvec_opt import Geometry, attitude
-from thrustvec_opt.constraints import default_constraints
-from thrustvec_opt.workspace import workspace_boundary
+from thrustvec_opt import Geometry
+from thrustvec_opt.analysis.constraints import default_constraints
+from thrustvec_opt.analysis.workspace import workspace_boundary
+from thrustvec_opt.model import attitude
 
 NAME = "workspace"
 DESCRIPTION = "workspace boundary at 0.1 deg vs a dense grid scan along each ray"

@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from thrustvec_opt.fileio import atomic_write_text
+from thrustvec_opt.util.fileio import atomic_write_text
 
 SIZES = ("tiny", "small", "full")
 
@@ -122,15 +122,15 @@ def machine_info() -> dict[str, str]:
 
 
 def c_compiler() -> str | None:
-    """The same compiler the project would use (thrustvec_opt.compiled.find_compiler)."""
-    from thrustvec_opt.compiled import find_compiler
+    """The same compiler the project would use (thrustvec_opt.kinematics.compiled.find_compiler)."""
+    from thrustvec_opt.kinematics.compiled import find_compiler
 
     return find_compiler()
 
 
 def c_flags() -> tuple[str, ...]:
     """The project's flags for its cached library, so that baselines compile on equal terms."""
-    from thrustvec_opt.compiled import CFLAGS
+    from thrustvec_opt.kinematics.compiled import CFLAGS
 
     return CFLAGS
 

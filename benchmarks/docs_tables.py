@@ -22,7 +22,7 @@ import json
 import re
 from pathlib import Path
 
-from thrustvec_opt.docblocks import DocsBlockError, read_block, update_blocks  # noqa: F401 (re-exported)
+from thrustvec_opt.util.docblocks import DocsBlockError, read_block, update_blocks  # noqa: F401 (re-exported)
 
 ROOT = Path(__file__).resolve().parents[1]
 FIRST_RUN = ROOT / "benchmarks" / "first_run.json"

@@ -18,6 +18,23 @@ import math
 import sys
 from pathlib import Path
 
+from thrustvec_opt import Geometry, Mechanism, plotting
+from thrustvec_opt.analysis import singularity
+from thrustvec_opt.analysis.constraints import DeviceLimits
+from thrustvec_opt.analysis.workspace import workspace_boundary
+from thrustvec_opt.dynamics import statics
+from thrustvec_opt.planning import ActuatorLimits, GreatCirclePath, Planner
+from thrustvec_opt.report import (
+    ANIMATION_DPI,
+    ANIMATION_FRAMES,
+    MANOEUVRE_DEG,
+    MANOEUVRE_LIMITS_MM,
+    worst_case_attitude,
+)
+from thrustvec_opt.studies import paper, sensitivity
+from thrustvec_opt.studies.sensitivity import PLAUSIBLE_TOLERANCES, PROTOTYPE_MISSES
+from thrustvec_opt.util.fileio import atomic_write_text
+
 ROOT = Path(__file__).resolve().parents[1]
 IMG = ROOT / "docs" / "img"
 MANIFEST = IMG / "MANIFEST.json"
@@ -32,11 +49,6 @@ def source_files() -> list[Path]:
 
 def inputs() -> dict:
     """The data the pictures are drawn from (geometry presets, default limits, the manoeuvre)."""
-    from thrustvec_opt import Geometry
-    from thrustvec_opt.constraints import DeviceLimits
-    from thrustvec_opt.report import ANIMATION_DPI, ANIMATION_FRAMES, MANOEUVRE_DEG, MANOEUVRE_LIMITS_MM
-    from thrustvec_opt.sensitivity import PLAUSIBLE_TOLERANCES, PROTOTYPE_MISSES
-
     return {"geometries": {k: Geometry.preset(k).to_dict() for k in ("paper", "table1")},
             "device_limits": repr(DeviceLimits()), "manoeuvre_deg": MANOEUVRE_DEG,
             "manoeuvre_limits_mm": MANOEUVRE_LIMITS_MM, "animation": [ANIMATION_FRAMES, ANIMATION_DPI],
@@ -54,13 +66,6 @@ def digest() -> str:
 
 def make_all(out: Path = IMG) -> list[Path]:
     """Draw every picture into ``out``; returns the paths written."""
-    from thrustvec_opt import Geometry, Mechanism, paper, plotting, sensitivity, singularity, statics
-    from thrustvec_opt.constraints import DeviceLimits
-    from thrustvec_opt.planning import ActuatorLimits, GreatCirclePath, Planner
-    from thrustvec_opt.report import (ANIMATION_DPI, ANIMATION_FRAMES, MANOEUVRE_DEG, MANOEUVRE_LIMITS_MM,
-                                      worst_case_attitude)
-    from thrustvec_opt.workspace import workspace_boundary
-
     mechs = {k: Mechanism(Geometry.preset(k)) for k in ("paper", "table1")}
     written = []
 
@@ -107,8 +112,6 @@ def make_all(out: Path = IMG) -> list[Path]:
 
 def write_manifest(paths) -> dict:
     """Write MANIFEST.json: the digest, the source list and each picture's SHA-256."""
-    from thrustvec_opt.fileio import atomic_write_text
-
     manifest = {"digest": digest(), "regenerate": ".venv/bin/python docs/make_figures.py",
                 "sources": [str(p.relative_to(ROOT)) for p in source_files()],
                 "images": {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(paths)}}

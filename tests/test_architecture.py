@@ -30,7 +30,7 @@ from pathlib import Path
 import grimp
 import pytest
 
-from thrustvec_opt import docblocks
+from thrustvec_opt.util import docblocks
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "thrustvec_opt"
@@ -44,8 +44,8 @@ REGENERATE = "python tests/test_architecture.py"
 #: function, imported module) -> why. Each one is commented at its place or guarded by
 #: ``except ImportError``.
 ALLOWED_IN_FUNCTIONS = {
-    ("mujoco_model.py", "replay", "mujoco"): "optional dependency (the 'sim' extra)",
-    ("mujoco_model.py", "replay_forces", "mujoco"): "optional dependency (the 'sim' extra)",
+    ("sim/mujoco_model.py", "replay", "mujoco"): "optional dependency (the 'sim' extra)",
+    ("sim/mujoco_model.py", "replay_forces", "mujoco"): "optional dependency (the 'sim' extra)",
     ("cli/sweep.py", "connect", "distributed"): "optional dependency (the 'cluster' extra)",
 }
 
@@ -54,7 +54,7 @@ _OTHER = "in a file another helper owns this session (2026-12-15); the lead remo
 #: Known exceptions, each in a file that other work owns; remove an entry when its import is
 #: gone (the tests fail on stale entries, so these lists only shrink). Imports between modules
 #: (importer, imported) that break a rule -- here: importing the root package
-#: (`from .. import __version__`; take it from thrustvec_opt.version):
+#: (`from .. import __version__`; take it from thrustvec_opt.util.version):
 PENDING_EDGES = {
 }
 
@@ -409,6 +409,93 @@ def test_layer_list_agrees_with_the_imports(imports):
     assert not problems, (f"the layer list of {DOC.relative_to(ROOT)} (<!-- {LAYERS_MARKER}:begin -->) and "
                           f"the imports disagree; afterwards run `{REGENERATE}` for the diagram:\n- "
                           + "\n- ".join(problems))
+
+
+# ----------------------------------------------------------------------------- packages by role
+#: Layer lines that are not a subpackage: the lowest modules, the main job, the facade.
+NOT_PACKAGES = {"foundation": {"legacy", "errors"}, "report": {"report"}, "api": {PACKAGE}}
+
+
+def _package_of(module: str) -> str:
+    return module.split(".")[0]
+
+
+def test_every_layer_line_is_one_package(imports):
+    edges, _ = imports
+    problems = []
+    for name, mods in read_layers():
+        if name in NOT_PACKAGES:
+            if set(mods) != NOT_PACKAGES[name]:
+                problems.append(f"line '{name}' must hold {sorted(NOT_PACKAGES[name])}, holds {mods}")
+            continue
+        if name == "cli":
+            mods = [m for m in mods if m != "__main__"]   # python -m thrustvec_opt is the CLI too
+        others = [m for m in mods if _package_of(m) != name]
+        if others:
+            problems.append(f"line '{name}' holds modules of other packages: {others}")
+        if not (SRC / name / "__init__.py").exists():
+            problems.append(f"line '{name}' is not a subpackage of {PACKAGE}")
+    assert not problems, "\n".join(problems)
+    flat = sorted(p.stem for p in SRC.glob("*.py") if p.stem not in ("__init__", "__main__"))
+    assert flat == ["errors", "legacy", "report"], f"modules outside a subpackage: {flat}"
+
+
+def _declared_imports(package: str) -> set[str]:
+    """The packages named in the "May import:" sentence of a subpackage's docstring."""
+    doc = ast.get_docstring(ast.parse((SRC / package / "__init__.py").read_text())) or ""
+    m = re.search(r"May import:(.*?)(?:\n\n|$)", doc, flags=re.S)
+    assert m, f"{package}/__init__.py: the docstring says what may be imported ('May import: ...')"
+    text = m.group(1)
+    if re.search(r"\beverything\b", text):
+        return {"*"}
+    return set(re.findall(r"``(\w+)``", text))
+
+
+def test_every_subpackage_says_what_lives_there_and_what_it_may_import(imports):
+    edges, graph = imports
+    problems = []
+    for init in sorted(SRC.glob("*/__init__.py")):
+        package = init.parent.name
+        doc = ast.get_docstring(ast.parse(init.read_text())) or ""
+        if len(doc) < 80:
+            problems.append(f"{package}/__init__.py: a docstring that says what lives there")
+            continue
+        declared = _declared_imports(package)
+        if "*" in declared:
+            continue
+        used = {_package_of(d) for m, deps in edges.items() if _package_of(m) == package for d in deps}
+        used -= {package, PACKAGE}
+        undeclared = sorted(used - declared)
+        if undeclared:
+            problems.append(f"{package}/ imports {undeclared}, which its docstring does not allow")
+    assert not problems, "\n".join(problems)
+
+
+def test_the_old_flat_paths_import_with_a_warning_naming_the_new_one():
+    import importlib
+    import warnings
+
+    from thrustvec_opt import legacy
+
+    for old, new in legacy.MOVED.items():
+        new_mod = importlib.import_module(f"{PACKAGE}.{new}")
+        sys.modules.pop(f"{PACKAGE}.{old}", None)
+        with pytest.warns(DeprecationWarning, match=rf"{PACKAGE}\.{old} moved to {PACKAGE}\.{re.escape(new)}"):
+            mod = importlib.import_module(f"{PACKAGE}.{old}")
+        assert mod is new_mod
+        sys.modules.pop(f"{PACKAGE}.{old}", None)
+        root = importlib.import_module(PACKAGE)
+        root.__dict__.pop(old, None)
+        with pytest.warns(DeprecationWarning, match=re.escape(new)):
+            assert getattr(root, old) is new_mod
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        from thrustvec_opt.dynamics import Payload  # same-name packages re-export: no warning
+        from thrustvec_opt.kinematics import Mechanism
+        from thrustvec_opt.native import stroke_jets
+    assert Payload and Mechanism and stroke_jets
+    with pytest.raises(ImportError):
+        importlib.import_module(f"{PACKAGE}.no_such_module")
 
 
 # ----------------------------------------------------------------------------- the diagram

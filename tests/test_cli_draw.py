@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from thrustvec_opt import Geometry, Mechanism, singularity
+from thrustvec_opt import Geometry, Mechanism
+from thrustvec_opt.analysis import singularity
+from thrustvec_opt.analysis.workspace import workspace_boundary
 from thrustvec_opt.cli import main
 from thrustvec_opt.report import report_files, worst_case_attitude
-from thrustvec_opt.workspace import workspace_boundary
 
 
 def test_draw_writes_the_picture_and_names_the_violations(tmp_path, capsys):
@@ -74,7 +75,7 @@ def test_worst_case_is_the_lowest_measure_on_the_boundary():
     i = int(np.flatnonzero(wb.alpha == a)[0])
     assert b == wb.beta_max[i]
     # the measure by its definition, 2 |det J_t| / ||J_t||_F^2, from the tangent Jacobian
-    from thrustvec_opt import attitude
+    from thrustvec_opt.model import attitude
 
     J = singularity.tangent_jacobian(mech, attitude.euler_to_chart(wb.alpha, wb.beta_max))
     by_definition = 2 * np.abs(np.linalg.det(J)) / np.sum(J ** 2, axis=(-2, -1))

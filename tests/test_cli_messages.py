@@ -97,7 +97,7 @@ def test_unwritable_cache_directory_is_not_reported_as_a_missing_compiler(tmp_pa
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")
     code = ("import warnings; warnings.simplefilter('always');"
-            "from thrustvec_opt.compiled import CompiledKinematics; print(CompiledKinematics().backend)")
+            "from thrustvec_opt.kinematics.compiled import CompiledKinematics; print(CompiledKinematics().backend)")
     env = dict(os.environ, THRUSTVEC_CACHE_DIR=str(blocker))
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
     assert proc.stdout.strip() == "casadi"

@@ -9,7 +9,7 @@ import pytest
 from signal_helpers import interrupt_cli
 
 from thrustvec_opt.cli import main
-from thrustvec_opt.export import read_setpoints
+from thrustvec_opt.io.setpoints import read_setpoints
 
 
 def test_plan_slew_writes_png_and_csv(tmp_path, capsys):

@@ -8,7 +8,7 @@ import shutil
 from thrustvec_opt import report
 from thrustvec_opt.cli import main
 from thrustvec_opt.cli import report as cli_report
-from thrustvec_opt.docblocks import read_block, replace_block
+from thrustvec_opt.util.docblocks import read_block, replace_block
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 

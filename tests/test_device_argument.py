@@ -10,16 +10,20 @@ import numpy as np
 import pytest
 
 from thrustvec_opt import Geometry, InputTypeError, Mechanism
-from thrustvec_opt.kinematics import mechanism_of
+from thrustvec_opt.analysis import constraints, singularity
+from thrustvec_opt.kinematics.mechanism import mechanism_of
+from thrustvec_opt.model import loop_closure
+from thrustvec_opt.studies import paper, sensitivity
 
 #: Modules of analyses (functions of the device). Sub-commands, file formats and the planner's
 #: objects (which hold their mechanism) are not analyses.
-ANALYSES = ("workspace", "singularity", "paper", "sensitivity", "constraints", "loop_closure", "codegen",
-            "calibration", "design", "optimise", "statics", "mujoco_model")
+ANALYSES = ("analysis.workspace", "analysis.singularity", "studies.paper", "studies.sensitivity",
+            "analysis.constraints", "model.loop_closure", "native.codegen", "studies.calibration", "studies.design",
+            "studies.optimise", "dynamics.statics", "sim.mujoco_model")
 DEVICE = {"geometry", "mechanism", "mech"}
 #: Design studies vary the device: the design space comes first, the base geometry after it.
-DESIGN_STUDIES = {"design.sweep", "design.open_store", "optimise.optimise_design", "optimise.optimise_multistart",
-                  "optimise.start_points"}
+DESIGN_STUDIES = {"studies.design.sweep", "studies.design.open_store", "studies.optimise.optimise_design",
+                  "studies.optimise.optimise_multistart", "studies.optimise.start_points"}
 #: Modules being rewritten on another branch (dynamics, issue 16): emptied when it is merged.
 PENDING: set = set()
 
@@ -57,13 +61,13 @@ def test_mechanism_of_promotes_a_geometry_once_and_refuses_the_rest():
 
 
 @pytest.mark.parametrize("call", [
-    lambda dev: __import__("thrustvec_opt.paper", fromlist=["x"]).stroke_extremes(dev, [math.radians(20)], 360),
-    lambda dev: __import__("thrustvec_opt.paper", fromlist=["x"]).origin_drift(dev, [math.radians(20)], 90)[1],
-    lambda dev: __import__("thrustvec_opt.paper", fromlist=["x"]).reproduce_table1(dev),
-    lambda dev: __import__("thrustvec_opt.singularity", fromlist=["x"]).singularity_measure(dev, np.array([0.1, 0.2])),
-    lambda dev: __import__("thrustvec_opt.loop_closure", fromlist=["x"]).home_pose(dev),
-    lambda dev: __import__("thrustvec_opt.sensitivity", fromlist=["x"]).attitude_sensitivity(dev, 0.5, 0.3),
-    lambda dev: __import__("thrustvec_opt.constraints", fromlist=["x"]).default_constraints(dev).evaluate(0.4, 0.3),
+    lambda dev: paper.stroke_extremes(dev, [math.radians(20)], 360),
+    lambda dev: paper.origin_drift(dev, [math.radians(20)], 90)[1],
+    lambda dev: paper.reproduce_table1(dev),
+    lambda dev: singularity.singularity_measure(dev, np.array([0.1, 0.2])),
+    lambda dev: loop_closure.home_pose(dev),
+    lambda dev: sensitivity.attitude_sensitivity(dev, 0.5, 0.3),
+    lambda dev: constraints.default_constraints(dev).evaluate(0.4, 0.3),
 ], ids=["stroke_extremes", "origin_drift", "reproduce_table1", "singularity_measure", "home_pose",
         "attitude_sensitivity", "default_constraints"])
 def test_a_geometry_and_its_mechanism_give_the_same_numbers(call):

@@ -270,12 +270,12 @@ def test_the_raises_check_names_the_class_or_a_base():
 
 def test_decorated_functions_and_methods_are_walked():
     """lru_cache / contextmanager functions and classmethods are checked too; re-exports are not."""
-    names = {name for name, _ in public_objects("thrustvec_opt.native")}
-    assert "thrustvec_opt.native.jet_function" in names  # functools.lru_cache
-    names = {name for name, _ in public_objects("thrustvec_opt.fileio")}
-    assert "thrustvec_opt.fileio.atomic_write" in names  # contextlib.contextmanager
-    names = {name for name, _ in public_objects("thrustvec_opt.geometry")}
-    assert {"thrustvec_opt.geometry.Geometry.preset", "thrustvec_opt.geometry.Geometry.replace"} <= names
-    assert "thrustvec_opt.geometry.Geometry.parameters" not in names  # a property
-    assert not any(name.startswith("thrustvec_opt.kinematics.Geometry") for name, _ in
-                   public_objects("thrustvec_opt.kinematics"))  # imported there, defined in geometry
+    names = {name for name, _ in public_objects("thrustvec_opt.native.kernels")}
+    assert "thrustvec_opt.native.kernels.jet_function" in names  # functools.lru_cache
+    names = {name for name, _ in public_objects("thrustvec_opt.util.fileio")}
+    assert "thrustvec_opt.util.fileio.atomic_write" in names  # contextlib.contextmanager
+    names = {name for name, _ in public_objects("thrustvec_opt.model.geometry")}
+    assert {"thrustvec_opt.model.geometry.Geometry.preset", "thrustvec_opt.model.geometry.Geometry.replace"} <= names
+    assert "thrustvec_opt.model.geometry.Geometry.parameters" not in names  # a property
+    assert not any(name.startswith("thrustvec_opt.kinematics.mechanism.Geometry") for name, _ in
+                   public_objects("thrustvec_opt.kinematics.mechanism"))  # imported there, defined in geometry

@@ -10,7 +10,7 @@ import pytest
 from dynamics_reference import EnergyModel, _fd, _full_model, lagrange_errors
 
 from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.dynamics import (
+from thrustvec_opt.dynamics.inverse import (
     Payload,
     PropellerLoad,
     actuator_forces_chart,
@@ -122,7 +122,7 @@ def test_open_water_load():
 
 
 def test_stroke_rate_variant_equals_chart_variant():
-    from thrustvec_opt.dynamics import actuator_forces
+    from thrustvec_opt.dynamics.inverse import actuator_forces
 
     g = Geometry.paper()
     mech = Mechanism(g)

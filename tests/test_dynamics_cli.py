@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from thrustvec_opt import Geometry, Mechanism, attitude
+from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.cli import main
-from thrustvec_opt.dynamics import (
+from thrustvec_opt.dynamics.inverse import (
     Payload,
     PropellerLoad,
     actuator_forces_chart,
@@ -18,7 +18,8 @@ from thrustvec_opt.dynamics import (
     vehicle_gravity,
 )
 from thrustvec_opt.errors import InputError
-from thrustvec_opt.export import AxisDrive, DriveTrain
+from thrustvec_opt.model import attitude
+from thrustvec_opt.model.drive import AxisDrive, DriveTrain
 
 
 def test_dynamic_force_map_is_the_worst_case_over_acceleration_directions():

@@ -63,7 +63,7 @@ def _quoted(block: str) -> list[float]:
 
 def test_docs_quote_the_measured_figures():
     pytest.importorskip("mujoco")
-    from thrustvec_opt.docblocks import read_block
+    from thrustvec_opt.util.docblocks import read_block
 
     m = measure()
     block = read_block(DOC, MARKER)
@@ -81,7 +81,7 @@ def test_docs_quote_the_measured_figures():
 
 if __name__ == "__main__":  # pragma: no cover - regenerates the block
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from thrustvec_opt.docblocks import update_blocks
+    from thrustvec_opt.util.docblocks import update_blocks
 
     if "--write" in sys.argv:
         body = render(measure())

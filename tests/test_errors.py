@@ -56,17 +56,17 @@ def test_value_problems_are_value_errors():
 
 
 def test_the_modules_that_raise_them_still_offer_them():
-    # existing imports (from thrustvec_opt.export import ExportError, ...) keep working, and it is
+    # existing imports (from thrustvec_opt.io.setpoints import ExportError, ...) keep working, and it is
     # the same class, so `except` clauses written against either path catch it
-    for module, name in [("export", "ExportError"), ("fileio", "OutputPathError"),
-                         ("resources", "ResourceLimitError"), ("optimise", "DesignSpaceError"),
-                         ("constraints", "HomeInfeasibleError"), ("planning", "PlanningError"),
-                         ("compiled", "CompiledFallbackWarning"), ("docblocks", "DocsBlockError")]:
+    for module, name in [("io.setpoints", "ExportError"), ("util.fileio", "OutputPathError"),
+                         ("util.resources", "ResourceLimitError"), ("studies.optimise", "DesignSpaceError"),
+                         ("analysis.constraints", "HomeInfeasibleError"), ("planning", "PlanningError"),
+                         ("kinematics.compiled", "CompiledFallbackWarning"), ("util.docblocks", "DocsBlockError")]:
         mod = importlib.import_module(f"thrustvec_opt.{module}")
         assert getattr(mod, name) is getattr(errors, name), (module, name)
 
 
-@pytest.mark.parametrize("module, old, new", [("constraints", "LimitsError", "DeviceLimitsError"),
+@pytest.mark.parametrize("module, old, new", [("analysis.constraints", "LimitsError", "DeviceLimitsError"),
                                               ("planning", "LimitError", "ActuatorLimitsError"),
                                               ("planning.limits", "LimitError", "ActuatorLimitsError")])
 def test_renamed_errors_warn_under_their_old_names(module, old, new):
@@ -79,7 +79,7 @@ def test_renamed_errors_warn_under_their_old_names(module, old, new):
 
 
 def test_the_limits_errors_say_which_limits_they_are_about():
-    from thrustvec_opt.constraints import DeviceLimits
+    from thrustvec_opt.analysis.constraints import DeviceLimits
     from thrustvec_opt.planning import ActuatorLimits
 
     with pytest.raises(errors.DeviceLimitsError, match="cone_limit"):

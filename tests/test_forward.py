@@ -14,9 +14,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from thrustvec_opt import ConvergenceError, Geometry, Mechanism, WorkspaceError, attitude
-from thrustvec_opt import loop_closure as lc
-from thrustvec_opt import singularity as sg
+from thrustvec_opt import ConvergenceError, Geometry, Mechanism, WorkspaceError
+from thrustvec_opt.analysis import singularity as sg
+from thrustvec_opt.model import attitude
+from thrustvec_opt.model import loop_closure as lc
 
 BETA_PAPER = np.radians(36.6)
 GEOMS = {"paper": Geometry.paper(), "table1": Geometry.table1()}

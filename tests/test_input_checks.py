@@ -11,9 +11,9 @@ import pytest
 
 import thrustvec_opt
 from thrustvec_opt import Geometry, GeometryError, Mechanism, errors
-from thrustvec_opt.compiled import CompiledKinematics, find_compiler
 from thrustvec_opt.errors import InputError, InputTypeError, ShapeError, ThrustvecError
-from thrustvec_opt.geometry import LENGTH_RANGE
+from thrustvec_opt.kinematics.compiled import CompiledKinematics, find_compiler
+from thrustvec_opt.model.geometry import LENGTH_RANGE
 
 SRC = pathlib.Path(thrustvec_opt.__file__).parent
 
@@ -136,10 +136,10 @@ def test_no_bare_builtin_raise_anywhere():
 # ------------------------------------------------------------ value problems named, not KeyError
 def test_unknown_names_and_shapes_are_package_errors_naming_them():
     from thrustvec_opt import ExportError, GeometryError, InputError, ShapeError
-    from thrustvec_opt.calibration import table1_study
-    from thrustvec_opt.export import DriveTrain
-    from thrustvec_opt.loop_closure import solve
-    from thrustvec_opt.sensitivity import explain_misses
+    from thrustvec_opt.model.drive import DriveTrain
+    from thrustvec_opt.model.loop_closure import solve
+    from thrustvec_opt.studies.calibration import table1_study
+    from thrustvec_opt.studies.sensitivity import explain_misses
 
     with pytest.raises(GeometryError, match=r"unknown Geometry field\(s\) \['rr'\]"):
         Geometry.paper().replace(rr=0.07)
@@ -159,7 +159,8 @@ def test_unknown_names_and_shapes_are_package_errors_naming_them():
 
 
 def test_planner_inputs_accept_numpy_numbers_and_refuse_the_rest_by_name(monkeypatch):
-    from thrustvec_opt import ActuatorLimitsError, BackendError, PlanningError, native
+    from thrustvec_opt import ActuatorLimitsError, BackendError, PlanningError
+    from thrustvec_opt.native import kernels as native
     from thrustvec_opt.planning import ActuatorLimits, StartState
 
     assert StartState(np.int64(1), np.float32(0.5)).speed == 1.0  # numpy integers are numbers too

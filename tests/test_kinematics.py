@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from loop_model import LoopModel
 
-from thrustvec_opt import Geometry, Mechanism, WorkspaceError, attitude
+from thrustvec_opt import Geometry, Mechanism, WorkspaceError
+from thrustvec_opt.model import attitude
 
 # The kinematics are checked over the whole closure-reachable set, so the actuator stroke range
 # is widened to let it through (the range check itself is tested separately below).

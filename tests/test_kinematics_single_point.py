@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from thrustvec_opt import Geometry, Mechanism, WorkspaceError, attitude
+from thrustvec_opt import Geometry, Mechanism, WorkspaceError
+from thrustvec_opt.model import attitude
 
 
 @pytest.fixture(scope="module")

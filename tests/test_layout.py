@@ -1,9 +1,10 @@
 """Each module's tests are found by its name.
 
 The tests of ``thrustvec_opt/a/b.py`` are in ``tests/test_a_b.py`` or ``tests/test_a_b_<topic>.py``
-(``planning/path.py`` -> ``test_planning_path.py``), or, for a module of a subpackage, in its
-package's file (``plotting/style.py`` in ``test_plotting.py``); a sub-command ``cli/x.py`` is tested in
-``test_cli_x*.py`` or with its module, ``test_x*.py`` (``thrustvec sweep`` in ``test_sweeps.py``).
+(``analysis/workspace.py`` -> ``test_analysis_workspace.py``), or, for a module of a subpackage, in
+its package's file (``plotting/style.py`` in ``test_plotting.py``); a sub-command ``cli/x.py`` is
+tested in ``test_cli_x*.py`` or with the module it drives, ``test_x*.py`` or ``test_<package>_x*.py``
+(``thrustvec sweep`` in ``test_studies_sweeps.py``).
 Tests of one concern across modules have names that say it (``test_architecture``,
 ``test_docstrings``, ``test_fuzz``, ``test_pickling``, ``test_readme``, ...). Entry points
 (``__main__``) are tested through ``tests/test_cli.py``.
@@ -18,10 +19,11 @@ SRC = pathlib.Path(thrustvec_opt.__file__).parent
 TESTS = pathlib.Path(__file__).parent
 #: Modules whose tests live under another name, with where (keep this short).
 ELSEWHERE = {
-    "version": "test_cli.py (--version) and test_export.py (the stamp in every export)",
-    "toolchain": "test_compiled.py (compiler discovery, fallback warning, cache) and test_fileio.py",
-    "batchlib": "test_compiled.py (the batch library against the reference kinematics)",
-    "cli.sweep": "test_sweeps.py",
+    "util.version": "test_cli.py (--version) and test_io_setpoints.py (the stamp in every export)",
+    "native.batch": "test_kinematics_compiled.py (the batch library against the reference kinematics)",
+    "cli.export": "test_io_setpoints.py",
+    "cli.forces": "test_dynamics_cli.py",
+    "legacy": "test_architecture.py (the old import paths)",
 }
 
 
@@ -38,7 +40,10 @@ def _has_tests(module: str, names: set[str]) -> bool:
     stem = "test_" + module.replace(".", "_")
     candidates = [stem]
     if module.startswith("cli."):
-        candidates.append("test_" + module.split(".", 1)[1])
+        # a sub-command is tested with its own name or with the module it drives (test_<package>_<name>)
+        sub = module.split(".", 1)[1]
+        candidates.append("test_" + sub)
+        candidates += [n for n in names if n.endswith("_" + sub) or ("_" + sub + "_") in n]
     package = "test_" + module.rsplit(".", 1)[0].replace(".", "_") if "." in module else None
     return package in names or any(n == c or n.startswith(c + "_") for n in names for c in candidates)
 

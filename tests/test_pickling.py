@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.compiled import CompiledKinematics, find_compiler
+from thrustvec_opt.kinematics.compiled import CompiledKinematics, find_compiler
 
 needs_compiler = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 A, B = np.full(20000, 0.1), np.full(20000, 0.2)  # a batch large enough for the compiled hook

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from thrustvec_opt import Geometry, Mechanism, attitude
+from thrustvec_opt import Geometry, Mechanism
+from thrustvec_opt.model import attitude
 from thrustvec_opt.planning import (
     ConingPath,
     GreatCirclePath,

@@ -10,8 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from thrustvec_opt import Geometry, Mechanism, attitude
-from thrustvec_opt.export import export_setpoints, read_setpoints
+from thrustvec_opt import Geometry, Mechanism
+from thrustvec_opt.io.setpoints import export_setpoints, read_setpoints
+from thrustvec_opt.model import attitude
 from thrustvec_opt.planning import (
     ActuatorLimits,
     ChartConstraints,

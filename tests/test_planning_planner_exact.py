@@ -15,7 +15,8 @@ import threading
 import numpy as np
 import pytest
 
-from thrustvec_opt import Geometry, Mechanism, attitude
+from thrustvec_opt import Geometry, Mechanism
+from thrustvec_opt.model import attitude
 from thrustvec_opt.planning import (
     PATH_TOLERANCE_DEG,
     ActuatorLimits,

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from oracles.structured_ipm import solve_reference
 
-from thrustvec_opt import native
+from thrustvec_opt.native import kernels as native
 from thrustvec_opt.planning import ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath, structured
 from thrustvec_opt.planning import jerk as jerk_mod
 
@@ -163,7 +163,7 @@ def test_the_numpy_reference_and_the_c_iteration_share_their_constants():
     import importlib.resources
     import re
 
-    src = (importlib.resources.files("thrustvec_opt") / "csrc" / "tvn_jerk.c").read_text()
+    src = (importlib.resources.files("thrustvec_opt.native") / "csrc" / "tvn_jerk.c").read_text()
     assert int(re.search(r"#define TVJ_STALL (\d+)", src).group(1)) == structured.STALL
     assert float(re.search(r"#define TVJ_CURV (\S+)", src).group(1)) == structured.CURVATURE
     assert int(re.search(r"#define TVJ_LS_RETRIES (\d+)", src).group(1)) == structured.LS_RETRIES

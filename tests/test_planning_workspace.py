@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from thrustvec_opt import Geometry, InputTypeError, Mechanism
-from thrustvec_opt.constraints import ConstraintSet, DeviceLimits
+from thrustvec_opt.analysis.constraints import ConstraintSet, DeviceLimits
 from thrustvec_opt.planning import ActuatorLimits, ChartConstraints, Planner, WorkspaceModel
 
 

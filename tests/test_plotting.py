@@ -13,13 +13,15 @@ from figure_checks import check_figure
 from matplotlib.figure import Figure
 from PIL import Image
 
-from thrustvec_opt import Geometry, Mechanism, attitude, plotting, singularity
+from thrustvec_opt import Geometry, Mechanism, plotting
+from thrustvec_opt.analysis import singularity
+from thrustvec_opt.analysis.workspace import workspace_boundary
 from thrustvec_opt.errors import InputError
-from thrustvec_opt.fileio import OutputPathError
+from thrustvec_opt.model import attitude
 from thrustvec_opt.planning import ActuatorLimits, Planner
 from thrustvec_opt.plotting import mechanism3d, style
 from thrustvec_opt.plotting.animation import MAX_FRAMES, animation_frames
-from thrustvec_opt.workspace import workspace_boundary
+from thrustvec_opt.util.fileio import OutputPathError
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 RAD = math.radians
@@ -108,7 +110,7 @@ def test_workspace_figure_uses_human_constraint_names(boundary):
 
 
 def test_constraint_labels_cover_every_constraint_name():
-    from thrustvec_opt.constraints import constraint_names
+    from thrustvec_opt.analysis.constraints import constraint_names
 
     for name in constraint_names(include_disabled=True):
         assert style.constraint_label(name) != name, name
@@ -275,7 +277,8 @@ def test_only_the_plotting_package_imports_matplotlib():
 
 # ---------------------------------------------------------------------------- tolerance and force figures
 def test_tolerance_and_force_figures_have_units_and_clear_legends():
-    from thrustvec_opt import sensitivity, statics
+    from thrustvec_opt.dynamics import statics
+    from thrustvec_opt.studies import sensitivity
 
     a, b = np.meshgrid(np.radians(np.arange(0, 360, 30.0)), np.radians([5.0, 20.0, 36.6]))
     eb = sensitivity.error_budget(Geometry.paper(), a, b, sensitivity.PLAUSIBLE_TOLERANCES)

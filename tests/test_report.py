@@ -27,7 +27,7 @@ def test_report_writes_every_file(tmp_path, capsys):
     assert 35.0 < worst["beta_deg"] < 45.0  # on the workspace boundary (inscribed cone 38.04 deg)
     beta_claim = [c for c in summary["claims"]["paper"] if c["name"] == "maximum nutation angle beta_max"][0]
     assert beta_claim["reproduced"] is False  # neither reading of Section 5 gives 36.6 deg
-    from thrustvec_opt.export import read_setpoints
+    from thrustvec_opt.io.setpoints import read_setpoints
     assert read_setpoints(tmp_path / "setpoints.json").time.size == summary["manoeuvre"]["duration_s"] * 1000 + 1
     rows = (tmp_path / "table1.csv").read_text().splitlines()
     assert len(rows) == 22 and rows[0].startswith("time_s,alpha_deg,beta_deg")

@@ -1,9 +1,26 @@
 """thrustvec_opt: kinematics, workspace, planning and export for an RS+2PRS vector propeller.
 
-The Python API is SI throughout: metres, radians, seconds.
+The Python API is SI throughout: metres, radians, seconds. The subpackages, by role (lowest
+first; docs/architecture.md has the rules and the import order):
+
+* ``util`` -- signals, atomic files, memory estimates, documentation blocks, the version
+* ``model`` -- the geometry, the symbolic closed form, attitudes and the axis chart, the
+  loop-closure model, the drive trains
+* ``native`` -- the C toolchain, the one loader of compiled libraries, generated C, kernels
+* ``kinematics`` -- ``Mechanism`` (inverse/forward kinematics, Jacobians, poses), compiled batches
+* ``analysis`` -- device limits and constraints, singularities, the workspace boundary
+* ``dynamics`` -- inverse dynamics and statics (actuator forces)
+* ``io`` -- setpoint files for the actuators
+* ``planning`` -- paths, the v/a and jerk stages, ruckig, the ``Planner``
+* ``studies`` -- sweeps, design, optimisation, calibration, tolerances, the paper
+* ``plotting`` -- every figure; ``sim`` -- MuJoCo; ``report`` -- the main job; ``cli`` -- ``thrustvec``
+
+The flat module paths of earlier releases (``thrustvec_opt.workspace``, ...) still import, with
+a ``DeprecationWarning`` naming the new one (``legacy``).
 """
 from __future__ import annotations
 
+from . import legacy
 from .errors import (
     ActuatorLimitsError,
     BackendError,
@@ -27,9 +44,9 @@ from .errors import (
     ThrustvecError,
     WorkspaceError,
 )
-from .geometry import Geometry
-from .kinematics import ForwardResult, Mechanism, Pose
-from .version import __version__
+from .kinematics.mechanism import ForwardResult, Mechanism, Pose
+from .model.geometry import Geometry
+from .util.version import __version__
 
 __all__ = [
     "Geometry", "Mechanism", "Pose", "ForwardResult",
@@ -42,3 +59,12 @@ __all__ = [
     "DocsBlockError", "CompiledFallbackWarning",
     "__version__",
 ]
+
+legacy.install()
+
+
+def __getattr__(name: str):
+    # "from thrustvec_opt import workspace" of the flat layout: the moved module, with a warning
+    if name in legacy.MOVED:
+        return legacy.moved_module(name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -74,7 +74,7 @@ class GeometryError(ThrustvecError, ValueError):
 
 
 class DeviceLimitsError(GeometryError):
-    """A :class:`~thrustvec_opt.constraints.DeviceLimits` field is non-physical.
+    """A :class:`~thrustvec_opt.analysis.constraints.DeviceLimits` field is non-physical.
 
     These are the device's workspace limits (stroke range, cone, clearances, singularity margin);
     the sliders' motion limits are :class:`ActuatorLimitsError`'s.
@@ -91,7 +91,7 @@ class HomeInfeasibleError(GeometryError):
     constraint : str
         The violated constraint's name (also the attribute ``constraint``).
     value : float
-        g at home, in the constraint's unit (see :mod:`thrustvec_opt.constraints`; also the
+        g at home, in the constraint's unit (see :mod:`thrustvec_opt.analysis.constraints`; also the
         attribute ``value``).
     """
 

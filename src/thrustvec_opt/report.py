@@ -8,17 +8,21 @@ from pathlib import Path
 
 import numpy as np
 
-from . import attitude, paper, plotting, singularity
-from .constraints import DeviceLimits
-from .docblocks import update_blocks
-from .export import DriveTrain, export_setpoints
-from .fileio import OutputPathError, atomic_directory, atomic_write, atomic_write_csv, check_writable
-from .geometry import Geometry
-from .kinematics import Mechanism
+from . import plotting
+from .analysis import singularity
+from .analysis.constraints import DeviceLimits
+from .analysis.workspace import WorkspaceBoundary, workspace_boundary
+from .io.setpoints import export_setpoints
+from .kinematics.mechanism import Mechanism
+from .model import attitude
+from .model.drive import DriveTrain
+from .model.geometry import Geometry
 from .planning import ActuatorLimits, GreatCirclePath, Planner
 from .plotting import save
-from .version import __version__
-from .workspace import WorkspaceBoundary, workspace_boundary
+from .studies import paper
+from .util.docblocks import update_blocks
+from .util.fileio import OutputPathError, atomic_directory, atomic_write, atomic_write_csv, check_writable
+from .util.version import __version__
 
 #: The manoeuvre of the report: a slew of the thrust direction through the home pose, across the
 #: paper's workspace, under these actuator limits (mm/s, mm/s^2, mm/s^3).
@@ -101,7 +105,7 @@ def write_report(out_dir, progress=print) -> dict:
     :func:`worst_case_attitude`), ``summary.md`` and ``summary.json``.
 
     The report is one set: it is written into a temporary sibling folder that then replaces
-    ``out_dir`` (:func:`~thrustvec_opt.fileio.atomic_directory`), so an interrupted run leaves
+    ``out_dir`` (:func:`~thrustvec_opt.util.fileio.atomic_directory`), so an interrupted run leaves
     the previous report complete. ``out_dir`` must be new or hold only report files
     (:func:`check_report_folder`, checked before any work).
 
@@ -117,7 +121,7 @@ def write_report(out_dir, progress=print) -> dict:
     -------
     dict
         The summary, as saved in ``summary.json`` (JSON types only): ``version``,
-        ``geometries`` (in m, as :meth:`~thrustvec_opt.geometry.Geometry.to_dict`),
+        ``geometries`` (in m, as :meth:`~thrustvec_opt.model.geometry.Geometry.to_dict`),
         ``table1_fit`` (fitted lengths and residuals in mm), ``table1_typos``, ``workspace`` and
         ``singularity`` per geometry key, ``claims``, ``worst_case_attitude`` and ``manoeuvre``
         (angles in deg, limits in mm/s, mm/s^2, mm/s^3, durations in s: the units are in the key
@@ -231,7 +235,7 @@ def worst_case_attitude(mech: Mechanism, wb: WorkspaceBoundary) -> tuple[float, 
     """The attitude of the workspace boundary where the mechanism is closest to a singularity.
 
     Worst case = the boundary sample (alpha, beta_max(alpha)) with the lowest singularity
-    measure mu (:func:`~thrustvec_opt.singularity.singularity_measure`): the boundary is where
+    measure mu (:func:`~thrustvec_opt.analysis.singularity.singularity_measure`): the boundary is where
     the device works hardest, and the lowest mu there is where it is weakest (the largest
     actuator force per unit of thrust torque).
 
@@ -286,7 +290,7 @@ def docs_blocks() -> dict[tuple[str, str], str]:
     -------
     dict of {(str, str): str}
         ``{(file relative to the checkout, marker): Markdown text}`` (see
-        :mod:`thrustvec_opt.docblocks`); the claims tables (lengths in mm, angles in deg) of
+        :mod:`thrustvec_opt.util.docblocks`); the claims tables (lengths in mm, angles in deg) of
         ``Geometry.table1()`` and ``Geometry.paper()`` under ``("docs/paper.md", "claims")``, and
         the list of :func:`report_files` under ``("README.md", "report-files")``.
     """
@@ -317,7 +321,7 @@ def update_docs(root=None) -> list[Path]:
     Raises
     ------
     DocsBlockError
-        From :func:`~thrustvec_opt.docblocks.update_blocks`, if a file lacks exactly one
+        From :func:`~thrustvec_opt.util.docblocks.update_blocks`, if a file lacks exactly one
         well-formed block of a marker (nothing is written then).
     """
     return update_blocks(docs_blocks(), Path(root) if root else Path(__file__).resolve().parents[2])

@@ -15,11 +15,11 @@ import time
 import casadi as ca
 import numpy as np
 
-from thrustvec_opt.interrupt import call_solver
 from thrustvec_opt.planning.jerk import TimeProfile
 from thrustvec_opt.planning.limits import AXES, ActuatorLimits, PlanningError
 from thrustvec_opt.planning.path import PathSamples
 from thrustvec_opt.planning.topp import ToppResult, node_times, velocity_bound
+from thrustvec_opt.util.interrupt import call_solver
 
 __all__ = ["solve_topp_nlp", "solve_jerk_limited"]
 

@@ -3,6 +3,8 @@
 Each sub-command lives in its own module of this package and exposes ``NAME``, ``HELP``,
 ``configure(parser)`` and ``run(args) -> int``. Add a new one to :data:`COMMANDS`.
 On bad input the tool exits non-zero with a one-line message and no traceback.
+
+May import: everything (the command line is the top layer).
 """
 from __future__ import annotations
 
@@ -17,11 +19,11 @@ import warnings
 
 import numpy as np
 
-from .. import interrupt
-from ..constraints import GROUPS, DeviceLimits, constraint_names
+from ..analysis.constraints import GROUPS, DeviceLimits, constraint_names
 from ..errors import GeometryError, InputError, ThrustvecError
-from ..geometry import Geometry, validate_geometry
-from ..version import __version__
+from ..model.geometry import Geometry, validate_geometry
+from ..util import interrupt
+from ..util.version import __version__
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMANDS = ("report", "ik", "fk", "workspace", "singularity", "plan", "export", "codegen", "sweep", "optimise",

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import math
 
-from .. import calibration as cal
 from ..errors import InputError
+from ..studies import calibration as cal
 from . import print_json
 
 NAME = "calibrate"

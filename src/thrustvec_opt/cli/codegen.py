@@ -1,8 +1,8 @@
 """``thrustvec codegen``: write the dependency-free C99 kinematics for a geometry to a folder."""
 from __future__ import annotations
 
-from ..codegen import DEFAULT_PREFIX, generate_c
-from ..fileio import check_writable
+from ..native.codegen import DEFAULT_PREFIX, generate_c
+from ..util.fileio import check_writable
 from . import add_geometry_options, geometry_from_args, print_json
 
 NAME = "codegen"

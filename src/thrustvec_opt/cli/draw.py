@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import math
 
+from ..analysis.workspace import workspace_boundary
 from ..errors import InputError
-from ..fileio import check_writable
-from ..kinematics import ALPHA_LIMIT, Mechanism
+from ..kinematics.mechanism import ALPHA_LIMIT, Mechanism
 from ..plotting import mechanism_figure, save
 from ..plotting.mechanism3d import NEAR_SINGULAR_MU, scene_state
-from ..workspace import workspace_boundary
+from ..util.fileio import check_writable
 from . import add_geometry_options, geometry_from_args, print_json
 
 NAME = "draw"

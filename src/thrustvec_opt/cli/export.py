@@ -5,10 +5,11 @@ from __future__ import annotations
 import os
 
 from ..errors import InputError
-from ..export import FORMATS, AxisDrive, DriveTrain, export_setpoints, file_sha256
-from ..fileio import atomic_files, check_writable
-from . import plan as plan_cmd
+from ..io.setpoints import FORMATS, export_setpoints, file_sha256
+from ..model.drive import AxisDrive, DriveTrain
+from ..util.fileio import atomic_files, check_writable
 from . import positive_option, print_json
+from .manoeuvre import add_manoeuvre_options, build_trajectory
 
 NAME = "export"
 HELP = ("plan a manoeuvre (same options as plan: deg, mm/s, ...) and export setpoints at the control "
@@ -17,7 +18,8 @@ HELP = ("plan a manoeuvre (same options as plan: deg, mm/s, ...) and export setp
 
 
 def configure(parser):
-    plan_cmd.configure(parser)
+    add_manoeuvre_options(parser)
+    parser.add_argument("--out", default=".", metavar="DIR", help="output folder (default: .)")
     parser.add_argument("--format", default="csv,json,npz",
                         help="comma-separated formats among csv, json, npz (default: all)")
     parser.add_argument("--name", default="setpoints", help="file stem (default: setpoints)")
@@ -63,7 +65,7 @@ def run(args) -> int:
     check_writable(args.out, directory=True)
     for name in names:
         check_writable(os.path.join(args.out, name))
-    traj = plan_cmd.build_trajectory(args)
+    traj = build_trajectory(args)
     content = None
     with atomic_files(args.out, names) as tmp:  # the formats of one export are one set
         for name in names:

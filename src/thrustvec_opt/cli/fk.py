@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConvergenceError, InputError, WorkspaceError
-from ..kinematics import Mechanism
+from ..kinematics.mechanism import Mechanism
 from . import add_geometry_options, geometry_from_args, print_json
 
 NAME = "fk"

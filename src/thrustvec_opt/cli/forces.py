@@ -17,15 +17,15 @@ import math
 
 import numpy as np
 
-from .. import dynamics
+from ..dynamics import inverse as dynamics
+from ..dynamics.statics import ForceMap
 from ..errors import InputError
-from ..export import AxisDrive, DriveTrain
-from ..fileio import check_writable
-from ..kinematics import Mechanism
+from ..kinematics.mechanism import Mechanism
+from ..model.drive import AxisDrive, DriveTrain
 from ..plotting import force_map_figure, save
-from ..statics import ForceMap
+from ..util.fileio import check_writable
 from . import geometry_from_args, positive_option, print_json
-from . import plan as plan_cmd
+from .manoeuvre import add_manoeuvre_options, build_trajectory
 
 NAME = "forces"
 HELP = (
@@ -35,9 +35,7 @@ HELP = (
 
 
 def configure(parser):
-    plan_cmd.configure(parser)
-    for group in parser._mutually_exclusive_groups:  # --map replaces the plan mode
-        group.required = False
+    add_manoeuvre_options(parser, mode_required=False)  # --map replaces the manoeuvre
     parser.add_argument(
         "--map", action="store_true", help="force map over the workspace instead of a manoeuvre"
     )
@@ -292,7 +290,7 @@ def run(args) -> int:
         raise InputError(
             "give a manoeuvre (--to, --slew, --cone or --waypoints, as in 'thrustvec plan') or --map"
         )
-    traj = plan_cmd.build_trajectory(args)
+    traj = build_trajectory(args)
     f = dynamics.actuator_forces(mech, payload, load, traj, gravity=gravity)
     p = dynamics.mechanical_power(f, traj.velocity)
     out = {

@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from ..errors import InputError, WorkspaceError
-from ..kinematics import ALPHA_LIMIT, Mechanism
+from ..kinematics.mechanism import ALPHA_LIMIT, Mechanism
 from . import add_geometry_options, geometry_from_args, print_json
 
 NAME = "ik"

@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import math
 
+from ..analysis.workspace import check_resolution
 from ..errors import InputError
-from ..geometry import validate_geometry
-from ..optimise import (
+from ..model.geometry import validate_geometry
+from ..studies.optimise import (
     FREE_PARAMETERS,
     OBJECTIVES,
     PARAM_TOL,
@@ -24,7 +25,6 @@ from ..optimise import (
     optimise_design,
     optimise_multistart,
 )
-from ..workspace import check_resolution
 from . import add_constraint_options, add_geometry_options, geometry_from_args, limits_from_args, print_json
 from .sweep import connect
 

@@ -6,10 +6,10 @@ import os
 
 import numpy as np
 
-from .. import singularity as sg
+from ..analysis import singularity as sg
 from ..errors import InputError, WorkspaceError
-from ..fileio import check_writable
 from ..plotting import plot_measure_map
+from ..util.fileio import check_writable
 from . import add_geometry_options, geometry_from_args, print_json
 
 NAME = "singularity"

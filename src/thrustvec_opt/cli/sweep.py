@@ -13,10 +13,10 @@ import sys
 
 import numpy as np
 
-from ..design import MAX_SWEEP_POINTS, SWEEPABLE, check_sweep_size, open_store, save_table, sweep
 from ..errors import InputError
-from ..fileio import check_writable
-from ..resources import ResourceLimitError
+from ..studies.design import MAX_SWEEP_POINTS, SWEEPABLE, check_sweep_size, open_store, save_table, sweep
+from ..util.fileio import check_writable
+from ..util.resources import ResourceLimitError
 from . import _plain, add_geometry_options, geometry_from_args
 
 NAME = "sweep"

@@ -6,10 +6,10 @@ import os
 
 import numpy as np
 
-from .. import sensitivity as sens
-from ..calibration import EXTENDED_PARAMETER_NAMES, PARAMETER_UNITS
-from ..fileio import check_writable
 from ..plotting import contributions_figure, error_budget_figure, save
+from ..studies import sensitivity as sens
+from ..studies.calibration import EXTENDED_PARAMETER_NAMES, PARAMETER_UNITS
+from ..util.fileio import check_writable
 from . import print_json
 
 NAME = "tolerances"

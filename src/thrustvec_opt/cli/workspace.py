@@ -9,10 +9,10 @@ from __future__ import annotations
 import math
 import os
 
+from ..analysis.workspace import check_resolution, workspace_boundary
 from ..errors import InputError
-from ..fileio import check_writable
 from ..plotting import plot_workspace
-from ..workspace import check_resolution, workspace_boundary
+from ..util.fileio import check_writable
 from . import add_constraint_options, add_geometry_options, geometry_from_args, limits_from_args, print_json
 
 NAME = "workspace"

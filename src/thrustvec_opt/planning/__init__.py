@@ -10,6 +10,8 @@
   reproduces its plan and is verified: a :class:`Trajectory`, or a :class:`PlanningError`.
 
 See ``docs/planning.md`` for the formulations and measured figures.
+
+May import: ``errors``, ``util``, ``model``, ``native``, ``kinematics``, ``analysis``, ``dynamics``.
 """
 
 from ..errors import renamed

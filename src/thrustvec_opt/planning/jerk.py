@@ -37,8 +37,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..interrupt import call_solver
-from ..native import native_available
+from ..native.kernels import native_available
+from ..util.interrupt import call_solver
 from .limits import ActuatorLimits, PlanningError
 from .structured import StructuredState, solve_structured
 

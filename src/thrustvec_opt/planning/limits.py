@@ -2,7 +2,7 @@
 
 :class:`ActuatorLimits` is plain validated data (ruckig's style: inputs checked up front, then
 passed around unchanged). The stroke range is not here: it belongs to the
-:class:`~thrustvec_opt.geometry.Geometry` (``stroke_min``, ``stroke_max``).
+:class:`~thrustvec_opt.model.geometry.Geometry` (``stroke_min``, ``stroke_max``).
 """
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import ActuatorLimitsError, PlanningError, renamed
-from ..geometry import AXES
+from ..model.geometry import AXES
 
 __all__ = ["ActuatorLimits", "ActuatorLimitsError", "PlanningError", "AXES"]
 
@@ -50,7 +50,7 @@ class ActuatorLimits:
         Maximum |stroke jerk| [m/s^3].
     f_max : float or (float, float), optional
         Maximum |actuator force| [N] (default None: no force limit). Planned with the
-        planner's payload and propeller load (:mod:`thrustvec_opt.dynamics`).
+        planner's payload and propeller load (:mod:`thrustvec_opt.dynamics.inverse`).
 
     Raises
     ------

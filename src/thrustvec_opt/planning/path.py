@@ -18,8 +18,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .. import attitude, native
 from ..errors import fmt_attitude
+from ..model import attitude
+from ..native import kernels as native
 from .limits import PlanningError
 
 __all__ = ["ChartPath", "WaypointPath", "GreatCirclePath", "ConingPath", "BoundPath", "PathSamples"]
@@ -187,7 +188,7 @@ class BoundPath:
     """A :class:`ChartPath` composed with one mechanism's inverse kinematics.
 
     :meth:`sample` gives the exact stroke derivatives (first to third) at path points by the
-    compiled stroke jets of :mod:`thrustvec_opt.native` (forward-mode AD of the closed form,
+    compiled stroke jets of :mod:`thrustvec_opt.native.kernels` (forward-mode AD of the closed form,
     applied to the path's own jet), so binding a path costs nothing. ``function`` - the
     casadi.Function s -> (u, du, ddu, d, dd, ddd, dddd), usable on symbolic s - is built on
     first use only (the reference NLP of the tests calls it that way).

@@ -33,11 +33,12 @@ from types import SimpleNamespace
 import numpy as np
 from tqdm import tqdm
 
-from .. import attitude, dynamics
+from ..dynamics import inverse as dynamics
 from ..errors import ThrustvecError, WorkspaceError, fmt_attitude
-from ..interrupt import interruptible
-from ..kinematics import Mechanism
-from ..resources import progress_enabled
+from ..kinematics.mechanism import Mechanism
+from ..model import attitude
+from ..util.interrupt import interruptible
+from ..util.resources import progress_enabled
 from .enforce import MAX_SAMPLES, EnforcedSamples, certify_ticks, ruckig_motion
 from .jerk import INFEASIBLE, TimeProfile, intervals_for, sample_time_profile, solve_jerk
 from .limits import AXES, ActuatorLimits, PlanningError
@@ -184,7 +185,7 @@ class Planner:
     progress : bool, optional
         A tqdm bar over the stages of :meth:`follow` (None: when stderr is a terminal and the
         plan is expected to take more than ~2 s).
-    payload, load : thrustvec_opt.dynamics.Payload, PropellerLoad, optional
+    payload, load : thrustvec_opt.dynamics.inverse.Payload, PropellerLoad, optional
         The dynamics model of the force limit ``limits.f_max`` (defaults ``Payload()`` and
         ``PropellerLoad()`` when f_max is set; without f_max they are not used). Path plans
         (:meth:`follow`) are planned under the force limit; every emitted trajectory is verified
@@ -267,7 +268,7 @@ class Planner:
         Returns
         -------
         ndarray (2,)
-            The chart point u of the attitude (:func:`thrustvec_opt.attitude.euler_to_chart`).
+            The chart point u of the attitude (:func:`thrustvec_opt.model.attitude.euler_to_chart`).
 
         Raises
         ------
@@ -436,7 +437,7 @@ class Planner:
 
     def _force_coefficients(self, P):
         """(A, B, C, D) [M, 2] of the actuator forces at path samples ``P`` (see
-        :func:`thrustvec_opt.dynamics.path_force_coefficients`)."""
+        :func:`thrustvec_opt.dynamics.inverse.path_force_coefficients`)."""
         return dynamics.path_force_coefficients(self.mechanism, self.payload, self.load, P.u, P.du, P.ddu, P.dd,
                                        gravity=self.gravity)
 

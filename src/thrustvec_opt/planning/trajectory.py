@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import attitude
 from ..errors import WorkspaceError
+from ..model import attitude
 from .limits import AXES, ActuatorLimits, PlanningError
 
 __all__ = ["Trajectory", "Verification", "forward_attitudes"]
@@ -81,7 +81,7 @@ def forward_attitudes(mechanism, strokes, guess, times=None):
     Parameters
     ----------
     mechanism : Mechanism
-        The mechanism (:meth:`~thrustvec_opt.kinematics.Mechanism.forward` is used).
+        The mechanism (:meth:`~thrustvec_opt.kinematics.mechanism.Mechanism.forward` is used).
     strokes : array_like [N, 2]
         (d2, d3) [m].
     guess : array_like [2] or [N, 2]
@@ -339,7 +339,7 @@ def axes_and_euler(u):
     axis : ndarray [N, 3]
         Unit thrust directions n.
     alpha, beta : ndarray [N]
-        Attitude angles [rad] (:func:`thrustvec_opt.attitude.axis_to_euler`).
+        Attitude angles [rad] (:func:`thrustvec_opt.model.attitude.axis_to_euler`).
     """
     n = attitude.chart_to_axis(u)
     a, b = attitude.axis_to_euler(n)

@@ -2,13 +2,13 @@
 
 A thin adapter so that the planner depends on one small interface, ``names`` plus
 ``evaluate(u[..., 2]) -> g[..., k]``. Extra constraints follow the :class:`ChartConstraints`
-protocol (``names`` and ``evaluate_chart``), which :class:`~thrustvec_opt.constraints.ConstraintSet`
+protocol (``names`` and ``evaluate_chart``), which :class:`~thrustvec_opt.analysis.constraints.ConstraintSet`
 implements and custom constraints may declare by subclassing it. It wraps
 
 * the closure margins of the three bars and the stroke range of the geometry, always (they
   name the cause first where a bar cannot close), and
-* a :class:`thrustvec_opt.constraints.ConstraintSet` (the named device constraints): the one
-  given, or :func:`thrustvec_opt.constraints.default_constraints` of the geometry.
+* a :class:`thrustvec_opt.analysis.constraints.ConstraintSet` (the named device constraints): the one
+  given, or :func:`thrustvec_opt.analysis.constraints.default_constraints` of the geometry.
 
 Margins keep the units of their constraint (m^2 for closure, m for the stroke range, the
 ConstraintSet's own otherwise); only their sign and the argmin are compared across names.
@@ -19,9 +19,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ..constraints import default_constraints
+from ..analysis.constraints import default_constraints
 from ..errors import InputTypeError
-from ..symbolic import BRANCHES
+from ..model.symbolic import BRANCHES
 
 __all__ = ["ChartConstraints", "WorkspaceModel"]
 
@@ -62,7 +62,7 @@ class WorkspaceModel:
     mechanism : Mechanism
         Supplies the geometry (stroke range) and the compiled closed form.
     constraints : ChartConstraints or None or False, optional
-        Extra named constraints (a :class:`~thrustvec_opt.constraints.ConstraintSet` or any
+        Extra named constraints (a :class:`~thrustvec_opt.analysis.constraints.ConstraintSet` or any
         :class:`ChartConstraints`). ``None``: ``default_constraints(geometry)``. ``False``: closure
         margins and stroke range only.
 

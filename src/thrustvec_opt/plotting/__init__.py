@@ -1,7 +1,7 @@
 """All figures of the package, one module per concern; the only importer of matplotlib.
 
-Analyses return data (:class:`~thrustvec_opt.workspace.WorkspaceBoundary`,
-:class:`~thrustvec_opt.singularity.MeasureMap`, :class:`~thrustvec_opt.planning.Trajectory`);
+Analyses return data (:class:`~thrustvec_opt.analysis.workspace.WorkspaceBoundary`,
+:class:`~thrustvec_opt.analysis.singularity.MeasureMap`, :class:`~thrustvec_opt.planning.Trajectory`);
 the functions here take that data and return a :class:`matplotlib.figure.Figure` (never pyplot
 state, never a backend change). Axes speak mm and degrees. Modules:
 
@@ -16,6 +16,9 @@ state, never a backend change). Axes speak mm and degrees. Modules:
 - :mod:`.dynamics`: force maps over the workspace, actuator forces along a manoeuvre
 
 Add a module per new concern (statics, sensitivity, ...) and re-export its figures here.
+
+May import: ``errors``, ``util``, ``model``, ``kinematics``, ``analysis``, ``dynamics``, ``studies``
+(the data it draws; planning results arrive as arguments).
 """
 from __future__ import annotations
 

@@ -18,12 +18,12 @@ from matplotlib.figure import Figure
 from PIL import Image
 from tqdm.auto import tqdm
 
-from ..attitude import euler_to_tilt
-from ..constraints import ConstraintSet, DeviceLimits
+from ..analysis.constraints import ConstraintSet, DeviceLimits
 from ..errors import InputError
-from ..fileio import OutputPathError, atomic_files, atomic_write, check_writable
-from ..kinematics import Mechanism
-from ..resources import progress_enabled
+from ..kinematics.mechanism import Mechanism
+from ..model.attitude import euler_to_tilt
+from ..util.fileio import OutputPathError, atomic_files, atomic_write, check_writable
+from ..util.resources import progress_enabled
 from .mechanism3d import draw_mechanism, scene_states, set_scene_limits
 from .planning import STROKE_NAMES
 from .style import LIMIT_STYLE, legend_right, new_figure, styled

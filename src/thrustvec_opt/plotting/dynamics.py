@@ -1,15 +1,15 @@
 """Figures of the dynamics: force maps over the workspace and actuator forces along a manoeuvre.
 
 Forces in N, angles in degrees, time in s on the axes; the data come from
-:func:`thrustvec_opt.statics.force_map` / :func:`thrustvec_opt.dynamics.dynamic_force_map` and
-:func:`thrustvec_opt.dynamics.actuator_forces`.
+:func:`thrustvec_opt.dynamics.statics.force_map` / :func:`thrustvec_opt.dynamics.inverse.dynamic_force_map` and
+:func:`thrustvec_opt.dynamics.inverse.actuator_forces`.
 """
 from __future__ import annotations
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..statics import ForceMap
+from ..dynamics.statics import ForceMap
 from .style import LIMIT_STYLE, legend_right, new_figure, styled
 
 __all__ = ["force_map_figure", "force_history_figure"]
@@ -23,7 +23,7 @@ def force_map_figure(fm: ForceMap, *, title: str | None = None) -> Figure:
     ----------
     fm : ForceMap
         Forces ``fm.forces`` [N], shape (n_beta, n_alpha, 2), on the grid ``fm.alpha``,
-        ``fm.beta`` [rad] (see :func:`thrustvec_opt.statics.force_map`).
+        ``fm.beta`` [rad] (see :func:`thrustvec_opt.dynamics.statics.force_map`).
     title : str, optional
         Figure title (say the geometry and the load).
 

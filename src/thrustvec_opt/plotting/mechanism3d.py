@@ -1,7 +1,7 @@
 """A 3-D drawing of the RS+2PRS mechanism at any attitude (matplotlib mplot3d), in mm.
 
 Everything drawn comes from the kinematics API (:meth:`Mechanism.pose`), the constraint set
-(:class:`~thrustvec_opt.constraints.ConstraintSet`) and the singularity measure; nothing is
+(:class:`~thrustvec_opt.analysis.constraints.ConstraintSet`) and the singularity measure; nothing is
 recomputed here. Drawn: the bulkhead (a disc at z = 0), the fixed joint R1, the two sliders' rails
 over their stroke range with the slider joints R2, R3, the three bars R_i S_i, the platform
 triangle S1 S2 S3, the platform bodies (spindle, motor, hub capsules of the device limits), the
@@ -24,10 +24,10 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from .. import attitude
-from ..constraints import ConstraintSet, DeviceLimits
-from ..kinematics import Mechanism, Pose
-from ..singularity import singularity_measure
+from ..analysis.constraints import ConstraintSet, DeviceLimits
+from ..analysis.singularity import singularity_measure
+from ..kinematics.mechanism import Mechanism, Pose
+from ..model import attitude
 from .style import constraint_label, new_figure, styled
 
 __all__ = ["SceneState", "scene_state", "scene_states", "draw_mechanism", "mechanism_figure",

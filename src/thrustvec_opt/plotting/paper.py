@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .. import paper
-from ..kinematics import Mechanism
+from ..kinematics.mechanism import Mechanism
+from ..studies import paper
 from .style import LIMIT_STYLE, legend_below, legend_right, new_figure, styled
 
 __all__ = ["figure6_sweep", "figure7_drift", "figure8_stroke_extremes", "stroke_convention_sketch"]

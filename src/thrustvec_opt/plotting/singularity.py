@@ -6,7 +6,7 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from .. import paper
+from ..studies import paper
 from .style import legend_right, new_figure, save, styled
 
 __all__ = ["measure_map_figure", "plot_measure_map"]
@@ -15,7 +15,7 @@ __all__ = ["measure_map_figure", "plot_measure_map"]
 @styled
 def measure_map_figure(mmap, *, beta_max: float = math.radians(paper.BETA_MAX_DEG), minimum=None,
                        stroke_limit: float | None = None, ax=None) -> Figure:
-    """Draw a :class:`~thrustvec_opt.singularity.MeasureMap` over the tilt disc.
+    """Draw a :class:`~thrustvec_opt.analysis.singularity.MeasureMap` over the tilt disc.
 
     Colour = mu (unreachable region masked, white); red lines: type-2 singular curves
     (det J = 0); the black line: closure boundary (type 1 / bar-1 fold); dashed circle:
@@ -26,11 +26,11 @@ def measure_map_figure(mmap, *, beta_max: float = math.radians(paper.BETA_MAX_DE
     ----------
     mmap : MeasureMap
         The sampled measure (``q`` [rad], ``mu`` [-], ``det_sign``, ``strokes`` [m], ``geometry``),
-        from :func:`~thrustvec_opt.singularity.measure_map`.
+        from :func:`~thrustvec_opt.analysis.singularity.measure_map`.
     beta_max : float
         Radius of the reference circle [rad] (default: the paper's 36.6 deg).
     minimum : MinimumResult, optional
-        From :func:`~thrustvec_opt.singularity.minimum_in_disc`: marked with a star at its
+        From :func:`~thrustvec_opt.analysis.singularity.minimum_in_disc`: marked with a star at its
         (alpha, beta), its mu in the legend.
     stroke_limit : float, optional
         Stroke magnitude [m] whose contour is drawn.

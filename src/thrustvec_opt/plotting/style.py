@@ -12,7 +12,7 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..fileio import atomic_savefig
+from ..util.fileio import atomic_savefig
 
 __all__ = ["DPI", "FONT_SIZE", "new_figure", "styled", "save", "legend_below", "legend_right",
            "alpha_deg_unwrapped", "min_yrange", "constraint_label", "LIMIT_STYLE"]
@@ -69,7 +69,7 @@ def styled(fn):
 
 
 def save(fig: Figure, path, **kwargs):
-    """Save ``fig`` atomically at :data:`DPI` (:func:`~thrustvec_opt.fileio.atomic_savefig`).
+    """Save ``fig`` atomically at :data:`DPI` (:func:`~thrustvec_opt.util.fileio.atomic_savefig`).
 
     Parameters
     ----------
@@ -221,7 +221,7 @@ def constraint_label(name: str) -> str:
     Parameters
     ----------
     name : str
-        A name of :func:`thrustvec_opt.constraints.constraint_names` (or ``"a+b"`` at a corner,
+        A name of :func:`thrustvec_opt.analysis.constraints.constraint_names` (or ``"a+b"`` at a corner,
         or ``"beta_limit"``).
 
     Returns

@@ -1,15 +1,15 @@
-"""Figures of the tolerance study (:func:`thrustvec_opt.sensitivity.tolerance_study`).
+"""Figures of the tolerance study (:func:`thrustvec_opt.studies.sensitivity.tolerance_study`).
 
 Angles in degrees on the axes; the figures are returned, saving is the caller's
-(:func:`thrustvec_opt.fileio.atomic_savefig`).
+(:func:`thrustvec_opt.util.fileio.atomic_savefig`).
 """
 from __future__ import annotations
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..calibration import EXTENDED_PARAMETER_NAMES
-from ..sensitivity import PROTOTYPE_MISSES, ErrorBudget
+from ..studies.calibration import EXTENDED_PARAMETER_NAMES
+from ..studies.sensitivity import PROTOTYPE_MISSES, ErrorBudget
 from .style import legend_below, legend_right, new_figure, styled
 
 __all__ = ["error_budget_figure", "contributions_figure"]

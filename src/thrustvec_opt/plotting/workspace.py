@@ -14,7 +14,7 @@ __all__ = ["workspace_figure", "plot_workspace"]
 
 @styled
 def workspace_figure(wb) -> Figure:
-    """Polar plot of a :class:`~thrustvec_opt.workspace.WorkspaceBoundary`.
+    """Polar plot of a :class:`~thrustvec_opt.analysis.workspace.WorkspaceBoundary`.
 
     Angle: precession alpha [deg]; radius: beta_max(alpha) [deg]. Each sample is coloured by the
     constraint active there (human names: "cone limit at S3", ...); the inscribed cone is a dashed

@@ -1,0 +1,798 @@
+"""Named workspace constraints g(u) >= 0 of the real device, as exact CasADi expressions.
+
+Every constraint is a smooth (or piecewise-smooth, see below) CasADi SX expression of the
+non-singular axis chart u = (n_x, n_y) (:mod:`thrustvec_opt.model.symbolic`), built from
+:func:`thrustvec_opt.model.symbolic.axis_expressions`, so exact derivatives come from CasADi's AD and
+the expressions can be embedded into other NLPs (the planner, design optimisation).
+
+Units of g (chosen so that one unit of every constraint is a comparable physical distance
+to the limit; ``margin`` takes the minimum over these mixed units, so compare signs, not sizes,
+across groups):
+
+=====================  ==========================================================  ========
+group / names          g                                                           unit
+=====================  ==========================================================  ========
+``assembly_bar{i}``    (l_i^2 - h_i^2) / (2 l_i) - assembly_margin; h_i the bar's   m
+                       horizontal offset. Equals l_i - h_i to first order at the
+                       closure limit h_i = l_i, and is polynomial (smooth) in u.
+``stroke_min_d{i}``    d_i - stroke_min                                            m
+``stroke_max_d{i}``    stroke_max - d_i                                            m
+``cone_S{i}``          (cos theta_i - cos L) / sin L, theta_i the angle between     rad
+                       bar i and its joint housing's axis, L = cone_limit. Equals
+                       L - theta_i to first order at the limit; smooth through
+                       theta_i = 0 (an angle itself has a kink there).
+``clearance_*``        dist(segment a, segment b) - (radius_a + radius_b +          m
+                       clearance): bar i vs each platform body (capsules) and
+                       bar vs bar.
+``singularity``        mu(u) - singularity_margin, mu the normalised measure of     1
+                       :func:`thrustvec_opt.analysis.singularity.measure_expression`
+``paper_s5``           the paper's Section-5 criterion with z = bulkhead normal     rad
+                       e_z: (n_z - c_1) / sqrt(1 - c_1^2), c_1 = (S1R1 . e_z) / l1.
+                       Zero exactly where (S1R1 . e_z)/l1 = cos beta; equals
+                       theta_1 - beta to first order (theta_1 = angle of bar 1
+                       from e_z).
+``paper_s5_spindle``   the same with z = the spindle axis n (the platform normal):  rad
+                       (n_z - c_n) / sqrt(1 - c_n^2), c_n = (S1R1 . n) / l1.
+=====================  ==========================================================  ========
+
+Smoothness. The segment-segment distance is computed with the exact clamped closest-point
+construction (Ericson, *Real-Time Collision Detection*, 5.1.9). The squared distance is the
+minimum of a smooth function over [0, 1]^2, hence C1 wherever the minimiser is unique
+(Danskin's theorem), i.e. everywhere except when the two segments are parallel with
+overlapping projections (there the value is still exact and Lipschitz, but the derivative may
+jump). ``paper_s5`` is non-smooth only where bar 1 is vertical, ``paper_s5_spindle`` only where
+bar 1 is parallel to the spindle, and ``singularity`` where mu = 0 (|det| kink); none of these
+points is feasible for the constraint in question.
+
+Beyond the closure limit of a bar the kinematics (square roots) are undefined: there the
+``assembly_*`` constraints stay finite and negative, while the others evaluate to NaN in the
+raw expressions; :meth:`ConstraintSet.evaluate_chart` returns ``-inf`` (violated) for them.
+
+Symbolic geometry (design optimisation). :func:`parametric_expressions` builds the same
+constraints with the geometry (l1, l2, l3, r, R, stroke_min, stroke_max) given as CasADi SX,
+so IPOPT gets exact derivatives with respect to the design too. The default housing axes are
+then derived symbolically (:func:`home_bar_directions_expression`), so they move with the
+geometry exactly as :class:`ConstraintSet` re-derives them numerically for each geometry.
+
+Joint housing axes (cone limit). Default: the direction of each bar at the home pose,
+expressed in the platform frame M (so the housing turns with the platform), i.e. each ball
+joint is mounted centred on its bar at home. This is the usual design choice because it
+gives the largest symmetric swing range about the home pose; a housing along the platform
+normal would start ~32 deg off-centre for the paper's geometry and waste most of a typical
+ball joint's range. Other axes can be given per joint in ``DeviceLimits.joint_axes``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..errors import DeviceLimitsError, HomeInfeasibleError, InputError, InputTypeError, ShapeError, renamed
+from ..model import attitude
+from ..model.attitude import real_array
+from ..model.geometry import AXES, Geometry, geometry_of
+from ..model.symbolic import axis_expressions, chart_axis
+from .singularity import measure_expression
+
+__all__ = [
+    "Capsule", "DeviceLimits", "ConstraintSet", "default_constraints", "constraint_names",
+    "DeviceLimitsError", "HomeInfeasibleError", "GROUPS", "DEFAULT_BODIES", "PARAMETER_KEYS", "geometry_values",
+    "home_bar_directions_expression", "parametric_expressions",
+]
+
+#: Constraint groups; a group name in ``DeviceLimits.disabled`` disables all its members.
+GROUPS = ("assembly", "stroke", "cone", "clearance", "singularity", "paper_s5", "paper_s5_spindle")
+
+
+def _real(owner: str, name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise DeviceLimitsError(f"{owner}.{name} must be a real number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise DeviceLimitsError(f"{owner}.{name} must be finite, got {value!r}")
+    return value
+
+
+def _vec3(owner: str, name: str, value) -> tuple[float, float, float]:
+    try:
+        items = tuple(value)
+    except TypeError:
+        raise DeviceLimitsError(f"{owner}.{name} must be a 3-vector, got {value!r}") from None
+    if len(items) != 3:
+        raise DeviceLimitsError(f"{owner}.{name} must be a 3-vector, got {value!r}")
+    return tuple(_real(owner, f"{name}[{k}]", v) for k, v in enumerate(items))
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A body fixed to the platform: the set of points within ``radius`` of a segment.
+
+    Parameters
+    ----------
+    name : str
+        Used in constraint names (``clearance_bar1_<name>``); letters, digits and ``_``.
+    start, end : 3-tuple of float
+        Segment end points in the platform frame M [m] (z_M = platform normal = spindle axis,
+        positive towards the bulkhead).
+    radius : float
+        Capsule radius [m], >= 0.
+    """
+
+    name: str
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+    radius: float
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name or not self.name.replace("_", "").isalnum():
+            raise DeviceLimitsError(f"Capsule.name must be a non-empty identifier, got {self.name!r}")
+        owner = f"Capsule({self.name})"
+        object.__setattr__(self, "start", _vec3(owner, "start", self.start))
+        object.__setattr__(self, "end", _vec3(owner, "end", self.end))
+        radius = _real(owner, "radius", self.radius)
+        if radius < 0.0:
+            raise DeviceLimitsError(f"{owner}.radius must be >= 0 m, got {radius!r} m")
+        object.__setattr__(self, "radius", radius)
+        if math.dist(self.start, self.end) <= 1e-9:
+            raise DeviceLimitsError(f"{owner}: start and end must differ (length > 0), got {self.start} and {self.end}")
+
+
+#: Default platform bodies (assumed: the paper gives no dimensions). The propeller motor and
+#: its spindle sit on the bulkhead side of the platform, between the bars (Section 5: bar 1
+#: "first interferes with the motor spindle"); the propeller hub is on the far side, where no
+#: bar can reach it (kept so that the constraint set is complete for other layouts).
+DEFAULT_BODIES = (
+    Capsule("spindle", (0.0, 0.0, 0.0), (0.0, 0.0, 0.080), 0.006),
+    Capsule("motor", (0.0, 0.0, 0.010), (0.0, 0.0, 0.050), 0.018),
+    Capsule("hub", (0.0, 0.0, -0.060), (0.0, 0.0, -0.010), 0.025),
+)
+
+
+@dataclass(frozen=True)
+class DeviceLimits:
+    """Constraint parameters of the device, beside :class:`~thrustvec_opt.Geometry` (SI).
+
+    The stroke range [stroke_min, stroke_max] is ``Geometry``'s. Defaults are assumptions
+    typical of a small 3D-printed prototype (the paper states none of them).
+
+    Parameters
+    ----------
+    assembly_margin : float
+        Required closure margin of every bar, l_i - h_i >= margin to first order [m], >= 0.
+    cone_limit : float
+        Maximum angle between a bar and its spherical joint's housing axis [rad], in (0, pi).
+        Default 50 deg (``math.radians(50.0)``; a common ball-joint/rod-end swing range).
+    joint_axes : tuple of three 3-vectors or None
+        Housing axes of S1, S2, S3 in the platform frame M (normalised here); ``None`` = each
+        bar's direction at the home pose (see the module docstring for why).
+    bar_radius : float
+        Radius of the bars, modelled as capsules around R_i-S_i [m], >= 0.
+    clearance : float
+        Minimum gap between any two bodies (bar-bar and bar-platform body) [m], >= 0.
+    bodies : tuple of Capsule
+        Bodies fixed to the platform (spindle, motor, hub, ...).
+    singularity_margin : float
+        Lower bound of the normalised singularity measure mu, in [0, 1).
+    disabled : tuple of str
+        Constraint names or group names (:data:`GROUPS`) to leave out. The paper's criteria
+        are disabled by default: they are a proxy of the interference constraints, kept for
+        comparison with the paper. ``assembly`` cannot be disabled (the kinematics do not
+        exist beyond it), but ``assembly_margin`` may be 0.
+    """
+
+    assembly_margin: float = 0.002
+    cone_limit: float = math.radians(50.0)
+    joint_axes: tuple | None = None
+    bar_radius: float = 0.004
+    clearance: float = 0.001
+    bodies: tuple = DEFAULT_BODIES
+    singularity_margin: float = 0.05
+    disabled: tuple = ("paper_s5", "paper_s5_spindle")
+
+    def __post_init__(self) -> None:
+        owner = "DeviceLimits"
+        for name in ("assembly_margin", "bar_radius", "clearance"):
+            value = _real(owner, name, getattr(self, name))
+            if value < 0.0:
+                raise DeviceLimitsError(f"{owner}.{name} must be >= 0 m, got {value!r} m")
+            object.__setattr__(self, name, value)
+        cone = _real(owner, "cone_limit", self.cone_limit)
+        if not 0.0 < cone < math.pi:
+            raise DeviceLimitsError(f"{owner}.cone_limit must be in (0, pi) rad, got {cone!r} rad")
+        object.__setattr__(self, "cone_limit", cone)
+        sing = _real(owner, "singularity_margin", self.singularity_margin)
+        if not 0.0 <= sing < 1.0:
+            raise DeviceLimitsError(f"{owner}.singularity_margin must be in [0, 1) (mu is in [0, 1]), got {sing!r}")
+        object.__setattr__(self, "singularity_margin", sing)
+        if self.joint_axes is not None:
+            axes = tuple(self.joint_axes)
+            if len(axes) != 3:
+                raise DeviceLimitsError(f"{owner}.joint_axes must hold three 3-vectors (S1, S2, S3), "
+                                        f"got {self.joint_axes!r}")
+            normed = []
+            for k, a in enumerate(axes):
+                v = _vec3(owner, f"joint_axes[{k}]", a)
+                n = math.hypot(*v)
+                if n == 0.0:
+                    raise DeviceLimitsError(f"{owner}.joint_axes[{k}] must be a non-zero vector, got {v}")
+                normed.append(tuple(c / n for c in v))
+            object.__setattr__(self, "joint_axes", tuple(normed))
+        bodies = tuple(self.bodies)
+        for b in bodies:
+            if not isinstance(b, Capsule):
+                raise DeviceLimitsError(f"{owner}.bodies must be Capsule objects, got {b!r}")
+        names = [b.name for b in bodies]
+        if len(set(names)) != len(names):
+            raise DeviceLimitsError(f"{owner}.bodies have duplicate names: {names}")
+        object.__setattr__(self, "bodies", bodies)
+        if isinstance(self.disabled, str):
+            raise DeviceLimitsError(f"{owner}.disabled must be a sequence of names, got the string {self.disabled!r}")
+        disabled = tuple(self.disabled)
+        known = set(GROUPS) | set(constraint_names(self, include_disabled=True))
+        for name in disabled:
+            if name not in known:
+                raise DeviceLimitsError(f"{owner}.disabled: unknown constraint or group {name!r}; known: "
+                                  f"{sorted(known)}")
+            if name == "assembly" or name.startswith("assembly_"):
+                raise DeviceLimitsError(f"{owner}.disabled: {name!r} cannot be disabled (the kinematics end at "
+                                  "closure); set assembly_margin=0 instead")
+        object.__setattr__(self, "disabled", disabled)
+
+    def replace(self, **changes) -> DeviceLimits:
+        """A copy with some fields changed (validated like a new object).
+
+        Parameters
+        ----------
+        **changes
+            New field values by name (SI units, as the constructor).
+
+        Returns
+        -------
+        DeviceLimits
+            The validated copy.
+
+        Raises
+        ------
+        DeviceLimitsError
+            If a new value is non-physical (as the constructor).
+        """
+        return dataclasses.replace(self, **changes)
+
+    def enabling(self, *names: str) -> DeviceLimits:
+        """A copy with the given constraint or group names removed from ``disabled``.
+
+        A name enables only what is listed in ``disabled`` under exactly that name: a constraint
+        whose group is disabled stays disabled until the group is enabled.
+
+        Parameters
+        ----------
+        *names : str
+            Constraint or group names, as they appear in ``disabled``; others are ignored.
+
+        Returns
+        -------
+        DeviceLimits
+            The copy.
+        """
+        return self.replace(disabled=tuple(d for d in self.disabled if d not in names))
+
+    def only(self, *groups: str) -> DeviceLimits:
+        """A copy with every group disabled except ``assembly`` and the given ones.
+
+        Parameters
+        ----------
+        *groups : str
+            Group names of :data:`GROUPS` to keep enabled.
+
+        Returns
+        -------
+        DeviceLimits
+            The copy (its ``disabled`` lists whole groups only).
+
+        Raises
+        ------
+        DeviceLimitsError
+            If a name is not a group of :data:`GROUPS`.
+        """
+        for g in groups:
+            if g not in GROUPS:
+                raise DeviceLimitsError(f"unknown constraint group {g!r}; known: {list(GROUPS)}")
+        return self.replace(disabled=tuple(g for g in GROUPS if g != "assembly" and g not in groups))
+
+
+def _group_of(name: str) -> str:
+    for g in sorted(GROUPS, key=len, reverse=True):
+        if name == g or name.startswith(g + "_"):
+            return g
+    raise DeviceLimitsError(f"constraint {name!r} belongs to no group of {list(GROUPS)}")
+
+
+def constraint_names(limits: DeviceLimits | None = None, *, include_disabled: bool = False) -> tuple[str, ...]:
+    """Names of the constraints of ``limits`` (default :class:`DeviceLimits`), in order.
+
+    Parameters
+    ----------
+    limits : DeviceLimits, optional
+        Supplies the platform bodies and the disabled names. With None: the default bodies and
+        every constraint (nothing disabled).
+    include_disabled : bool, optional
+        Also list the disabled constraints (default False).
+
+    Returns
+    -------
+    tuple of str
+        Names in the order of every constraint k-vector (``assembly_bar1`` ... ``paper_s5_spindle``).
+    """
+    bodies = limits.bodies if limits is not None else DEFAULT_BODIES
+    names = [f"assembly_bar{i}" for i in (1, 2, 3)]
+    names += ["stroke_min_d2", "stroke_max_d2", "stroke_min_d3", "stroke_max_d3"]
+    names += [f"cone_S{i}" for i in (1, 2, 3)]
+    names += [f"clearance_bar{i}_{b.name}" for i in (1, 2, 3) for b in bodies]
+    names += ["clearance_bar1_bar2", "clearance_bar1_bar3", "clearance_bar2_bar3"]
+    names += ["singularity", "paper_s5", "paper_s5_spindle"]
+    if include_disabled or limits is None:
+        return tuple(names)
+    off = set(limits.disabled)
+    return tuple(n for n in names if n not in off and _group_of(n) not in off)
+
+
+def _segment_distance(p1, q1, p2, q2):
+    """Exact distance [m] between segments p1-q1 and p2-q2 (CasADi SX 3-vectors).
+
+    Ericson's clamped closest-point construction; C1 except for parallel overlapping segments.
+    """
+    d1 = q1 - p1
+    d2 = q2 - p2
+    rr = p1 - p2
+    a = ca.dot(d1, d1)
+    e = ca.dot(d2, d2)
+    f = ca.dot(d2, rr)
+    b = ca.dot(d1, d2)
+    c = ca.dot(d1, rr)
+    denom = a * e - b * b
+    # For (nearly) parallel segments any s is a valid start; the relative floor keeps the
+    # division finite (and its derivative) without changing non-parallel results.
+    s = ca.fmin(ca.fmax((b * f - c * e) / ca.fmax(denom, 1e-12 * a * e), 0), 1)
+    t = (b * s + f) / e
+    s_lo = ca.fmin(ca.fmax(-c / a, 0), 1)
+    s_hi = ca.fmin(ca.fmax((b - c) / a, 0), 1)
+    s = ca.if_else(t < 0, s_lo, ca.if_else(t > 1, s_hi, s))
+    t = ca.fmin(ca.fmax(t, 0), 1)
+    diff = (p1 + s * d1) - (p2 + t * d2)
+    return ca.sqrt(ca.dot(diff, diff))
+
+
+#: Keys of a parameter mapping accepted by :func:`parametric_expressions` (Geometry fields).
+PARAMETER_KEYS = ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max")
+
+
+def geometry_values(geometry: Geometry) -> dict:
+    """The numeric :data:`PARAMETER_KEYS` of ``geometry`` as a dict (metres).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The geometry.
+
+    Returns
+    -------
+    dict
+        ``l1, l2, l3, r, R, stroke_min, stroke_max`` -> float [m].
+
+    Raises
+    ------
+    InputTypeError
+        If ``geometry`` is not a Geometry.
+    """
+    if not isinstance(geometry, Geometry):
+        raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+    return {k: getattr(geometry, k) for k in PARAMETER_KEYS}
+
+
+def home_bar_directions_expression(params) -> list:
+    """Unit bar directions S_i -> R_i at home, in the platform frame (T = I at home).
+
+    Derived from :func:`~thrustvec_opt.model.symbolic.axis_expressions` at u = 0 (n = e_z), so
+    they follow the geometry when it is a decision variable. |R_i - S_i| = l_i exactly.
+
+    Parameters
+    ----------
+    params : sequence
+        (l1, l2, l3, r, R) [m], floats or CasADi SX.
+
+    Returns
+    -------
+    list of casadi.SX
+        Three 3x1 unit vectors (dimensionless), one per bar.
+    """
+    zero = ca.SX(0)
+    ex = axis_expressions(zero, zero, ca.SX(1), params)
+    return [(ex["Rj"][:, i] - ex["S"][:, i]) / params[i] for i in range(3)]
+
+
+def _build_expressions(u, geometry, limits: DeviceLimits, home_dirs=None) -> dict:
+    """All constraint expressions (enabled or not) by name, as SX scalars of the chart u.
+
+    ``geometry`` is a :class:`Geometry` or a mapping of :data:`PARAMETER_KEYS` to floats or
+    CasADi SX (symbolic design parameters). ``home_dirs`` are the numeric home bar
+    directions (platform frame); ``None`` derives them from the (possibly symbolic) geometry.
+    """
+    values = geometry_values(geometry) if isinstance(geometry, Geometry) else dict(geometry)
+    missing = [k for k in PARAMETER_KEYS if k not in values]
+    if missing:
+        raise InputError(f"geometry parameters missing: {missing}; need {list(PARAMETER_KEYS)}")
+    params = tuple(values[k] for k in ("l1", "l2", "l3", "r", "R"))
+    lengths = params[:3]
+    nx, ny, nz = chart_axis(u)
+    ex = axis_expressions(nx, ny, nz, params)
+    T, S, Rj, d, m = ex["rotation"], ex["S"], ex["Rj"], ex["strokes"], ex["margins"]
+    origin = ex["origin"]
+    n = ex["axis"]
+    g = {}
+    for i in range(3):
+        g[f"assembly_bar{i + 1}"] = m[i] / (2 * lengths[i]) - limits.assembly_margin
+    for k, di in enumerate(AXES):
+        g[f"stroke_min_{di}"] = d[k] - values["stroke_min"]
+        g[f"stroke_max_{di}"] = values["stroke_max"] - d[k]
+    if limits.joint_axes is not None:
+        axes = [ca.DM(a) for a in limits.joint_axes]
+    elif home_dirs is not None:
+        axes = [ca.DM(a) for a in home_dirs]
+    else:
+        axes = home_bar_directions_expression(params)
+    cL, sL = math.cos(limits.cone_limit), math.sin(limits.cone_limit)
+    bars = []
+    for i in range(3):
+        bar = Rj[:, i] - S[:, i]  # S_i -> R_i, length l_i exactly
+        bars.append((S[:, i], Rj[:, i]))
+        housing = ca.mtimes(T, axes[i])
+        cos_theta = ca.dot(bar, housing) / lengths[i]
+        g[f"cone_S{i + 1}"] = (cos_theta - cL) / sL
+    for i in range(3):
+        for body in limits.bodies:
+            p = ca.mtimes(T, ca.DM(body.start)) + origin
+            q = ca.mtimes(T, ca.DM(body.end)) + origin
+            dist = _segment_distance(bars[i][0], bars[i][1], p, q)
+            g[f"clearance_bar{i + 1}_{body.name}"] = dist - (limits.bar_radius + body.radius + limits.clearance)
+    for i, j in ((0, 1), (0, 2), (1, 2)):
+        dist = _segment_distance(bars[i][0], bars[i][1], bars[j][0], bars[j][1])
+        g[f"clearance_bar{i + 1}_bar{j + 1}"] = dist - (2 * limits.bar_radius + limits.clearance)
+    g["singularity"] = measure_expression(u, params) - limits.singularity_margin
+    bar1 = Rj[:, 0] - S[:, 0]
+    c1 = bar1[2] / lengths[0]
+    g["paper_s5"] = (nz - c1) / ca.sqrt(1 - c1**2)
+    cn = ca.dot(bar1, n) / lengths[0]
+    g["paper_s5_spindle"] = (nz - cn) / ca.sqrt(1 - cn**2)
+    return g
+
+
+def parametric_expressions(u, values, limits: DeviceLimits | None = None) -> ca.SX:
+    """The enabled constraints of ``limits`` as an SX k-vector of chart point and geometry.
+
+    With numeric ``values`` the result equals :meth:`ConstraintSet.expressions` (to rounding).
+
+    Parameters
+    ----------
+    u : casadi.SX
+        2x1 chart point u = (n_x, n_y) (any SX expression, e.g. of other decision variables).
+    values : mapping
+        :data:`PARAMETER_KEYS` -> float or casadi.SX: bar lengths, radii and stroke range [m].
+        Symbolic entries make the constraints differentiable with respect to the geometry
+        (design optimisation); the joint-housing axes (when ``limits.joint_axes`` is None)
+        are the home bar directions of that same symbolic geometry.
+    limits : DeviceLimits, optional
+        Numeric constraint parameters (default :class:`DeviceLimits`); its enabled names give
+        the order of the result (:func:`constraint_names`). Units per name: see the module
+        docstring.
+
+    Returns
+    -------
+    casadi.SX, shape (k, 1)
+        g(u, values), the constraints g >= 0 in the order of :func:`constraint_names`.
+
+    Raises
+    ------
+    ShapeError
+        If ``u`` is not a 2x1 casadi.SX.
+    InputTypeError
+        If ``limits`` is not a DeviceLimits.
+    InputError
+        If ``values`` has an unknown key or misses one of :data:`PARAMETER_KEYS`.
+    """
+    if not isinstance(u, ca.SX) or u.shape != (2, 1):
+        raise ShapeError(f"u must be a 2x1 casadi.SX, got {type(u).__name__} {getattr(u, 'shape', '')}")
+    limits = limits if limits is not None else DeviceLimits()
+    if not isinstance(limits, DeviceLimits):
+        raise InputTypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
+    unknown = sorted(set(values) - set(PARAMETER_KEYS))
+    if unknown:
+        raise InputError(f"unknown geometry parameter(s) {unknown}; known: {list(PARAMETER_KEYS)}")
+    allg = _build_expressions(u, values, limits)
+    return ca.vertcat(*[allg[n] for n in constraint_names(limits)])
+
+
+def _home_bar_directions(geometry: Geometry):
+    """Unit directions S_i -> R_i at home in the platform frame (T = I at home), as floats.
+
+    The numbers of :func:`home_bar_directions_expression` (no Mechanism, no compiled function).
+    """
+    params = [float(getattr(geometry, k)) for k in ("l1", "l2", "l3", "r", "R")]
+    dirs = home_bar_directions_expression(params)
+    return tuple(tuple(float(c) for c in np.asarray(ca.evalf(d)).ravel()) for d in dirs)
+
+
+class ConstraintSet:
+    """The enabled constraints g(u) >= 0 of one (geometry, limits) pair, compiled once.
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The geometry.
+    limits : DeviceLimits, optional
+        Constraint parameters; default :class:`DeviceLimits`.
+
+    Attributes
+    ----------
+    geometry : Geometry
+        As given.
+    limits : DeviceLimits
+        As given (or the default).
+    names : tuple[str, ...]
+        Names of the enabled constraints, the order of every k-vector below.
+    function_chart : casadi.Function
+        ``g(u)``: u (2x1) -> g (k x 1), units per name (see the module docstring).
+    jacobian_chart : casadi.Function
+        ``dg/du``: u (2x1) -> (k x 2).
+
+    Raises
+    ------
+    InputTypeError
+        If ``geometry`` is not a Geometry or ``limits`` not a DeviceLimits.
+    """
+
+    def __init__(self, geometry: Geometry, limits: DeviceLimits | None = None):
+        if not isinstance(geometry, Geometry):
+            raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")
+        limits = limits if limits is not None else DeviceLimits()
+        if not isinstance(limits, DeviceLimits):
+            raise InputTypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
+        self.geometry = geometry
+        self.limits = limits
+        self.names = constraint_names(limits)
+        self._home_dirs = _home_bar_directions(geometry)
+        u = ca.SX.sym("u", 2)
+        allg = _build_expressions(u, geometry, limits, self._home_dirs)
+        g = ca.vertcat(*[allg[n] for n in self.names])
+        self._u_sym, self._g_sym = u, g
+        self.function_chart = ca.Function("constraints_chart", [u], [g], ["u"], ["g"])
+        self.jacobian_chart = ca.Function("constraints_jac_chart", [u], [ca.jacobian(g, u)], ["u"], ["dg_du"])
+
+    def __repr__(self) -> str:
+        return f"ConstraintSet({self.geometry.name}, {len(self.names)} constraints)"
+
+    def __reduce__(self):
+        # CasADi SX graphs do not pickle on their own; the set is rebuilt from its two inputs
+        return (ConstraintSet, (self.geometry, self.limits))
+
+    def expressions(self, u_sym) -> ca.SX:
+        """The k-vector of enabled constraints as CasADi SX of a 2x1 SX chart point ``u_sym``.
+
+        For embedding into other NLPs (``g >= 0`` there).
+
+        Parameters
+        ----------
+        u_sym : casadi.SX
+            2x1 chart point; any SX expression (for example u of another decision variable).
+
+        Returns
+        -------
+        casadi.SX, shape (k, 1)
+            The constraints, order :attr:`names`; units per name: see the module docstring (m, rad or 1).
+
+        Raises
+        ------
+        ShapeError
+            If ``u_sym`` is not a 2x1 casadi.SX.
+        """
+        if not isinstance(u_sym, ca.SX) or u_sym.shape != (2, 1):
+            raise ShapeError(f"u_sym must be a 2x1 casadi.SX, got {type(u_sym).__name__} {getattr(u_sym, 'shape', '')}")
+        return ca.substitute(self._g_sym, self._u_sym, u_sym)
+
+    # ------------------------------------------------------------------ numeric evaluation
+    def evaluate_chart(self, u) -> np.ndarray:
+        """Constraint values g at chart points u = (n_x, n_y).
+
+        Where a bar cannot close, constraints whose kinematics are undefined there are
+        returned as ``-inf`` (violated); the ``assembly_*`` entries stay finite.
+
+        Parameters
+        ----------
+        u : array_like, shape (..., 2)
+            Chart points (dimensionless), |u| < 1.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., k)
+            g, order :attr:`names`; units per name: see the module docstring (m, rad or 1).
+
+        Raises
+        ------
+        InputTypeError
+            If ``u`` is not real numbers.
+        ShapeError
+            If the last dimension of ``u`` is not 2.
+        WorkspaceError
+            If ``u`` is not finite or some |u| >= 1.
+        """
+        u = real_array("chart points u", u).astype(float, copy=False)
+        if u.shape[-1:] != (2,):
+            raise ShapeError(f"chart points must have a last dimension of 2, got shape {u.shape}")
+        attitude.chart_to_axis(u)  # rejects non-finite points and |u| >= 1
+        flat = np.ascontiguousarray(u).reshape(-1, 2)
+        g = np.asarray(self.function_chart(flat.T)).T
+        g = np.where(np.isnan(g), -np.inf, g)
+        return g.reshape(*u.shape[:-1], len(self.names))
+
+    def evaluate(self, alpha, beta) -> np.ndarray:
+        """Constraint values g at attitudes (alpha, beta) (broadcast); |beta| < 90 deg.
+
+        Parameters
+        ----------
+        alpha, beta : array_like
+            Precession and nutation [rad], broadcastable.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., k)
+            g, order :attr:`names`; units per name: see the module docstring (m, rad or 1).
+
+        Raises
+        ------
+        WorkspaceError
+            If an angle is not finite or |beta| >= 90 deg.
+        """
+        return self.evaluate_chart(attitude.euler_to_chart(alpha, beta))
+
+    def margin(self, alpha, beta) -> np.ndarray:
+        """Smallest constraint value min_k g_k at (alpha, beta).
+
+        Parameters
+        ----------
+        alpha, beta : array_like
+            Precession and nutation [rad], broadcastable; |beta| < 90 deg.
+
+        Returns
+        -------
+        numpy.ndarray, shape broadcast(alpha, beta).shape
+            min_k g_k in mixed units (m, rad, 1): its sign is meaningful (>= 0 feasible), not its size.
+
+        Raises
+        ------
+        WorkspaceError
+            As :meth:`evaluate`.
+        """
+        return np.min(self.evaluate(alpha, beta), axis=-1)
+
+    def active(self, alpha, beta) -> np.ndarray:
+        """Name of the binding (smallest) constraint at (alpha, beta).
+
+        Parameters
+        ----------
+        alpha, beta : array_like
+            Precession and nutation [rad], broadcastable; |beta| < 90 deg.
+
+        Returns
+        -------
+        numpy.ndarray of str (object dtype), shape broadcast(alpha, beta).shape
+            Entries of :attr:`names`.
+
+        Raises
+        ------
+        WorkspaceError
+            As :meth:`evaluate`.
+        """
+        idx = np.argmin(self.evaluate(alpha, beta), axis=-1)
+        return np.asarray(self.names, dtype=object)[idx]
+
+    def margin_chart(self, u) -> np.ndarray:
+        """Smallest constraint value min_k g_k at chart points u.
+
+        Parameters
+        ----------
+        u : array_like, shape (..., 2)
+            Chart points (dimensionless), |u| < 1.
+
+        Returns
+        -------
+        numpy.ndarray, shape (...)
+            min_k g_k in mixed units (sign meaningful, see :meth:`margin`).
+
+        Raises
+        ------
+        WorkspaceError
+            As :meth:`evaluate_chart`.
+        """
+        return np.min(self.evaluate_chart(u), axis=-1)
+
+    def active_chart(self, u) -> np.ndarray:
+        """Name of the binding (smallest) constraint at chart points u.
+
+        Parameters
+        ----------
+        u : array_like, shape (..., 2)
+            Chart points (dimensionless), |u| < 1.
+
+        Returns
+        -------
+        numpy.ndarray of str (object dtype), shape (...)
+            Entries of :attr:`names`.
+
+        Raises
+        ------
+        WorkspaceError
+            As :meth:`evaluate_chart`.
+        """
+        idx = np.argmin(self.evaluate_chart(u), axis=-1)
+        return np.asarray(self.names, dtype=object)[idx]
+
+    def check_home(self) -> None:
+        """Check that the home pose satisfies every enabled constraint.
+
+        Raises
+        ------
+        HomeInfeasibleError
+            If some g < 0 (or NaN) at u = 0; names the most violated constraint and its value.
+        """
+        g = self.evaluate_chart(np.zeros(2))
+        bad = np.flatnonzero(~(g >= 0.0))
+        if bad.size:
+            k = int(bad[np.argmin(g[bad])])
+            raise HomeInfeasibleError(
+                f"the home pose (beta = 0) of geometry {self.geometry.name!r} violates constraint "
+                f"{self.names[k]!r}: g = {g[k]:.6g} < 0 (see thrustvec_opt.analysis.constraints for its unit)",
+                constraint=self.names[k], value=float(g[k]))
+
+
+@functools.lru_cache(maxsize=32)
+def _cached(geometry: Geometry, limits: DeviceLimits) -> ConstraintSet:
+    return ConstraintSet(geometry, limits)
+
+
+def default_constraints(geometry: Geometry, limits: DeviceLimits | None = None, *,
+                        check_home: bool = True) -> ConstraintSet:
+    """The (cached) :class:`ConstraintSet` of ``geometry`` and ``limits`` (default limits).
+
+    Parameters
+    ----------
+    geometry : Geometry or Mechanism
+        The device (a Mechanism's geometry is used).
+    limits : DeviceLimits, optional
+        Constraint parameters; default :class:`DeviceLimits`.
+    check_home : bool, optional
+        Check that the home pose is feasible (default True).
+
+    Returns
+    -------
+    ConstraintSet
+        Shared between calls with equal arguments (an LRU cache of 32).
+
+    Raises
+    ------
+    InputTypeError
+        If ``geometry`` is neither a Geometry nor a Mechanism.
+    HomeInfeasibleError
+        With ``check_home``, naming the first enabled constraint that the home pose violates.
+    """
+    geometry = geometry_of(geometry)
+    cs = _cached(geometry, limits if limits is not None else DeviceLimits())
+    if check_home:
+        cs.check_home()
+    return cs
+
+
+# The old name stays importable for one release; it said less about which limits it meant.
+__getattr__ = renamed(__name__, LimitsError=DeviceLimitsError)

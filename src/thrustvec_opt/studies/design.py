@@ -1,0 +1,483 @@
+"""Design studies: per-design metrics, parameter sweeps on any executor, design optimisation.
+
+A *design point* is a :class:`~thrustvec_opt.Geometry` (with its stroke range) and a
+:class:`~thrustvec_opt.analysis.constraints.DeviceLimits`. Its metrics (SI):
+
+* ``inscribed_cone`` [rad]: the largest nutation reachable at every precession (workspace
+  solver), and ``solid_angle`` [sr] of all reachable thrust directions;
+* ``required_stroke`` [m]: the largest |d2|, |d3| needed to sweep the inscribed cone's rim
+  (the strokes' extremes over a precession cycle grow with beta, paper Fig. 8);
+* ``max_drift`` [m]: the largest horizontal excursion of the platform origin on that rim
+  (constant along it for the zero-twist platform);
+* ``worst_singularity``: the smallest normalised singularity measure inside the cone.
+
+Sweeps run on all local cores by default (``ProcessPoolExecutor``) with a tqdm progress bar
+and accept any :class:`concurrent.futures.Executor`, e.g. ``distributed.Client(ADDRESS)
+.get_executor()`` for a Dask cluster; nothing here imports such an engine. Points are
+submitted a few at a time (bounded memory), a failing point is a row with its error, and
+with ``store=`` the results stream into an append-only folder that a stopped sweep resumes
+from (:mod:`thrustvec_opt.studies.sweeps` is the engine; docs/design.md, "Running on a cluster").
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf  # noqa: F401 - tests patch cf.ProcessPoolExecutor through this name
+import csv
+import math
+import os
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _distribution_version
+
+import numpy as np
+
+from ..analysis.constraints import DeviceLimits, geometry_values
+from ..analysis.singularity import minimum_in_disc
+from ..analysis.workspace import check_resolution, workspace_boundary
+from ..errors import InputError
+from ..kinematics.mechanism import Mechanism
+from ..model.geometry import Geometry
+from ..util.fileio import atomic_write
+from ..util.interrupt import received as _interrupts_received
+from ..util.resources import ResourceLimitError, check_memory
+from . import sweeps
+from .sweeps import ERROR_CHARS, Grid, SweepStore
+
+__all__ = ["METRICS", "SWEEPABLE", "MAX_SWEEP_POINTS", "check_sweep_size", "evaluate_design", "stroke_extreme_on_cone",
+           "sweep", "save_table", "load_table", "open_store", "table_dtype"]
+
+#: Metric fields of a sweep table, in order (SI units, see the module docstring).
+METRICS = ("inscribed_cone", "inscribed_alpha", "solid_angle", "required_stroke", "max_drift",
+           "worst_singularity")
+#: Parameters a sweep may vary: Geometry fields and DeviceLimits fields with a scalar value.
+SWEEPABLE = ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max", "assembly_margin", "cone_limit",
+             "bar_radius", "clearance", "singularity_margin")
+_GEOMETRY_FIELDS = ("l1", "l2", "l3", "r", "R", "stroke_min", "stroke_max")
+#: Default largest sweep accepted, in design points. One point costs ~0.5 s of CPU
+#: (evaluate_design on the paper geometry), so this is already ~14 CPU hours; a cluster run may
+#: raise it (``max_points=``, ``--max-points``). The table needs ~0.9 kB per point.
+MAX_SWEEP_POINTS = 100_000
+#: Hard ceiling of ``max_points`` (the grid index arithmetic and the store's int32 rows).
+_MAX_POINTS_CEILING = 2**31 - 1
+_CPU_S_PER_POINT = 0.5
+
+
+def check_sweep_size(counts: dict, limit: int = MAX_SWEEP_POINTS) -> int:
+    """Number of design points of a grid, checked before anything is allocated.
+
+    Parameters
+    ----------
+    counts : dict
+        Parameter name -> number of values.
+    limit : int
+        Largest number of points accepted (default :data:`MAX_SWEEP_POINTS`).
+
+    Returns
+    -------
+    int
+        The number of points (the product of the counts).
+
+    Raises
+    ------
+    ResourceLimitError (a ValueError)
+        More points than ``limit``; the message names the counts and the CPU time they need.
+    """
+    limit = _check_limit(limit)
+    total = math.prod(int(c) for c in counts.values())
+    if total > limit:
+        sizes = " x ".join(f"{c:g} {n}" for n, c in counts.items())
+        raise ResourceLimitError(f"the sweep has {sizes} = {float(total):.3g} design points, above the limit of "
+                                 f"{limit} (~{limit * _CPU_S_PER_POINT / 3600:.0f} CPU hours at "
+                                 f"~{_CPU_S_PER_POINT:g} s per point): use fewer values")
+    return total
+
+
+def _check_limit(limit) -> int:
+    if isinstance(limit, bool) or not isinstance(limit, (int, np.integer)) or not 1 <= limit <= _MAX_POINTS_CEILING:
+        raise InputError(f"the sweep point limit must be an integer in [1, {_MAX_POINTS_CEILING}], got {limit!r}")
+    return int(limit)
+
+
+def _split(changes: dict, geometry: Geometry, limits: DeviceLimits) -> tuple[Geometry, DeviceLimits]:
+    g = {k: v for k, v in changes.items() if k in _GEOMETRY_FIELDS}
+    lim = {k: v for k, v in changes.items() if k not in _GEOMETRY_FIELDS}
+    return (geometry.replace(**g) if g else geometry), (limits.replace(**lim) if lim else limits)
+
+
+def stroke_extreme_on_cone(mech: Mechanism, beta: float, slider: int = 2, kind: str = "max",
+                           tol: float = 1e-12) -> tuple[float, float]:
+    """Extreme stroke of a slider over a precession cycle at a given nutation.
+
+    A 0.1-deg scan brackets the extreme, golden-section search refines it to ``tol``.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    beta : float
+        Nutation [rad].
+    slider : int
+        2 or 3 (the prismatic joints).
+    kind : str
+        ``"max"`` or ``"min"``.
+    tol : float
+        Precession tolerance of the golden-section search [rad].
+
+    Returns
+    -------
+    stroke, alpha : float
+        The extreme stroke [m] and the precession where it occurs [rad, in [0, 2 pi)].
+
+    Raises
+    ------
+    InputError
+        ``slider`` not 2 or 3, or ``kind`` not ``"max"``/``"min"``.
+    """
+    if slider not in (2, 3) or kind not in ("max", "min"):
+        raise InputError(f"slider must be 2 or 3 and kind 'max' or 'min', got {slider!r}, {kind!r}")
+    col, sign = slider - 2, (1.0 if kind == "max" else -1.0)
+    step = math.radians(0.1)
+    alpha = np.arange(3600) * step
+    # the kinematics alone: at a rim limited by the stroke range the extreme is that limit
+    k = int(np.argmax(sign * mech.inverse(alpha, beta, check_range=False)[:, col]))
+    lo, hi = alpha[k] - step, alpha[k] + step
+    golden = (math.sqrt(5) - 1) / 2
+
+    def f(x):
+        return sign * float(mech.inverse(x, beta, check_range=False)[col])
+
+    c, e = hi - golden * (hi - lo), lo + golden * (hi - lo)
+    fc, fe = f(c), f(e)
+    while hi - lo > tol:
+        if fc > fe:
+            hi, e, fe = e, c, fc
+            c = hi - golden * (hi - lo)
+            fc = f(c)
+        else:
+            lo, c, fc = c, e, fe
+            e = lo + golden * (hi - lo)
+            fe = f(e)
+    best = 0.5 * (lo + hi)
+    return sign * f(best), float(np.mod(best, 2 * np.pi))
+
+
+def evaluate_design(geometry: Geometry, limits: DeviceLimits | None = None, *,
+                    resolution: float = math.radians(1.0)) -> dict:
+    """Metrics of one design point (see the module docstring).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The design (SI).
+    limits : DeviceLimits, optional
+        Its constraints (default ``DeviceLimits()``).
+    resolution : float
+        Precession step of the workspace boundary [rad]; the inscribed cone is refined
+        between samples by the workspace solver, so 1 deg suffices for sweeps.
+
+    Returns
+    -------
+    dict
+        :data:`METRICS` name -> float (SI). What the workspace solver raises (e.g. when the
+        home pose violates a constraint) propagates.
+    """
+    limits = limits or DeviceLimits()
+    wb = workspace_boundary(geometry, limits, resolution=resolution)
+    cone = wb.inscribed_cone
+    mech = Mechanism(geometry)
+    pose = mech.pose(np.linspace(0.0, 2 * np.pi, 73), cone)
+    required = max(abs(stroke_extreme_on_cone(mech, cone, s, kind, tol=1e-9)[0])
+                   for s in (2, 3) for kind in ("max", "min"))
+    worst = minimum_in_disc(mech, cone, n_alpha=181, n_beta=31).mu if cone > 0 else float("nan")
+    return {
+        "inscribed_cone": float(cone),
+        "inscribed_alpha": float(wb.inscribed_alpha),
+        "solid_angle": float(wb.solid_angle),
+        "required_stroke": float(required),
+        "max_drift": float(np.max(np.hypot(pose.origin[:, 0], pose.origin[:, 1]))),
+        "worst_singularity": float(worst),
+    }
+
+
+def table_dtype(names) -> np.dtype:
+    """Row dtype of a sweep table.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The swept parameters.
+
+    Returns
+    -------
+    numpy.dtype
+        The parameters and :data:`METRICS` (float64, SI), then ``error`` (text, empty when
+        the point succeeded).
+    """
+    return np.dtype([(n, "f8") for n in names] + [(m, "f8") for m in METRICS] + [("error", f"U{ERROR_CHARS}")])
+
+
+def _row_dtype(names) -> np.dtype:
+    """A stored row: the point's grid ``index`` and the table fields."""
+    return np.dtype([("index", "<i8")] + table_dtype(names).descr)
+
+
+def _evaluate_block(context, index: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Worker entry (module level, so it pickles): rows of the points ``index`` with values
+    ``points`` (n, k). A point whose evaluation raises is a row with NaN metrics and its error
+    ("Type: message"): a design that cannot be built or has no workspace, or a solver
+    failure, is a result of the sweep, not a crash of it."""
+    geometry, limits, names, resolution = context
+    rows = np.zeros(index.size, dtype=_row_dtype(names))
+    rows["index"] = index
+    for j, n in enumerate(names):
+        rows[n] = points[:, j]
+    for i in range(index.size):
+        try:
+            g, lim = _split(dict(zip(names, points[i].tolist())), geometry, limits)
+            metrics = evaluate_design(g, lim, resolution=resolution)
+        except Exception as exc:  # noqa: BLE001 - every failure of a point is data (its type is kept)
+            if _interrupts_received:  # in-process: an interruption a library turned into another error
+                raise KeyboardInterrupt from exc
+            for m in METRICS:
+                rows[m][i] = np.nan
+            rows["error"][i] = f"{type(exc).__name__}: {exc}"[:ERROR_CHARS]
+            continue
+        for m in METRICS:
+            rows[m][i] = metrics[m]
+    return rows
+
+
+def _grid(grid: dict, max_points: int) -> Grid:
+    for name in grid:
+        if name not in SWEEPABLE:
+            raise InputError(f"cannot sweep {name!r}: choose from {SWEEPABLE}")
+    g = Grid.from_dict(grid)
+    check_sweep_size(dict(zip(g.names, g.shape)), max_points)
+    return g
+
+
+def _context_text(geometry: Geometry, limits: DeviceLimits, resolution: float) -> str:
+    """What fixes a point's result besides its swept values (part of the store's key): another
+    package version may compute other bits, so its store is not resumed."""
+    try:
+        version = _distribution_version("thrustvec_opt")
+    except PackageNotFoundError:
+        version = "unknown"
+    base = ", ".join(f"{k}={v!r}" for k, v in geometry_values(geometry).items())
+    return f"thrustvec_opt {version}; base {base}; {limits!r}; resolution {resolution!r}; metrics {METRICS}"
+
+
+def open_store(path, grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits | None = None,
+               resolution: float = math.radians(1.0), resume: bool | None = None,
+               max_points: int = MAX_SWEEP_POINTS) -> SweepStore:
+    """Open (create or resume) the sweep store of a sweep.
+
+    Parameters
+    ----------
+    path : path-like
+        The store folder.
+    grid : dict
+        Parameter name -> values (SI), as for :func:`sweep`.
+    geometry : Geometry, optional
+        Base design (default ``Geometry.paper()``).
+    limits : DeviceLimits, optional
+        Constraints (default ``DeviceLimits()``).
+    resolution : float
+        Precession step of each point's workspace boundary [rad].
+    resume : bool, optional
+        True: the store must exist; False: it must not; None: resume it if it exists.
+    max_points : int
+        Largest grid accepted.
+
+    Returns
+    -------
+    SweepStore
+        The store (its ``done()`` says which points are stored).
+
+    Raises
+    ------
+    InputError
+        Unknown parameter or bad values.
+    ResourceLimitError
+        A grid above ``max_points``.
+    SweepStoreError
+        The folder holds another sweep (other grid, base design, limits, resolution or
+        version), or ``resume=True`` and there is nothing to resume.
+    """
+    geometry = geometry or Geometry.paper()
+    limits = limits or DeviceLimits()
+    g = _grid(grid, max_points)
+    return SweepStore.open(path, key=g.key(_context_text(geometry, limits, resolution)), size=g.size,
+                           dtype=_row_dtype(g.names), description=g.describe(), resume=resume)
+
+
+def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits | None = None,
+          executor: cf.Executor | None = None, progress: bool = True,
+          resolution: float = math.radians(1.0), max_workers: int | None = None, store=None,
+          resume: bool | None = None, max_points: int = MAX_SWEEP_POINTS, points_per_task: int | None = None,
+          max_in_flight: int | None = None, return_table: bool = True, on_estimate=None) -> np.ndarray | None:
+    """Evaluate every combination of ``grid`` (name -> values, SI) around a base design.
+
+    Parameters
+    ----------
+    grid : dict
+        Parameters from :data:`SWEEPABLE` and their values (metres, radians), in
+        ``itertools.product`` order (the first name varies slowest).
+    geometry : Geometry, optional
+        Base design (default ``Geometry.paper()``).
+    limits : DeviceLimits, optional
+        Its constraints (default ``DeviceLimits()``).
+    executor : concurrent.futures.Executor, optional
+        Where to run, e.g. ``distributed.Client(ADDRESS).get_executor()``; default a
+        ``ProcessPoolExecutor`` of ``max_workers`` processes (default all local cores; never
+        more than there are tasks), closed after. ``max_workers=1`` runs in this process.
+    progress : bool
+        Show a tqdm progress bar and, after the first stored chunk, the estimated total time.
+    resolution : float
+        Precession step of each point's workspace boundary [rad].
+    max_workers : int, optional
+        Processes of the default executor (ignored with ``executor``).
+    store : path-like, optional
+        Folder of an append-only store (:class:`~thrustvec_opt.studies.sweeps.SweepStore`): results
+        are written there as they arrive, and an existing store of the same sweep is resumed
+        (only the missing points are computed). Without it the results are kept in memory.
+    resume : bool, optional
+        With ``store``: True requires an existing store, False refuses one, None (default)
+        resumes one that exists.
+    max_points : int
+        Largest grid accepted (default :data:`MAX_SWEEP_POINTS`), checked before anything runs.
+    points_per_task, max_in_flight : int, optional
+        Points per submitted task and tasks in flight (see :func:`thrustvec_opt.studies.sweeps.run`).
+    return_table : bool
+        False: return None (a large sweep is then read from the store window by window).
+    on_estimate : callable, optional
+        Called with the estimated total time [s] after the first stored chunk.
+
+    Returns
+    -------
+    structured ndarray or None
+        One row per design point in grid order (:func:`table_dtype`): the swept parameters,
+        the :data:`METRICS` (NaN where the point failed) and ``error`` ("Type: message" of
+        the failure, empty if none); None with ``return_table=False``.
+
+    Raises
+    ------
+    InputError, ResourceLimitError (ValueErrors)
+        Unknown parameter, non-finite values, a grid above ``max_points`` or a table that
+        would not fit in memory (before anything runs).
+    SweepStoreError (a ValueError)
+        ``store`` holds another sweep, or ``resume=True`` without one.
+    SweepError
+        The executor failed (a worker died, the cluster is gone); rerun to resume.
+
+    Notes
+    -----
+    On an interruption (Ctrl-C, SIGTERM) the pending points are cancelled and the workers of
+    the default executor terminated, so the sweep stops at once; on a caller's executor the
+    points already started finish there, unawaited. Everything stored stays valid.
+    """
+    geometry = geometry or Geometry.paper()
+    limits = limits or DeviceLimits()
+    g = _grid(grid, max_points)
+    check_resolution(resolution)  # every point would refuse it: once, before starting any
+    if max_workers is not None and (isinstance(max_workers, bool) or not isinstance(max_workers, int)
+                                    or max_workers < 1):
+        raise InputError(f"max_workers must be an integer >= 1, got {max_workers!r}")
+    dtype = table_dtype(g.names)
+    context = (geometry, limits, g.names, resolution)
+    if store is None:
+        if not return_table:
+            raise InputError("return_table=False needs a store (else the results would be lost)")
+        check_memory(float(g.size) * dtype.itemsize, f"the sweep table ({g.size} points)",
+                     lambda budget: f"a store (store=..., --out) and return_table=False, or at most "
+                                    f"{int(budget // dtype.itemsize)} points")
+        table = np.zeros(g.size, dtype=dtype)
+
+        def sink(rows):
+            for n in dtype.names:
+                table[n][rows["index"]] = rows[n]
+
+        sweeps.run(g, _evaluate_block, context, sink, todo=np.arange(g.size), executor=executor,
+                   max_workers=max_workers, points_per_task=points_per_task, max_in_flight=max_in_flight,
+                   progress=progress, on_estimate=on_estimate)
+        return table
+    if return_table:
+        check_memory(float(g.size) * dtype.itemsize, f"the sweep table ({g.size} points)",
+                     lambda budget: f"return_table=False (read the store window by window), or at most "
+                                    f"{int(budget // dtype.itemsize)} points")
+    st = open_store(store, grid, geometry=geometry, limits=limits, resolution=resolution, resume=resume,
+                    max_points=max_points)
+    done = st.done()
+    if not st.manifest["chunks"]:
+        sweeps.check_disk(store, float(g.size) * _row_dtype(g.names).itemsize)
+    todo = np.flatnonzero(~done)
+    sweeps.run(g, _evaluate_block, context, st.append, todo=todo, executor=executor, max_workers=max_workers,
+               points_per_task=points_per_task, max_in_flight=max_in_flight, progress=progress,
+               done_before=int(done.sum()), on_estimate=on_estimate)
+    return st.table() if return_table else None
+
+
+_UNITS = {"inscribed_cone": "rad", "inscribed_alpha": "rad", "solid_angle": "sr", "required_stroke": "m",
+          "max_drift": "m", "worst_singularity": "1", "cone_limit": "rad", "singularity_margin": "1", "error": ""}
+
+
+def save_table(table, path) -> None:
+    """Write a sweep table atomically: ``.csv`` (header names the SI units) or ``.npy``.
+
+    Parameters
+    ----------
+    table : structured ndarray or SweepStore
+        The table, or a complete store (written window by window: bounded memory).
+    path : path-like
+        Target ending in ``.csv`` or ``.npy``.
+
+    Raises
+    ------
+    InputError
+        Another suffix.
+    """
+    path = os.fspath(path)
+    if not path.endswith((".csv", ".npy")):
+        raise InputError(f"sweep tables are saved as .csv or .npy, got {path!r}")
+    if isinstance(table, SweepStore):
+        windows, size = table.windows, table.size
+        names = [n for n in table.dtype.names if n != "index"]
+        dtype = np.dtype([(n, table.dtype[n]) for n in names])
+    else:
+        windows, size, dtype = (lambda: iter([table])), table.size, table.dtype
+    if path.endswith(".npy"):
+        with atomic_write(path, "wb") as fh:
+            np.lib.format.write_array_header_2_0(fh, {"descr": np.lib.format.dtype_to_descr(dtype),
+                                                      "fortran_order": False, "shape": (size,)})
+            for part in windows():
+                fh.write(np.ascontiguousarray(part, dtype=dtype).tobytes())
+        return
+    with atomic_write(path) as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow([f"{n} [{_UNITS.get(n, 'm')}]" if _UNITS.get(n, "m") else n for n in dtype.names])
+        for part in windows():
+            w.writerows([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row] for row in part)
+
+
+def load_table(path) -> np.ndarray:
+    """Read a table written by :func:`save_table`.
+
+    Parameters
+    ----------
+    path : path-like
+        A ``.npy`` or ``.csv`` table.
+
+    Returns
+    -------
+    structured ndarray
+        The table (``.npy`` round-trips exactly, ``.csv`` too: floats are written with ``repr``).
+    """
+    path = os.fspath(path)
+    if path.endswith(".npy"):
+        return np.load(path, allow_pickle=False)
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
+    names = [h.split(" [")[0] for h in rows[0]]
+    dtype = [(n, f"U{ERROR_CHARS}") if n == "error" else (n, "f8") for n in names]
+    out = np.zeros(len(rows) - 1, dtype=dtype)
+    for i, r in enumerate(rows[1:]):
+        out[i] = tuple(v if n == "error" else float(v) for n, v in zip(names, r))
+    return out
