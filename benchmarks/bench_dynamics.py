@@ -17,14 +17,8 @@ import numpy as np
 from common import Row, best_time
 
 from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.dynamics.inverse import (
-    Payload,
-    PropellerLoad,
-    _functions,
-    _params,
-    actuator_forces,
-    vehicle_gravity,
-)
+from thrustvec_opt.dynamics import Payload, PropellerLoad, actuator_forces, vehicle_gravity
+from thrustvec_opt.dynamics.model import dynamics_functions, parameter_vector
 from thrustvec_opt.planning import ActuatorLimits, GreatCirclePath, Planner
 
 NAME = "dynamics"
@@ -60,8 +54,8 @@ def run(size: str) -> list[Row]:
     traj = _trajectory(n, mech)
     actuator_forces(mech, payload, load, traj, gravity=grav)  # compile / load the kernel once
     t_ours = best_time(lambda: actuator_forces(mech, payload, load, traj, gravity=grav), repeat=REPEAT[size])
-    fn = _functions(g)["strokes"]
-    p = _params(payload, load, grav)
+    fn = dynamics_functions(g)["strokes"]
+    p = parameter_vector(payload, load, grav)
 
     def vm():
         return fn(traj.chart.T, traj.velocity.T, traj.acceleration.T, p)

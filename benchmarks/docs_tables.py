@@ -26,6 +26,7 @@ from thrustvec_opt.util.docblocks import DocsBlockError, read_block, update_bloc
 
 ROOT = Path(__file__).resolve().parents[1]
 FIRST_RUN = ROOT / "benchmarks" / "first_run.json"
+FATROP = ROOT / "benchmarks" / "fatrop_jerk.md"
 COLUMNS = ("benchmark", "case", "project", "project per item", "baseline", "baseline per item",
            "speedup", "goal", "met", "note")
 
@@ -136,6 +137,18 @@ def first_run_block(data: dict) -> str:
     ])
 
 
+def fatrop_block(text: str) -> str:
+    """docs/planning.md: the command and the summary of ``benchmarks/fatrop_jerk.md`` (the solver
+    question of issue 25), from the file ``benchmarks/bench_fatrop_jerk.py`` writes."""
+    command = re.search(r"^Command: .*$", text, flags=re.M)
+    summary = re.search(r"^## Summary\n(.*?)(?=^## |\Z)", text, flags=re.M | re.S)
+    if not command or not summary:
+        raise DocsBlockError("fatrop_jerk.md needs a 'Command:' line and a '## Summary' section")
+    return "\n".join([command.group(0), "", summary.group(1).strip(), "",
+                       "Per path: `benchmarks/fatrop_jerk.md`; formulation and options: the docstring of "
+                       "`benchmarks/bench_fatrop_jerk.py`."])
+
+
 def blocks(results_text: str, first_run_text: str | None = None) -> dict[tuple[str, str], str]:
     """Every documentation block rendered from the text of a results file (and of
     ``first_run.json``; default the committed one)."""
@@ -143,6 +156,7 @@ def blocks(results_text: str, first_run_text: str | None = None) -> dict[tuple[s
     out = {key: render(facts, rows) for key, render in BLOCKS.items()}
     first_run = json.loads(FIRST_RUN.read_text() if first_run_text is None else first_run_text)
     out[("README.md", "first-run")] = first_run_block(first_run)
+    out[("docs/planning.md", "fatrop")] = fatrop_block(FATROP.read_text())
     return out
 
 

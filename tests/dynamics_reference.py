@@ -1,7 +1,7 @@
 """Independent references for the dynamics (issue 16): Lagrange's equations from the energies,
 and the measurements quoted in docs/dynamics.md.
 
-The energy model shares nothing with :mod:`thrustvec_opt.dynamics.inverse` but the closed-form pose
+The energy model shares nothing with :mod:`thrustvec_opt.dynamics.model` but the closed-form pose
 (``Mechanism.pose_chart``): every velocity Jacobian is a finite difference of positions and
 rotations, the kinetic and potential energies are summed body by body, and Lagrange's
 equations d/dt dT/du_dot - dT/du + dV/du = Q are formed by finite differences again.
@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.dynamics.inverse import Payload, PropellerLoad, actuator_forces_chart, disc_added_mass
+from thrustvec_opt.dynamics import Payload, PropellerLoad, actuator_forces_chart, disc_added_mass
 
 # 8th-order central first-derivative stencil
 _OFF = np.arange(-4, 5)
@@ -170,7 +170,7 @@ class State:
 
 def dynamic_case():
     """The MuJoCo comparison's manoeuvre: (geometry, mechanism, payload, load, gravity, trajectory)."""
-    from thrustvec_opt.dynamics.inverse import vehicle_gravity
+    from thrustvec_opt.dynamics import vehicle_gravity
     from thrustvec_opt.planning import ActuatorLimits, GreatCirclePath, Planner
 
     g = Geometry.paper()
@@ -188,7 +188,7 @@ def dynamic_case():
 def mujoco_dynamic(ff_scale=1.0):
     """(max |f_MuJoCo - f| / peak, peak [N], dynamic share) on :func:`dynamic_case`'s manoeuvre;
     the dynamic share is max |f - f_static| / peak."""
-    from thrustvec_opt.dynamics.inverse import actuator_forces
+    from thrustvec_opt.dynamics import actuator_forces
     from thrustvec_opt.sim.mujoco_model import replay_forces
 
     g, mech, payload, load, grav, traj = dynamic_case()
@@ -218,7 +218,7 @@ def mujoco_dynamic(ff_scale=1.0):
 
 def mujoco_static():
     """max |f_MuJoCo - f| / max |f| of a static hold (table1 geometry, 50 N, gravity, buoyancy)."""
-    from thrustvec_opt.dynamics.inverse import actuator_forces, vehicle_gravity
+    from thrustvec_opt.dynamics import actuator_forces, vehicle_gravity
     from thrustvec_opt.sim.mujoco_model import replay_forces
 
     g = Geometry.table1()

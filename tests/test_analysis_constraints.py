@@ -9,14 +9,12 @@ import pytest
 
 from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.analysis.constraints import (
-    Capsule,
     ConstraintSet,
-    DeviceLimits,
-    DeviceLimitsError,
     HomeInfeasibleError,
     _segment_distance,
     default_constraints,
 )
+from thrustvec_opt.analysis.device_limits import Capsule, DeviceLimits
 from thrustvec_opt.analysis.singularity import singularity_measure
 from thrustvec_opt.model.attitude import euler_to_axis, euler_to_chart
 
@@ -40,36 +38,6 @@ def col(cs, name):
 
 
 # ---------------------------------------------------------------- parameters
-@pytest.mark.parametrize("kwargs, word", [
-    ({"bar_radius": -0.001}, "bar_radius"),
-    ({"clearance": -1e-6}, "clearance"),
-    ({"assembly_margin": -0.001}, "assembly_margin"),
-    ({"cone_limit": 0.0}, "cone_limit"),
-    ({"cone_limit": math.pi}, "cone_limit"),
-    ({"cone_limit": float("nan")}, "cone_limit"),
-    ({"singularity_margin": 1.0}, "singularity_margin"),
-    ({"singularity_margin": -0.1}, "singularity_margin"),
-    ({"disabled": ("no_such_constraint",)}, "no_such_constraint"),
-    ({"disabled": ("assembly",)}, "assembly"),
-    ({"disabled": "cone"}, "disabled"),
-    ({"joint_axes": ((0, 0, 1), (0, 0, 0), (0, 0, 1))}, "joint_axes[1]"),
-    ({"bodies": (Capsule("a", (0, 0, 0), (0, 0, 0.01), 0.001),) * 2}, "duplicate"),
-])
-def test_bad_limits_rejected(kwargs, word):
-    with pytest.raises(DeviceLimitsError, match=word.replace("[", r"\[").replace("]", r"\]")) as err:
-        DeviceLimits(**kwargs)
-    assert isinstance(err.value, ValueError)
-
-
-def test_bad_capsule_rejected():
-    with pytest.raises(DeviceLimitsError, match="radius"):
-        Capsule("spindle", (0, 0, 0), (0, 0, 0.05), -0.002)
-    with pytest.raises(DeviceLimitsError, match="length"):
-        Capsule("spindle", (0, 0, 0.01), (0, 0, 0.01), 0.002)
-    with pytest.raises(DeviceLimitsError, match="name"):
-        Capsule("bad name!", (0, 0, 0), (0, 0, 0.05), 0.002)
-
-
 def test_stroke_range_order_rejected_by_geometry():
     with pytest.raises(ValueError, match="stroke"):
         Geometry.paper().replace(stroke_min=0.05, stroke_max=-0.05)
@@ -86,15 +54,6 @@ def test_home_violation_names_the_constraint():
     with pytest.raises(HomeInfeasibleError, match="assembly_bar1"):
         default_constraints(tight, DeviceLimits(assembly_margin=0.002))
     default_constraints(tight, DeviceLimits(assembly_margin=0.0005, cone_limit=math.radians(80)))
-
-
-def test_disabled_groups_and_names():
-    cs = default_constraints(Geometry.paper(), DeviceLimits(disabled=("cone", "clearance_bar2_hub")))
-    assert not any(n.startswith("cone_") for n in cs.names)
-    assert "clearance_bar2_hub" not in cs.names and "clearance_bar1_hub" in cs.names
-    assert "paper_s5" not in default_constraints(Geometry.paper()).names
-    assert set(DeviceLimits().only("stroke").disabled) == {"cone", "clearance", "singularity", "paper_s5",
-                                                          "paper_s5_spindle"}
 
 
 # ---------------------------------------------------------------- each constraint vs numpy

@@ -234,3 +234,14 @@ def test_boundary_with_zero_assembly_margin_settles_on_a_constraint(geom):
         g = cs.evaluate(np.full_like(b, wb.alpha[i]), b)
         first = b[int(np.flatnonzero(~np.all(g >= 0, axis=-1))[0])]  # NaN counts as violated
         assert first - step <= wb.beta_max[i] <= first + 1e-12
+
+
+@pytest.mark.parametrize("bad", ["0.1", 0.1j, np.array([0.1, 0.2]), None, True, [0.1]])
+@pytest.mark.parametrize("name", ["resolution", "bracket_step", "beta_limit"])
+def test_a_value_that_is_not_one_real_number_is_an_input_type_error(name, bad):
+    # issue 24, item 10: numpy's own TypeError/ValueError leaked out for these
+    from thrustvec_opt import Geometry
+    from thrustvec_opt.errors import InputTypeError
+
+    with pytest.raises(InputTypeError, match=rf"{name} must be"):
+        workspace_boundary(Geometry.paper(), **{name: bad})

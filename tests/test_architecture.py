@@ -47,6 +47,8 @@ ALLOWED_IN_FUNCTIONS = {
     ("sim/mujoco_model.py", "replay", "mujoco"): "optional dependency (the 'sim' extra)",
     ("sim/mujoco_model.py", "replay_forces", "mujoco"): "optional dependency (the 'sim' extra)",
     ("cli/sweep.py", "connect", "distributed"): "optional dependency (the 'cluster' extra)",
+    ("studies/executors.py", "_cluster_threads", "distributed"): "optional dependency (the 'cluster' extra), "
+                                                                 "imported on a Dask worker",
 }
 
 _OTHER = "in a file another helper owns this session (2026-12-15); the lead removes it at the merge"
@@ -413,7 +415,7 @@ def test_layer_list_agrees_with_the_imports(imports):
 
 # ----------------------------------------------------------------------------- packages by role
 #: Layer lines that are not a subpackage: the lowest modules, the main job, the facade.
-NOT_PACKAGES = {"foundation": {"legacy", "errors"}, "report": {"report"}, "api": {PACKAGE}}
+NOT_PACKAGES = {"foundation": {"legacy", "errors", "launch"}, "report": {"report"}, "api": {PACKAGE}}
 
 
 def _package_of(module: str) -> str:
@@ -437,7 +439,7 @@ def test_every_layer_line_is_one_package(imports):
             problems.append(f"line '{name}' is not a subpackage of {PACKAGE}")
     assert not problems, "\n".join(problems)
     flat = sorted(p.stem for p in SRC.glob("*.py") if p.stem not in ("__init__", "__main__"))
-    assert flat == ["errors", "legacy", "report"], f"modules outside a subpackage: {flat}"
+    assert flat == ["errors", "launch", "legacy", "report"], f"modules outside a subpackage: {flat}"
 
 
 def _declared_imports(package: str) -> set[str]:
@@ -477,17 +479,21 @@ def test_the_old_flat_paths_import_with_a_warning_naming_the_new_one():
 
     from thrustvec_opt import legacy
 
-    for old, new in legacy.MOVED.items():
-        new_mod = importlib.import_module(f"{PACKAGE}.{new}")
+    for old in legacy.MOVED:
+        places = [importlib.import_module(p) for p in legacy.new_places(old)]
         sys.modules.pop(f"{PACKAGE}.{old}", None)
-        with pytest.warns(DeprecationWarning, match=rf"{PACKAGE}\.{old} moved to {PACKAGE}\.{re.escape(new)}"):
+        with pytest.warns(DeprecationWarning, match=rf"{PACKAGE}\.{old} moved to {re.escape(places[0].__name__)}"):
             mod = importlib.import_module(f"{PACKAGE}.{old}")
-        assert mod is new_mod
+        # every public name of the new places is reachable under the old path, as the same object
+        for new_mod in places:
+            for name in getattr(new_mod, "__all__", ()):
+                assert getattr(mod, name) is getattr(new_mod, name), (old, name)
+        assert mod is places[0] or len(places) > 1
         sys.modules.pop(f"{PACKAGE}.{old}", None)
         root = importlib.import_module(PACKAGE)
         root.__dict__.pop(old, None)
-        with pytest.warns(DeprecationWarning, match=re.escape(new)):
-            assert getattr(root, old) is new_mod
+        with pytest.warns(DeprecationWarning, match=re.escape(places[0].__name__)):
+            assert getattr(root, old).__name__ in (places[0].__name__, f"{PACKAGE}.{old}")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         from thrustvec_opt.dynamics import Payload  # same-name packages re-export: no warning

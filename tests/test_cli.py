@@ -1,8 +1,13 @@
 """The CLI as a whole: every sub-command has --help and --json, bad input is one line."""
 import json
+import os
+import shutil
+import signal
 import subprocess
 import sys
+import time
 
+import numpy as np
 import pytest
 
 from thrustvec_opt.cli import COMMANDS, build_parser, main
@@ -62,7 +67,7 @@ def test_parser_builds_with_all_commands():
 @pytest.mark.parametrize("argv,message", [
     (["ik", "0", "36", "--r", "-5"], "--r = -5 mm is outside the physical range [0.1 mm, 10000 mm]"),
     (["fk", "500", "500"], "d2 = 500.0 mm is outside the stroke range [-100, 100] mm"),
-    (["plan", "--to", "10", "20", "--v-max", "-5"], "--v-max must be > 0 mm/s"),
+    (["plan", "--to", "10", "20", "--v-max", "-5"], "--v-max must be in [0.01, 10000] mm/s, got -5 mm/s"),
     (["plan", "--to", "10", "20", "--rate", "1e6"], "--rate must be in [1, 20000] Hz"),
     (["plan", "--cone", "0"], "--cone must be a nutation in (0, 90) deg"),
     (["singularity", "--grid", "100000"], "--grid must be in [3, 2001]"),
@@ -90,3 +95,29 @@ def test_version(capsys):
     with pytest.raises(SystemExit):
         main(["--version"])
     assert capsys.readouterr().out.startswith("thrustvec_opt ")
+
+
+def _console_script():
+    script = shutil.which("thrustvec", path=os.path.dirname(sys.executable))
+    return [script] if script else [sys.executable, "-m", "thrustvec_opt"]
+
+
+@pytest.mark.parametrize("sig, code, line", [(signal.SIGINT, 130, "thrustvec: interrupted"),
+                                             (signal.SIGTERM, 143, "thrustvec: terminated (SIGTERM)")])
+def test_a_signal_while_the_package_imports_is_one_line_and_its_status(sig, code, line):
+    """Issue 24, item 9: signals at seeded moments of the first half second (the import of CasADi,
+    numpy, matplotlib: before any sub-command runs) end the program with one line and 130/143."""
+    rng = np.random.default_rng(9 + code)
+    for delay in rng.uniform(0.06, 0.5, 8):
+        proc = subprocess.Popen([*_console_script(), "ik", "10", "10"], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=60)
+        if proc.returncode == 0:   # the command finished first: a result, and nothing else
+            assert "d2" in out and err == ""
+            continue
+        lines = err.strip().splitlines()
+        ending = line.split(": ", 1)[1]   # "thrustvec: ..." during the import, "thrustvec ik: ..." after
+        assert proc.returncode == code and len(lines) == 1, (delay, err)
+        assert lines[0].startswith("thrustvec") and lines[0].endswith(ending), (delay, err)

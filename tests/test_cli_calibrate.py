@@ -52,7 +52,8 @@ def test_calibrate_refuses_bad_options(capsys):
     assert "--sensor-sigma must be > 0 deg" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("module", ["studies.calibration", "studies.sensitivity"])
+@pytest.mark.parametrize("module", ["studies.extended_model", "studies.calibration", "studies.calibration_studies",
+                                    "studies.sensitivity"])
 def test_no_python_m_demo_left(module):
     mod = importlib.import_module(f"thrustvec_opt.{module}")
     assert not hasattr(mod, "_main")

@@ -53,12 +53,22 @@ def test_plan_animate_writes_a_gif_beside_the_plan(tmp_path, capsys):
     (["plan", "--to", "30", "20", "--animate", "a.avi"], ".gif or .mp4"),
     (["plan", "--to", "30", "20", "--animate", "a.gif", "--frames", "500"], "--frames must be in [2, 200]"),
     (["plan", "--to", "30", "20", "--frames", "10"], "--frames applies to --animate only"),
-    (["export", "--to", "30", "20", "--animate", "a.gif"], "--animate applies to 'thrustvec plan' only"),
 ])
 def test_plan_animate_options_are_checked_before_planning(argv, message, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2
     assert message in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", ["export", "forces"])
+def test_only_plan_has_the_animation_options(command, tmp_path, capsys, monkeypatch):
+    # export and forces share plan's manoeuvre options, not its outputs (issue 24, item 18)
+    monkeypatch.chdir(tmp_path)
+    for extra in (["--animate", "a.gif"], ["--frames", "3"]):
+        with pytest.raises(SystemExit) as exc:
+            main([command, "--to", "30", "20", *extra])
+        assert exc.value.code == 2 and f"unrecognized arguments: {extra[0]}" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
 
 

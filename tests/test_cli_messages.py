@@ -68,7 +68,8 @@ def test_export_drive_options_refuse_zero_and_negative_instead_of_the_default(op
     drive = "screw" if option == "--lead" else "rack"
     err = one_line_error(["export", "--to", "10", "10", "--drive", drive, option, value, "--out", str(tmp_path)],
                          capsys)
-    assert f"{option} must be > 0" in err and f"got {float(value):g}{' ' + unit if unit else ''}" in err
+    # refused by the drive's physical range (model.drive.DRIVE_RANGES), in the option's unit
+    assert f"{option} must be in [" in err and f"got {float(value):g}{' ' + unit if unit else ''}" in err
     assert "0.001" not in err and not os.listdir(tmp_path)  # mm, and nothing written
 
 

@@ -10,20 +10,21 @@ import numpy as np
 import pytest
 
 from thrustvec_opt import Geometry, InputTypeError, Mechanism
-from thrustvec_opt.analysis import constraints, singularity
+from thrustvec_opt.analysis import constraints, singularity, strokes
 from thrustvec_opt.kinematics.mechanism import mechanism_of
 from thrustvec_opt.model import loop_closure
 from thrustvec_opt.studies import paper, sensitivity
 
 #: Modules of analyses (functions of the device). Sub-commands, file formats and the planner's
 #: objects (which hold their mechanism) are not analyses.
-ANALYSES = ("analysis.workspace", "analysis.singularity", "studies.paper", "studies.sensitivity",
-            "analysis.constraints", "model.loop_closure", "native.codegen", "studies.calibration", "studies.design",
-            "studies.optimise", "dynamics.statics", "sim.mujoco_model")
+ANALYSES = ("analysis.workspace", "analysis.singularity", "analysis.strokes", "studies.paper", "studies.sensitivity",
+            "analysis.constraints", "model.loop_closure", "native.codegen", "studies.extended_model",
+            "studies.calibration", "studies.calibration_studies", "studies.design", "studies.optimise",
+            "studies.multistart", "dynamics.statics", "sim.mujoco_model")
 DEVICE = {"geometry", "mechanism", "mech"}
 #: Design studies vary the device: the design space comes first, the base geometry after it.
 DESIGN_STUDIES = {"studies.design.sweep", "studies.design.open_store", "studies.optimise.optimise_design",
-                  "studies.optimise.optimise_multistart", "studies.optimise.start_points"}
+                  "studies.multistart.optimise_multistart", "studies.multistart.start_points"}
 #: Modules being rewritten on another branch (dynamics, issue 16): emptied when it is merged.
 PENDING: set = set()
 
@@ -64,12 +65,13 @@ def test_mechanism_of_promotes_a_geometry_once_and_refuses_the_rest():
     lambda dev: paper.stroke_extremes(dev, [math.radians(20)], 360),
     lambda dev: paper.origin_drift(dev, [math.radians(20)], 90)[1],
     lambda dev: paper.reproduce_table1(dev),
+    lambda dev: strokes.stroke_extreme_on_cone(dev, math.radians(30), 3, "min", tol=1e-9),
     lambda dev: singularity.singularity_measure(dev, np.array([0.1, 0.2])),
     lambda dev: loop_closure.home_pose(dev),
     lambda dev: sensitivity.attitude_sensitivity(dev, 0.5, 0.3),
     lambda dev: constraints.default_constraints(dev).evaluate(0.4, 0.3),
-], ids=["stroke_extremes", "origin_drift", "reproduce_table1", "singularity_measure", "home_pose",
-        "attitude_sensitivity", "default_constraints"])
+], ids=["stroke_extremes", "origin_drift", "reproduce_table1", "stroke_extreme_on_cone", "singularity_measure",
+        "home_pose", "attitude_sensitivity", "default_constraints"])
 def test_a_geometry_and_its_mechanism_give_the_same_numbers(call):
     g = Geometry.table1()
     a, b = call(g), call(Mechanism(g))

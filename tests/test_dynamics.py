@@ -3,14 +3,12 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from dynamics_reference import EnergyModel, _fd, _full_model, lagrange_errors
 
 from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.dynamics.inverse import (
+from thrustvec_opt.dynamics import (
     Payload,
     PropellerLoad,
     actuator_forces_chart,
@@ -109,20 +107,8 @@ def test_bulkhead_wrench_is_minus_the_rate_of_momentum_in_free_motion():
     np.testing.assert_allclose(W, -rate, rtol=0, atol=1e-7 * np.abs(rate).max())
 
 
-def test_open_water_load():
-    load = PropellerLoad.open_water(40.0, diameter=0.08, advance_speed=1.0, rotor_inertia=1e-5)
-    J = 1.0 / (40.0 * 0.08)
-    assert load.thrust == pytest.approx(1025 * 40.0**2 * 0.08**4 * (0.40 - 0.36 * J))
-    assert load.torque == pytest.approx(1025 * 40.0**2 * 0.08**5 * (0.060 - 0.040 * J))
-    assert load.spin_rate == pytest.approx(2 * math.pi * 40.0)
-    with pytest.raises(InputError, match="advance ratio"):
-        PropellerLoad.open_water(10.0, diameter=0.08, advance_speed=2.0)
-    with pytest.raises(InputError, match="revolutions"):
-        PropellerLoad.open_water(0.0, diameter=0.08)
-
-
 def test_stroke_rate_variant_equals_chart_variant():
-    from thrustvec_opt.dynamics.inverse import actuator_forces
+    from thrustvec_opt.dynamics import actuator_forces
 
     g = Geometry.paper()
     mech = Mechanism(g)

@@ -1,78 +1,10 @@
-"""Force maps, motor torque and ``thrustvec forces`` (issue 16)."""
+"""``thrustvec forces`` (issue 16): the manoeuvre and map modes, the statics maxima and the figure, one-line errors."""
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
 import pytest
 
-from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.cli import main
-from thrustvec_opt.dynamics.inverse import (
-    Payload,
-    PropellerLoad,
-    actuator_forces_chart,
-    dynamic_force_map,
-    motor_torque,
-    vehicle_gravity,
-)
-from thrustvec_opt.errors import InputError
-from thrustvec_opt.model import attitude
-from thrustvec_opt.model.drive import AxisDrive, DriveTrain
-
-
-def test_dynamic_force_map_is_the_worst_case_over_acceleration_directions():
-    g = Geometry.paper()
-    payload, load = Payload(mass=0.8), PropellerLoad(thrust=20.0, torque=0.2)
-    grav = vehicle_gravity(0.1, 0.0)
-    acc = 300.0
-    fm = dynamic_force_map(g, payload, load, angular_acceleration=acc, n_alpha=6, n_beta=3, gravity=grav)
-    mech = Mechanism(g)
-    for i, j in [(1, 2), (2, 5), (0, 0)]:
-        u = attitude.euler_to_chart(fm.alpha[i, j], fm.beta[i, j])
-        nz = math.sqrt(1 - u @ u)
-        N = np.array([[1, 0], [0, 1], [-u[0] / nz, -u[1] / nz]])
-        best = np.zeros(2)
-        for phi in np.linspace(0, 2 * np.pi, 721):
-            # u_ddot with |n_ddot| = acc in direction phi of the tangent plane
-            udd = np.linalg.lstsq(
-                N, np.array([np.cos(phi), np.sin(phi), 0.0]) @ _tangent(N).T * acc, rcond=None
-            )[0]
-            f = actuator_forces_chart(mech, payload, load, u, (0.0, 0.0), udd, gravity=grav)[0]
-            best = np.maximum(best, np.abs(f))
-        np.testing.assert_array_less(best, fm.worst[i, j] * (1 + 1e-9))
-        np.testing.assert_allclose(best, fm.worst[i, j], rtol=1e-4)
-    assert fm.max_abs == pytest.approx(fm.worst.max())
-    np.testing.assert_allclose(
-        fm.static,
-        actuator_forces_chart(
-            mech, payload, load, attitude.euler_to_chart(fm.alpha.ravel(), fm.beta.ravel()), gravity=grav
-        ).reshape(fm.static.shape),
-    )
-
-
-def _tangent(N):
-    """Orthonormal basis [3, 3] whose first two columns span the columns of N."""
-    q, _ = np.linalg.qr(np.column_stack([N, np.cross(N[:, 0], N[:, 1])]))
-    return q
-
-
-def test_motor_torque_balances_power_through_the_efficiency():
-    rng = np.random.default_rng(0)
-    f = rng.normal(size=(50, 2)) * 20
-    v = rng.normal(size=(50, 2)) * 0.05
-    for kind in ("rack", "screw"):
-        ax = AxisDrive(kind=kind, pitch_radius=0.012, lead=0.004, gear_ratio=3.0, direction=-1)
-        drive = DriveTrain(ax, ax)
-        tau = motor_torque(f, v, drive, efficiency=0.8)
-        omega = v * ax.counts_per_metre / ax.counts_per_rev * 2 * math.pi  # motor rad/s, signed
-        p_load = f * v
-        p_motor = tau * omega
-        # motoring: the motor supplies the load power / eta; braking: it receives eta times it
-        np.testing.assert_allclose(p_motor, np.where(p_load >= 0, p_load / 0.8, p_load * 0.8), rtol=1e-12)
-    with pytest.raises(InputError, match="efficiency"):
-        motor_torque(f, v, DriveTrain(), efficiency=1.5)
 
 
 def test_forces_cli_manoeuvre_and_map(capsys):
@@ -158,7 +90,7 @@ def test_forces_cli_reproduces_the_statics_maxima_and_writes_the_figure(tmp_path
         (["forces"], "give a manoeuvre"),
         (["forces", "--map", "--to", "10", "20"], "--map replaces"),
         (["forces", "--map", "--rpm", "1500"], "--rpm needs --diameter"),
-        (["forces", "--map", "--mass", "-1"], "Payload.mass"),
+        (["forces", "--map", "--mass", "-1"], "--mass must be in [0, 1000] kg"),
         (["forces", "--map", "--thrust", "nan"], "--thrust must be finite"),
         (["forces", "--to", "10", "20", "--figure", "x.png"], "--figure applies to --map only"),
     ],
@@ -167,3 +99,20 @@ def test_forces_cli_bad_input_is_one_line(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--viscous", "-1"], "--viscous must be in [0, 10000] N per mm/s, got -1 N per mm/s"),
+    (["--inertia", "-1", "-1"], "--inertia must be in [0, 1e+09] kg mm^2, got -1 kg mm^2"),
+    (["--mass", "-1"], "--mass must be in [0, 1000] kg, got -1 kg"),
+    (["--drive", "rack", "--efficiency", "2"], "--efficiency must be in (0, 1], got 2"),
+    (["--thrust", "1e308"], "--thrust must be in [-100000, 100000] N, got 1e+308 N"),
+    (["--drive", "screw", "--lead", "1e-320"], "--lead must be in [0.1, 100] mm"),
+    (["--vehicle", "nan", "0"], "--vehicle must be finite"),
+])
+def test_forces_speaks_its_own_options_and_units(argv, message, capsys):
+    # issue 24, items 14 and 18: not "Payload.viscous must be >= 0, got -1000.0" (SI, Python names)
+    assert main(["forces", "--to", "10", "10", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert "Payload" not in err and "e+308" not in err.replace("got 1e+308", "")

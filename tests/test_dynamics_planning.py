@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.dynamics.inverse import Payload, PropellerLoad, actuator_forces, path_force_coefficients
+from thrustvec_opt.dynamics import Payload, PropellerLoad, actuator_forces, path_force_coefficients
 from thrustvec_opt.io.setpoints import ExportError, export_setpoints
 from thrustvec_opt.planning import ActuatorLimits, ActuatorLimitsError, GreatCirclePath, Planner
 from thrustvec_opt.planning.reachability import solve_force_limited

@@ -82,8 +82,8 @@ def test_bad_input():
 def test_statics_is_the_dynamics_at_rest():
     # masses do no work at rest without gravity: a full payload at rest needs the statics' forces;
     # the statics' torque on the platform is minus the dynamics' shaft torque
-    from thrustvec_opt.dynamics.inverse import Payload, PropellerLoad
-    from thrustvec_opt.dynamics.inverse import actuator_forces_chart as dyn_forces
+    from thrustvec_opt.dynamics import Payload, PropellerLoad
+    from thrustvec_opt.dynamics import actuator_forces_chart as dyn_forces
 
     g = Geometry.table1()
     rng = np.random.default_rng(5)

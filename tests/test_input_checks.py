@@ -138,7 +138,7 @@ def test_unknown_names_and_shapes_are_package_errors_naming_them():
     from thrustvec_opt import ExportError, GeometryError, InputError, ShapeError
     from thrustvec_opt.model.drive import DriveTrain
     from thrustvec_opt.model.loop_closure import solve
-    from thrustvec_opt.studies.calibration import table1_study
+    from thrustvec_opt.studies.calibration_studies import table1_study
     from thrustvec_opt.studies.sensitivity import explain_misses
 
     with pytest.raises(GeometryError, match=r"unknown Geometry field\(s\) \['rr'\]"):
@@ -160,7 +160,7 @@ def test_unknown_names_and_shapes_are_package_errors_naming_them():
 
 def test_planner_inputs_accept_numpy_numbers_and_refuse_the_rest_by_name(monkeypatch):
     from thrustvec_opt import ActuatorLimitsError, BackendError, PlanningError
-    from thrustvec_opt.native import kernels as native
+    from thrustvec_opt.native import reachability as native
     from thrustvec_opt.planning import ActuatorLimits, StartState
 
     assert StartState(np.int64(1), np.float32(0.5)).speed == 1.0  # numpy integers are numbers too
@@ -169,7 +169,7 @@ def test_planner_inputs_accept_numpy_numbers_and_refuse_the_rest_by_name(monkeyp
     with pytest.raises(ActuatorLimitsError, match="v_max"):
         ActuatorLimits.from_mm(None, 200, 2000)  # named by the constructor, not a TypeError
     # asking for the compiled kernel where there is none is an error, as for the stroke jets
-    monkeypatch.setattr(native, "_library", lambda: False)  # a machine without a C compiler
+    monkeypatch.setattr(native, "planner_library", lambda: None)  # a machine without a C compiler
     args = (np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1)), np.ones(2), np.ones(1), 0.0, 0.0, 1e-12)  # 1 step
     with pytest.raises(BackendError, match="C compiler"):
         native.reach(*args, native=True)

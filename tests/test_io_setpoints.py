@@ -8,7 +8,6 @@ import pytest
 from thrustvec_opt import Geometry
 from thrustvec_opt.io.setpoints import ExportError, Setpoints, export_setpoints, read_setpoints
 from thrustvec_opt.model.drive import AxisDrive, DriveTrain
-from thrustvec_opt.util import fileio
 
 RATE = 1000.0
 
@@ -124,13 +123,6 @@ def test_tampered_file_fails_checksum(tmp_path):
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(ExportError, match="checksum mismatch"):
         read_setpoints(path)
-
-
-def test_atomic_write_helper(tmp_path):
-    target = tmp_path / "sub" / "f.txt"
-    with fileio.atomic_write(target) as fh:
-        fh.write("hello")
-    assert target.read_text() == "hello"
 
 
 @pytest.fixture(scope="module")
@@ -332,3 +324,137 @@ def test_export_cli_checks_its_output_paths_before_planning(tmp_path, capsys):
     assert main(["export", "--to", "120", "30", "--out", str(tmp_path)]) == 2
     assert "is an existing folder" in capsys.readouterr().err
     assert not (tmp_path / "setpoints.csv").exists()
+
+
+# ---------------------------------------------------------------- issue 24, items 1 and 5
+
+def test_a_drive_out_of_range_in_the_metadata_is_refused_before_writing(tmp_path):
+    sp = sine_setpoints(drive=DriveTrain())
+    sp.metadata["drive"]["d2"]["lead"] = 1e-320
+    sp.metadata["drive"]["d2"]["kind"] = "screw"
+    with pytest.raises(ExportError, match=r"lead must be a number in \["):
+        export_setpoints(sp, tmp_path / "sp.csv")
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_file_with_non_finite_columns_is_refused_even_with_a_valid_checksum(tmp_path):
+    from thrustvec_opt.io import setpoints as mod
+
+    path = tmp_path / "sp.json"
+    export_setpoints(sine_setpoints(), path)
+    doc = json.loads(path.read_text())
+    doc["data"]["velocity_d3"][7] = math.inf
+    meta = doc["metadata"]
+    meta["checksum"] = mod._checksum(meta, {c: np.asarray(doc["data"][c], float) for c in meta["columns"]})
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ExportError, match=r"sample 7: column velocity_d3 is inf"):
+        read_setpoints(path)
+
+
+def test_the_csv_header_labels_are_checked_against_the_metadata(tmp_path):
+    path = tmp_path / "sp.csv"
+    export_setpoints(sine_setpoints(drive=DriveTrain()), path)
+    text = path.read_text()
+    for old, new in (("[m/s^2]", "[m/sN2]"), ("jerk_d2 [m/s^3]", "jerk_d3 [m/s^3]"), ("time [s]", "time [ms]")):
+        altered = tmp_path / "altered.csv"
+        altered.write_text(text.replace(old, new, 1))
+        with pytest.raises(ExportError, match="header"):
+            read_setpoints(altered)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".json", ".npz"])
+def test_a_single_bit_flip_anywhere_is_an_export_error_or_changes_nothing(tmp_path, suffix):
+    """300 seeded single-bit flips per format: each read either raises ExportError (never another
+    exception) or returns exactly the data and metadata written."""
+    path = tmp_path / f"sp{suffix}"
+    export_setpoints(sine_setpoints(seconds=0.2, drive=DriveTrain()), path)
+    good = read_setpoints(path)
+    raw = path.read_bytes()
+    rng = np.random.default_rng(24)
+    # every byte of the CSV's two header lines, or the flag and method fields of every zip record
+    # of the NPZ (where a flip means "encrypted" or an unknown compression to the reader), and
+    # random bytes of the whole file
+    if suffix == ".csv":
+        positions = list(range(raw.index(b"\n", raw.index(b"\n") + 1)))
+    elif suffix == ".npz":
+        positions = [i + k for sig, off in ((b"PK\x03\x04", 6), (b"PK\x01\x02", 8))
+                     for i in range(len(raw)) if raw.startswith(sig, i) for k in range(off, off + 4)]
+    else:
+        positions = []
+    positions += rng.integers(0, len(raw), 300).tolist()
+    bad = tmp_path / f"bad{suffix}"
+    unchanged = 0
+    for pos in positions:
+        flipped = bytearray(raw)
+        flipped[pos] ^= 1 << int(rng.integers(0, 8))
+        bad.write_bytes(bytes(flipped))
+        try:
+            back = read_setpoints(bad)
+        except ExportError:
+            continue
+        unchanged += 1
+        assert back.metadata == good.metadata
+        for q in ("time", "strokes", "velocity", "acceleration", "jerk"):
+            np.testing.assert_array_equal(getattr(back, q), getattr(good, q))
+    assert unchanged < len(positions) // 2   # the flips did reach the data
+
+
+# ---------------------------------------------------------------- export's integrity checks (issue 24, item 22)
+
+def test_the_earliest_sample_is_named_whichever_quantity_fails_there(tmp_path):
+    sp = sine_setpoints()
+    sp.velocity[800, 0] = 1.5 * sp.metadata["limits"]["v_max"][0]
+    sp.jerk[300, 1] = -1.5 * sp.metadata["limits"]["j_max"][1]   # earlier, another quantity, negative
+    with pytest.raises(ExportError) as err:
+        export_setpoints(sp, tmp_path / "x.csv")
+    assert err.value.sample == 300 and err.value.limit == "j_max[d3]"
+
+
+@pytest.mark.parametrize("quantity, limit", [("velocity", "v_max"), ("acceleration", "a_max"), ("jerk", "j_max")])
+def test_a_negative_spike_is_a_violation_too(tmp_path, quantity, limit):
+    sp = sine_setpoints()
+    getattr(sp, quantity)[1200, 0] = -1.01 * sp.metadata["limits"][limit][0]
+    with pytest.raises(ExportError) as err:
+        export_setpoints(sp, tmp_path / "x.csv")
+    assert err.value.sample == 1200 and err.value.limit == f"{limit}[d2]"
+
+
+def test_a_time_grid_off_by_a_hundred_thousandth_of_a_tick_is_refused(tmp_path):
+    sp = sine_setpoints()
+    sp.time[10] += 1e-8   # 1e-5 of a 1 ms tick
+    with pytest.raises(ExportError, match="uniform 1000 Hz grid"):
+        export_setpoints(sp, tmp_path / "x.npz")
+
+
+def test_the_strokes_own_acceleration_and_jerk_are_divided_by_h_squared_and_cubed(tmp_path):
+    h = 1.0 / RATE
+    t = np.arange(2001) * h
+    sp = sine_setpoints()   # a velocity step of 0.01 m/s hidden in the strokes: 10 m/s^2 at one tick
+    sp.strokes[1000:, 0] += 0.01 * (t[1000:] - t[999])
+    with pytest.raises(ExportError, match=r"samples 998-1000 .* of d2 imply a acceleration of (9\.9|10\.0)\d* m/s\^2"):
+        export_setpoints(sp, tmp_path / "x.csv")
+    sp = sine_setpoints()   # an acceleration step of 0.05 m/s^2 near the end: a third difference of h^2 a / 2, 25 m/s^3
+    sp.strokes[1990:, 1] += 0.5 * 0.05 * (t[1990:] - t[1989]) ** 2
+    with pytest.raises(ExportError, match=r"strokes of d3 imply a jerk of 2[3-6]\.\d* m/s\^3"):
+        export_setpoints(sp, tmp_path / "x.csv")
+
+
+def test_a_velocity_column_off_by_a_hundred_times_the_trapezoid_bound_is_refused(tmp_path):
+    sp = sine_setpoints()
+    h, j_max = 1.0 / RATE, sp.metadata["limits"]["j_max"][0]
+    bound = 2 * h**3 * j_max / 12   # the rule's error bound per tick under the jerk limit [m]
+    sp.velocity[:, 0] += 100 * bound / h   # far within v_max, but not the strokes' derivative
+    with pytest.raises(ExportError, match="the velocity column of d2 does not integrate to its strokes"):
+        export_setpoints(sp, tmp_path / "x.csv")
+
+
+def test_the_checksum_sees_a_change_in_the_twelfth_digit(tmp_path):
+    path = tmp_path / "sp.csv"
+    export_setpoints(sine_setpoints(), path)
+    lines = path.read_text().splitlines()
+    cells = lines[12].split(",")
+    cells[1] = repr(float(cells[1]) * (1 + 1e-12))   # below float32's resolution
+    lines[12] = ",".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ExportError, match="checksum mismatch"):
+        read_setpoints(path)

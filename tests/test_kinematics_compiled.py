@@ -11,6 +11,7 @@ import pytest
 
 from thrustvec_opt import ConvergenceError, Geometry, Mechanism, WorkspaceError
 from thrustvec_opt.kinematics.compiled import CompiledFallbackWarning, CompiledKinematics, find_compiler
+from thrustvec_opt.kinematics.forward import ForwardSolver
 from thrustvec_opt.native import toolchain
 
 CC = find_compiler()
@@ -281,6 +282,6 @@ def test_issue_strokes_50_minus_50_are_unreachable_not_unconverged():
     r, t = np.meshgrid(np.linspace(0, 0.999, 400), np.linspace(0, 2 * np.pi, 721))
     u = np.stack([r * np.cos(t), r * np.sin(t)], axis=-1).reshape(-1, 2)
     u = u[np.all(np.asarray(mech.functions.ik_chart(u.T)[1]) >= 0, axis=0)]
-    u = u[mech._home_side(u)]
+    u = u[ForwardSolver(mech.geometry, mech.functions).home_side(u)]
     d = mech.inverse_chart(u, check_range=False)
     assert np.min(np.max(np.abs(d - target), axis=1)) > 0.01

@@ -24,6 +24,7 @@ ELSEWHERE = {
     "cli.export": "test_io_setpoints.py",
     "cli.forces": "test_dynamics_cli.py",
     "legacy": "test_architecture.py (the old import paths)",
+    "launch": "test_cli.py (a signal while the package imports)",
 }
 
 

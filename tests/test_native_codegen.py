@@ -8,6 +8,8 @@ import subprocess
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from thrustvec_opt import ConvergenceError, Geometry, Mechanism, WorkspaceError
 from thrustvec_opt.native.codegen import generate_c
@@ -354,3 +356,31 @@ def test_cli_codegen(tmp_path, capsys):
     capsys.readouterr()
     assert main(["codegen", "--out", str(tmp_path / "d"), "--prefix", "9x"]) == 2
     assert "prefix" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("prefix", ["_", "_x", "x_", "a__b", "1a", "", "a" * 32, "a-b"])
+def test_a_prefix_casadi_would_refuse_is_a_one_line_error(prefix, tmp_path, capsys):
+    # issue 24, item 8: "_", "_x", "x_", "a__b" passed the documented rule and then failed in
+    # CasADi's Function::check_name with a traceback
+    from thrustvec_opt.cli import main
+
+    assert main(["codegen", "--out", str(tmp_path / "c"), "--prefix", prefix]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "C prefix" in err and "Traceback" not in err
+    assert not (tmp_path / "c").exists()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(alphabet="ab_1Z", min_size=1, max_size=33))
+def test_every_prefix_the_rule_accepts_makes_names_casadi_accepts(prefix):
+    import casadi as ca
+
+    from thrustvec_opt.errors import InputError
+    from thrustvec_opt.native import codegen
+
+    try:
+        codegen._check_prefix(prefix)
+    except InputError:
+        return
+    made = [f"{prefix}_cg_{k}" for k in codegen._KERNELS] + [f"{prefix}_kin"]
+    assert all(ca.Function.check_name(n) for n in made) and len(prefix) <= 31

@@ -32,7 +32,9 @@ def test_vectorised_sampling_equals_ruckig_at_time():
 def test_ruckig_codes_become_sentences():
     assert "longer than" in ruckig_message(-101)
     with pytest.raises(PlanningError, match="longer than ruckig") as exc:
-        ruckig_motion([0, 0], [0, 0], [0, 0], ActuatorLimits(1e-12, 0.2, 2.0), 1e-3, target=[0.01, 0.01])
+        # limits far below any actuator's (derived=True skips the input ranges): ruckig's own refusal
+        ruckig_motion([0, 0], [0, 0], [0, 0], ActuatorLimits(1e-12, 0.2, 2.0, derived=True), 1e-3,
+                      target=[0.01, 0.01])
     assert exc.value.constraint == "ruckig"
 
 
@@ -48,7 +50,7 @@ def test_resynchronising_each_tick_is_what_makes_ruckig_reproduce_the_plan():
     # blocked duration interval once and lags for good; resynchronised, it stays on the plan
     pl = Planner(Mechanism(Geometry.table1()), LIM)
     plan = pl.parameterise(ConingPath(math.radians(30.27), alpha0=math.radians(290.0), sweep=math.radians(241.5)))
-    _, _, pos, vel, acc, _ = pl._ticks_of(plan)
+    _, _, pos, vel, acc, _ = plan.ticks(pl.dt)
     n = pos.shape[0]
     open_loop = enforce_limits(pos, vel, acc, LIM, pl.dt)
     resync = certify_ticks(pos, vel, acc, LIM, pl.dt)

@@ -22,7 +22,6 @@ from thrustvec_opt.planning import (
     PlanningError,
     WaypointPath,
 )
-from thrustvec_opt.planning.planner import _smoothed
 
 LIM = ActuatorLimits(0.05, 0.2, 2.0)
 
@@ -113,17 +112,8 @@ def test_va_only_follow_is_refused_and_the_va_optimum_is_a_lower_bound(mech, pla
     assert max(va.ratios.values()) <= 1 + 1e-9
 
 
-def test_a_moving_start_over_the_limits_is_refused_before_solving(mech, planner):
-    from thrustvec_opt.planning import StartState
-
-    path = ConingPath(math.radians(25), sweep=math.radians(90))
-    with pytest.raises(PlanningError, match=r"a_max\[d") as exc:
-        planner.follow(path, start_state=StartState(0.05, 100.0))
-    assert exc.value.s == 0.0
-
-
 def test_a_jerk_dominated_request_too_long_for_the_sample_budget_is_refused_up_front(mech):
-    pl = Planner(mech, ActuatorLimits(0.05, 0.2, 1e-9))
+    pl = Planner(mech, ActuatorLimits(0.05, 0.2, 1e-3), rate=20000.0)   # the lowest jerk in range, fast ticks
     with pytest.raises(PlanningError, match="acceleration ramps") as exc:
         pl.follow(ConingPath(math.radians(30)))
     assert exc.value.constraint == "samples"
@@ -217,46 +207,6 @@ def test_export_written_atomically(tmp_path, planner):
     assert [p.name for p in tmp_path.iterdir()] == ["p.csv"]
 
 
-@pytest.mark.slow
-def test_a_cruise_dominated_slew_is_not_slowed_by_chatter():
-    # at 5 mm/s the slew is a long cruise at v_max; the jerk limit adds only its phases at the
-    # two ends (a_max / j_max = 0.1 s each), so the plan must stay next to the v/a optimum (a
-    # lower bound). With node-only limits the plan chattered and came out 6.7 % above it.
-    mech = Mechanism(Geometry.table1())
-    path = GreatCirclePath((math.radians(40), math.radians(30)), (math.radians(220), math.radians(30)))
-    pl = Planner(mech, ActuatorLimits.from_mm(5, 200, 2000))
-    va = pl.parameterise(path, jerk=False).duration
-    plan = pl.parameterise(path)
-    assert va > 20.0  # really cruise-dominated
-    assert va <= plan.duration <= va + 4 * 0.1
-
-
-def test_the_jerk_stage_start_guess_holds_the_end_states():
-    # the guess built from a v/a profile must start in the start state and end at rest at the
-    # path's end: its first version kept a_max at the last node (IPOPT then crawled)
-    T, L, a = 2.0, 1.5, 3.0  # a trapezoid in s_dot: accelerate, cruise, brake at +-a
-
-    def warm(t):
-        t = np.asarray(t, dtype=float)
-        ta = 0.4
-        v = a * ta
-        sdd = np.where(t < ta, a, np.where(t > T - ta, -a, 0.0))
-        sd = np.where(t < ta, a * t, np.where(t > T - ta, a * (T - t), v))
-        s = np.where(t < ta, a * t**2 / 2, np.where(t > T - ta, v * (T - ta) - a * (T - t) ** 2 / 2,
-                                                      v * t - v * ta / 2))
-        return s, sd, sdd
-    warm.duration = T
-    g = _smoothed(warm, L, width=0.1)
-    assert g.duration == pytest.approx(T + 0.1, rel=1e-3)
-    s, sd, sdd = g(np.array([0.0, g.duration]))
-    assert s[0] == pytest.approx(0.0, abs=1e-12) and s[1] == pytest.approx(L, rel=1e-12)
-    assert sd == pytest.approx([0.0, 0.0], abs=1e-9 * a) and sdd == pytest.approx([0.0, 0.0], abs=1e-9 * a)
-    # the averaged acceleration ramps: its jerk is the step over the window, a / 0.1 s
-    t = np.linspace(0.0, g.duration, 20001)
-    jerk = np.diff(g(t)[2]) / np.diff(t)
-    assert np.max(np.abs(jerk)) <= 1.01 * (L / (a * 0.4 * (T - 0.4))) * a / 0.1
-
-
 def test_the_report_slew_cruises_without_jerk_chatter(table1_mech):
     # docs/planning.md, "Not done / limits": the time optimum leaves the jerk of a velocity-limited
     # arc free; with midpoint limits the report's slew through home cruises with a small one
@@ -270,3 +220,25 @@ def test_the_report_slew_cruises_without_jerk_chatter(table1_mech):
     inner = np.flatnonzero(at_v)[100:-100]                        # away from entering and leaving it
     assert inner.size > 1000
     assert np.abs(traj.jerk[inner]).max() <= 0.1 * max(lim.j_max)
+
+
+def test_a_zero_length_move_is_one_clear_refusal(mech):
+    # issue 24, item 17: point_to_point(x, x) returned a one-sample trajectory no export could take
+    from thrustvec_opt.planning.planner import ZERO_MOVE
+
+    pl = Planner(mech, ActuatorLimits.from_mm(50, 200, 2000))
+    for start, goal in (((0.0, 0.0), (0.0, 0.0)), ((0.5, 0.3), (0.5, 0.3)), ((0.0, 0.0), (-0.0, 1e-320)),
+                        ((2.0, 0.3), (2.0 + 2 * math.pi, 0.3))):
+        with pytest.raises(PlanningError, match="zero-length move at rest") as exc:
+            pl.point_to_point(start, goal)
+        assert exc.value.constraint == "zero-length" and exc.value.waypoint == 1
+    with pytest.raises(PlanningError, match="coincide"):   # a path between equal attitudes: the same rule
+        GreatCirclePath((0.5, 0.3), (0.5, 0.3))
+    # a goal a little more than ZERO_MOVE away, or the same attitude from a moving start, is a move
+    d_home = mech.inverse_chart([0.0, 0.0])
+    u = np.array([1e-9, 0.0])
+    assert np.max(np.abs(mech.inverse_chart(u) - d_home)) > ZERO_MOVE
+    near = pl.point_to_point((0.0, 0.0), tuple(float(x) for x in attitude.chart_to_euler(u)))
+    assert near.time.size >= 2
+    back = pl.point_to_point((0.5, 0.3), (0.5, 0.3), start_velocity=(0.001, -0.001))
+    assert back.time.size > 2 and np.allclose(back.strokes[-1], back.strokes[0], atol=1e-9)

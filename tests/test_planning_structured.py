@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from oracles.structured_ipm import solve_reference
 
-from thrustvec_opt.native import kernels as native
+from thrustvec_opt import native
 from thrustvec_opt.planning import ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath, structured
 from thrustvec_opt.planning import jerk as jerk_mod
 

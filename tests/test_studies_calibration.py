@@ -1,144 +1,23 @@
-"""Extended parametric model and least-squares calibration (issue 9)."""
+"""Least-squares calibration of the extended model (issue 9): Table 1 to its rounding, what it
+cannot separate, honest uncertainties on synthetic prototypes, refused input."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 import pytest
-from scipy import optimize, stats
+from calibration_helpers import perturbed
+from scipy import stats
 
-from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.errors import GeometryError
-from thrustvec_opt.model import attitude
-from thrustvec_opt.studies.calibration import (
-    EXTENDED_PARAMETER_NAMES,
-    TABLE1,
-    ExtendedModel,
-    calibrate,
-    nominal_parameters,
-    synthetic_measurements,
-    table1_measurements,
-)
-
-IDX = {n: i for i, n in enumerate(EXTENDED_PARAMETER_NAMES)}
+from thrustvec_opt.studies.calibration import calibrate
+from thrustvec_opt.studies.calibration_studies import synthetic_measurements, table1_measurements
+from thrustvec_opt.studies.extended_model import EXTENDED_PARAMETER_NAMES, ExtendedModel, nominal_parameters
 
 
 @pytest.fixture(scope="module")
 def model():
     return ExtendedModel()
-
-
-def _grid():
-    a = np.radians([0.0, 47.0, 127.5, 200.0, 232.7, 300.0, 350.0])
-    b = np.radians([0.0, 12.0, 25.0, 36.6, 8.0, 33.0, 20.0])
-    return a, b
-
-
-def _perturbed(geometry=None, seed=0):
-    rng = np.random.default_rng(seed)
-    p = nominal_parameters(geometry or Geometry.paper())
-    p[:5] += rng.uniform(-4e-4, 4e-4, 5)
-    p[5:7] += rng.uniform(-5e-4, 5e-4, 2)
-    p[7:14] += np.radians(rng.uniform(-0.5, 0.5, 7))
-    return p
-
-
-def _reference_strokes(p, alpha, beta):
-    """Independent solve of the same physical mechanism: ZYZ Euler rotation (paper eq. 1) with a
-    free spin gamma, origin free, by scipy on the raw constraint equations."""
-    l1, l2, l3, r, R, o2, o3, th2, th3, ph2, ph3, tx, ty, az = p
-    th = (0.0, 2 * np.pi / 3 + th2, 4 * np.pi / 3 + th3)
-    ph = (0.0, 2 * np.pi / 3 + ph2, 4 * np.pi / 3 + ph3)
-
-    def rz(x):
-        return np.array([[np.cos(x), -np.sin(x), 0], [np.sin(x), np.cos(x), 0], [0, 0, 1]])
-
-    def ry(x):
-        return np.array([[np.cos(x), 0, np.sin(x)], [0, 1, 0], [-np.sin(x), 0, np.cos(x)]])
-
-    def joints(x):
-        T = rz(alpha) @ ry(beta) @ rz(x[0])
-        return T, [T @ np.array([r * np.cos(f), r * np.sin(f), 0]) + x[1:4] for f in ph]
-
-    def residual(x):
-        _, S = joints(x)
-        res = [S[i] @ np.array([-np.sin(th[i]), np.cos(th[i]), 0]) for i in range(3)]
-        res.append(np.sum((S[0] - np.array([R, 0, 0])) ** 2) - l1**2)
-        return res
-
-    x0 = np.array([-alpha, 0.0, 0.0, -math.sqrt(l1**2 - (R - r) ** 2)])
-    x, *_ = optimize.fsolve(residual, x0, xtol=1e-14, full_output=True)
-    assert np.max(np.abs(residual(x))) < 1e-14
-    T, S = joints(x)
-    d = []
-    zh1 = math.sqrt(l1**2 - (R - r) ** 2)
-    for i, (li, oi) in zip((1, 2), ((l2, o2), (l3, o3))):
-        h = (S[i] - R * np.array([np.cos(th[i]), np.sin(th[i]), 0])) @ np.array([np.cos(th[i]), np.sin(th[i]), 0])
-        z = S[i][2] + math.sqrt(li**2 - h**2)
-        d.append(math.sqrt(li**2 - (R - r) ** 2) - zh1 - z + oi)
-    m = np.array([tx, ty, math.sqrt(1 - tx**2 - ty**2)])
-    return np.array(d), rz(az) @ T @ m
-
-
-def test_nominal_extended_model_matches_closed_form(model):
-    for g in (Geometry.paper(), Geometry.table1()):
-        a, b = _grid()
-        u = attitude.euler_to_chart(a, b)
-        d, h = model.inverse(u, nominal_parameters(g))
-        np.testing.assert_allclose(d, Mechanism(g).inverse(a, b), atol=1e-13)
-        np.testing.assert_allclose(h, attitude.euler_to_axis(a, b), atol=1e-13)
-
-
-def test_extended_model_matches_independent_euler_solve(model):
-    for seed in range(3):
-        p = _perturbed(seed=seed)
-        a, b = _grid()
-        d, h = model.inverse(attitude.euler_to_chart(a, b), p)
-        for i in range(a.size):
-            d_ref, h_ref = _reference_strokes(p, a[i], b[i])
-            np.testing.assert_allclose(d[i], d_ref, atol=1e-11)
-            np.testing.assert_allclose(h[i], h_ref, atol=1e-11)
-
-
-def test_angular_offsets_produce_twist_only_when_asymmetric(model):
-    # Symmetric joints: zero twist (the paper's gamma = -alpha); asymmetric: non-zero twist.
-    u = attitude.euler_to_chart(np.radians(70.0), np.radians(30.0))
-    assert abs(model.pose(u, nominal_parameters())["twist"]) < 1e-14
-    assert abs(model.pose(u, nominal_parameters(theta2=0.01))["twist"]) > 1e-4
-
-
-def test_forward_inverts_inverse_with_offsets(model):
-    p = _perturbed(seed=4)
-    a, b = _grid()
-    u = attitude.euler_to_chart(a, b)
-    d, h = model.inverse(u, p)
-    u_back, h_back = model.forward(d, p)
-    np.testing.assert_allclose(u_back, u, atol=1e-12)
-    np.testing.assert_allclose(h_back, h, atol=1e-12)
-
-
-def test_forward_jacobians_match_finite_differences(model):
-    p = _perturbed(seed=5)
-    d = Mechanism(Geometry.paper()).inverse(np.radians([127.5, 232.7]), np.radians([36.6, 20.0]))
-    Ju, Jh, _ = model.forward_jacobians(d, p)
-    for j in range(len(p)):
-        eps = 1e-6 if j < 7 else 1e-6
-        pp, pm = p.copy(), p.copy()
-        pp[j] += eps
-        pm[j] -= eps
-        up, hp = model.forward(d, pp)
-        um, hm = model.forward(d, pm)
-        np.testing.assert_allclose(Ju[..., j], (up - um) / (2 * eps), atol=2e-7, err_msg=EXTENDED_PARAMETER_NAMES[j])
-        np.testing.assert_allclose(Jh[..., j], (hp - hm) / (2 * eps), atol=2e-7, err_msg=EXTENDED_PARAMETER_NAMES[j])
-
-
-def test_table1_typo_row_fixed_by_mirror_symmetry():
-    rows = {int(r[0]): r for r in TABLE1}
-    pairs = [(a, 360 - a) for a in rows if 360 - a in rows]
-    assert len(pairs) >= 16
-    for a, b in pairs:
-        assert rows[a][2] == rows[b][3] and rows[a][3] == rows[b][2], (a, b)
-    assert (rows[190][2], rows[190][3]) == (34.7984, 52.8458)
 
 
 def test_table1_calibration_of_r(model):
@@ -174,7 +53,7 @@ def test_synthetic_calibration_recovers_truth_within_uncertainty(model):
     chi2, k, z_all = 0.0, 0, []
     seeds = range(5)
     for seed in seeds:
-        p_true = _perturbed(seed=100 + seed)
+        p_true = perturbed(seed=100 + seed)
         d, meas = synthetic_measurements(p_true, ab, sigma_deg, seed, model=model)
         res = calibrate(d, meas, free=EXTENDED_PARAMETER_NAMES, kind="attitude", sigma=math.radians(sigma_deg),
                         model=model)

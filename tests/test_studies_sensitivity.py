@@ -9,7 +9,7 @@ import pytest
 from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.errors import GeometryError
 from thrustvec_opt.model import attitude
-from thrustvec_opt.studies.calibration import EXTENDED_PARAMETER_NAMES, ExtendedModel, nominal_parameters
+from thrustvec_opt.studies.extended_model import EXTENDED_PARAMETER_NAMES, ExtendedModel, nominal_parameters
 from thrustvec_opt.studies.sensitivity import (
     PLAUSIBLE_TOLERANCES,
     attitude_sensitivity,

@@ -1,9 +1,10 @@
-"""The sweep engine: lazy grid, bounded stream of tasks, append-only store, failures as rows,
-cancellation, and resume after Ctrl-C, SIGTERM, kill -9 or a lost worker (bit for bit)."""
+"""The sweep engine: a bounded stream of tasks into the store, failures as rows, cancellation, and
+resume after Ctrl-C, SIGTERM, kill -9 or a lost worker (bit for bit). The grid, the store and the
+executors have their own files (test_studies_grid.py, test_studies_sweep_store.py,
+test_studies_executors.py)."""
 from __future__ import annotations
 
 import concurrent.futures as cf
-import itertools
 import json
 import os
 import signal
@@ -15,25 +16,15 @@ import time
 import numpy as np
 import pytest
 from signal_helpers import cpu_seconds, startup_cpu
+from sweep_helpers import ROW, task
 
 from thrustvec_opt.cli import main
-from thrustvec_opt.studies import design, sweeps
+from thrustvec_opt.errors import SweepError, SweepStoreError
+from thrustvec_opt.studies import design, executors, sweeps
 from thrustvec_opt.studies.design import evaluate_design, load_table, sweep
-from thrustvec_opt.studies.sweeps import Grid, SerialExecutor, SweepError, SweepStore, SweepStoreError
-
-ROW = np.dtype([("index", "<i8"), ("x", "f8"), ("y", "f8"), ("error", "U40")])
-
-
-def _task(context, index, points):
-    """A cheap point: y = x**2 * context; x < 0 fails (its error is the row's)."""
-    rows = np.zeros(index.size, dtype=ROW)
-    rows["index"], rows["x"] = index, points[:, 0]
-    for i, x in enumerate(points[:, 0]):
-        if x < 0:
-            rows["y"][i], rows["error"][i] = np.nan, f"ValueError: x = {x} < 0"
-        else:
-            rows["y"][i] = x * x * context
-    return rows
+from thrustvec_opt.studies.executors import SerialExecutor
+from thrustvec_opt.studies.grid import Grid
+from thrustvec_opt.studies.sweep_store import SweepStore
 
 
 class CountingExecutor(cf.ThreadPoolExecutor):
@@ -57,22 +48,6 @@ class CountingExecutor(cf.ThreadPoolExecutor):
         return fut
 
 
-# ---------------------------------------------------------------- grid
-def test_grid_indexes_points_in_product_order_without_expanding():
-    g = Grid.from_dict({"a": [1.0, 2.0, 3.0], "b": [10.0, 20.0], "c": 7.5})
-    assert g.shape == (3, 2, 1) and g.size == 6
-    expected = np.array(list(itertools.product([1.0, 2.0, 3.0], [10.0, 20.0], [7.5])))
-    assert np.array_equal(g.points(np.arange(6)), expected)
-    assert np.array_equal(g.points(np.array([5, 0])), expected[[5, 0]])
-    # the key follows the exact values (one ulp) and the context, not the object
-    same = Grid.from_dict({"a": [1.0, 2.0, 3.0], "b": [10.0, 20.0], "c": [7.5]})
-    ulp = Grid.from_dict({"a": [1.0, 2.0, np.nextafter(3.0, 4.0)], "b": [10.0, 20.0], "c": 7.5})
-    assert g.key("x") == same.key("x") != ulp.key("x") and g.key("x") != g.key("y")
-    # a 10^12-point grid is only its value lists
-    huge = Grid.from_dict({"a": np.arange(1e6), "b": np.arange(1e6)})
-    assert huge.size == 10**12 and np.array_equal(huge.points(np.array([10**12 - 1])), [[999999.0, 999999.0]])
-
-
 # ---------------------------------------------------------------- streaming, bounded
 def test_tasks_in_flight_are_bounded_and_results_reach_the_store_as_they_arrive(tmp_path):
     g = Grid.from_dict({"x": np.arange(200.0)})
@@ -85,7 +60,7 @@ def test_tasks_in_flight_are_bounded_and_results_reach_the_store_as_they_arrive(
 
     ex = CountingExecutor(3)
     with ex:
-        sweeps.run(g, _task, 2.0, sink, todo=np.arange(200), executor=ex, points_per_task=4, max_in_flight=5,
+        sweeps.run(g, task, 2.0, sink, todo=np.arange(200), executor=ex, points_per_task=4, max_in_flight=5,
                    flush_rows=16, progress=False)
     assert ex.peak <= 5  # never more than max_in_flight tasks submitted and unfinished
     # written during the sweep, not once at its end: a flush takes at most what arrived since the
@@ -125,7 +100,7 @@ def test_cli_refuses_an_absurd_step_and_a_non_integer_limit(capsys):
 def test_estimate_is_given_after_the_first_chunk():
     g = Grid.from_dict({"x": np.arange(40.0)})
     got = []
-    sweeps.run(g, _task, 1.0, lambda rows: None, todo=np.arange(40), executor=SerialExecutor(), points_per_task=2,
+    sweeps.run(g, task, 1.0, lambda rows: None, todo=np.arange(40), executor=SerialExecutor(), points_per_task=2,
                flush_rows=10, progress=False, on_estimate=got.append)
     assert len(got) == 1 and got[0] > 0
 
@@ -134,7 +109,7 @@ def test_estimate_is_given_after_the_first_chunk():
 def test_failing_points_are_rows_with_their_error(monkeypatch):
     g = Grid.from_dict({"x": [1.0, -2.0, 3.0]})
     out = []
-    sweeps.run(g, _task, 1.0, out.append, todo=np.arange(3), executor=SerialExecutor(), progress=False)
+    sweeps.run(g, task, 1.0, out.append, todo=np.arange(3), executor=SerialExecutor(), progress=False)
     rows = np.concatenate(out)
     rows = rows[np.argsort(rows["index"])]  # the sink gets rows in the order they arrive
     assert list(rows["error"]) == ["", "ValueError: x = -2.0 < 0", ""] and np.isnan(rows["y"][1])
@@ -165,7 +140,7 @@ def test_a_task_the_executor_fails_stops_the_sweep_keeping_what_was_stored(tmp_p
     def broken(context, index, points):
         if index[0] >= 6:
             raise OSError("worker lost")
-        return _task(context, index, points)
+        return task(context, index, points)
 
     with pytest.raises(SweepError, match=r"OSError: worker lost\); 6 new point\(s\) were stored"):
         sweeps.run(g, broken, 1.0, store.append, todo=np.arange(10), executor=SerialExecutor(), progress=False,
@@ -183,7 +158,7 @@ def test_interrupt_cancels_pending_tasks_and_leaves_the_store_valid(tmp_path):
         started.append(int(index[0]))
         if index[0] == 20:
             raise KeyboardInterrupt  # Ctrl-C arriving while this task runs
-        return _task(context, index, points)
+        return task(context, index, points)
 
     t0 = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
@@ -211,7 +186,7 @@ def test_pending_futures_are_cancelled_on_a_callers_executor(monkeypatch):
 
     def blocking(context, index, points):
         gate.wait(5)
-        return _task(context, index, points)
+        return task(context, index, points)
 
     def interrupted_wait(*a, **k):
         raise KeyboardInterrupt  # Ctrl-C while the loop waits for results
@@ -252,30 +227,6 @@ def test_never_more_workers_than_missing_tasks(monkeypatch, tmp_path):
     assert again.tobytes() == full.tobytes()
 
 
-# ---------------------------------------------------------------- the store itself
-def test_store_trusts_only_chunks_listed_in_the_manifest(tmp_path):
-    g = Grid.from_dict({"x": np.arange(6.0)})
-    st = SweepStore.open(tmp_path / "s", key="k", size=6, dtype=ROW, description="x: 6 values")
-    st.append(_task(1.0, np.arange(3), g.points(np.arange(3))))
-    # what a kill between a chunk's rename and the manifest's update leaves, and a half-written
-    # temporary of a killed writer: neither is read
-    np.save(tmp_path / "s" / "chunk-000001.npy", _task(1.0, np.arange(3, 6), g.points(np.arange(3, 6))))
-    (tmp_path / "s" / ".chunk-000002.npy.999999-x.tmp").write_bytes(b"\x93NUMPY garbage")
-    st = SweepStore.open(tmp_path / "s", key="k", size=6, dtype=ROW, description="x: 6 values")
-    assert st.done().tolist() == [True, True, True, False, False, False]
-    st.append(_task(1.0, np.arange(3, 6), g.points(np.arange(3, 6))))  # replaces the unlisted file
-    assert st.done().all()
-    # another sweep in the same folder is refused, naming both grids
-    with pytest.raises(SweepStoreError, match=r"holds another grid \(x: 6 values; this one is y: 2"):
-        SweepStore.open(tmp_path / "s", key="other", size=2, dtype=ROW, description="y: 2 values")
-    with pytest.raises(SweepStoreError, match="nothing to resume"):
-        SweepStore.open(tmp_path / "none", key="k", size=6, dtype=ROW, description="d", resume=True)
-    # a listed chunk that was damaged afterwards is named, never silently used
-    (tmp_path / "s" / "chunk-000000.npy").write_bytes(b"broken")
-    with pytest.raises(SweepStoreError, match="chunk-000000.npy listed in the manifest cannot be read"):
-        SweepStore.open(tmp_path / "s", key="k", size=6, dtype=ROW, description="d").done()
-
-
 # ---------------------------------------------------------------- resume after a lost worker
 def test_a_lost_local_worker_stops_the_sweep_and_a_rerun_completes_it_bit_for_bit(tmp_path):
     # 12 points, at most 2 x 2 tasks in flight: when the first result is stored, at least 7 are
@@ -283,7 +234,7 @@ def test_a_lost_local_worker_stops_the_sweep_and_a_rerun_completes_it_bit_for_bi
     grid = {"r": np.linspace(0.064, 0.078, 12)}
     serial = sweep(grid, progress=False, max_workers=1)
     store = tmp_path / "s"
-    pool = cf.ProcessPoolExecutor(max_workers=2, initializer=sweeps.worker_init)
+    pool = executors.local_pool(2)
     killed = []
 
     def kill_one():
@@ -294,7 +245,7 @@ def test_a_lost_local_worker_stops_the_sweep_and_a_rerun_completes_it_bit_for_bi
             if m.exists() and json.loads(m.read_text())["chunks"]:
                 break
             time.sleep(0.02)
-        procs = list(pool._processes.values())
+        procs = executors.worker_processes(pool)
         os.kill(procs[0].pid, signal.SIGKILL)
         killed.append(procs[0].pid)
 

@@ -13,8 +13,8 @@ from distributed import Client, LocalCluster  # in the test extra: this test run
 from thrustvec_opt.analysis.workspace import workspace_boundary
 from thrustvec_opt.cli import main
 from thrustvec_opt.studies.design import load_table, open_store, sweep
-from thrustvec_opt.studies.optimise import optimise_multistart
-from thrustvec_opt.studies.sweeps import worker_count
+from thrustvec_opt.studies.executors import worker_count
+from thrustvec_opt.studies.multistart import optimise_multistart
 
 GRID = {"l1": [0.06, 0.14], "r": [0.065, 0.0725, 0.08]}  # l1 = 60 mm < |R - r|: three points fail
 

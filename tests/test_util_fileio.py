@@ -172,3 +172,110 @@ def test_atomic_files_removes_the_set_folder_of_a_killed_run(tmp_path):
         for n in ("s.json", "s.csv"):
             (tmp / n).write_text("new")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv", "s.json"]
+
+
+# ---------------------------------------------------------------- what makes a write atomic (issue 24, item 23)
+
+def test_the_target_keeps_its_old_content_until_the_write_commits(tmp_path):
+    target = tmp_path / "f.txt"
+    target.write_text("old")
+    with fileio.atomic_write(target) as fh:
+        fh.write("new, half")
+        fh.flush()
+        # mid-write the reader still sees the complete old file (a plain open() would have
+        # truncated it)
+        assert target.read_text() == "old"
+        fh.write(" and done")
+    assert target.read_text() == "new, half and done"
+
+
+def test_the_data_reach_the_disk_before_the_rename(tmp_path, monkeypatch):
+    events = []
+    real_fsync, real_replace = os.fsync, os.replace
+    monkeypatch.setattr(fileio.os, "fsync", lambda fd: (events.append("fsync"), real_fsync(fd))[1])
+    monkeypatch.setattr(fileio.os, "replace", lambda a, b: (events.append("replace"), real_replace(a, b))[1])
+    fileio.atomic_write_text(tmp_path / "f.txt", "data")
+    assert events == ["fsync", "replace"]
+
+
+def test_a_recorded_signal_stops_the_rename(tmp_path):
+    from thrustvec_opt.util import interrupt
+
+    target = tmp_path / "f.txt"
+    target.write_text("old")
+    interrupt.received.append(signal.SIGINT)   # a signal a C extension swallowed while writing
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with fileio.atomic_write(target) as fh:
+                fh.write("new")
+    finally:
+        interrupt.received.clear()
+    assert target.read_text() == "old" and not list(tmp_path.glob(".*.tmp"))
+
+
+def test_a_set_across_folders_is_all_new_or_all_old(tmp_path):
+    a, b = tmp_path / "one" / "a.png", tmp_path / "two" / "b.csv"
+    for p in (a, b):
+        p.parent.mkdir()
+        p.write_text("old")
+    with pytest.raises(KeyboardInterrupt):
+        with fileio.atomic_paths([a, b]) as tmp:
+            assert tmp[a].name == "a.png" and tmp[b].name == "b.csv"   # the writers see the suffixes
+            tmp[a].write_text("new")
+            raise KeyboardInterrupt   # before b is written
+    assert a.read_text() == b.read_text() == "old"
+    assert not list(tmp_path.rglob(".*.tmp"))
+    with fileio.atomic_paths([a, b]) as tmp:
+        tmp[a].write_text("new a")
+        tmp[b].write_text("new b")
+    assert (a.read_text(), b.read_text()) == ("new a", "new b")
+    with pytest.raises(OutputPathError, match="more than once"):
+        with fileio.atomic_paths([a, a]):
+            pass
+    with pytest.raises(OutputPathError, match="more than once"):
+        with fileio.atomic_files(tmp_path, ["x.csv", "x.csv"]):
+            pass
+
+
+# ---------------------------------------------------------------- symbolic links are written through (item 4)
+
+def test_a_link_to_a_file_stays_a_link_and_its_target_gets_the_content(tmp_path):
+    real = tmp_path / "real.png"
+    real.write_text("old")
+    link = tmp_path / "link.png"
+    link.symlink_to(real)
+    assert fileio.check_writable(link) == link
+    fileio.atomic_write_text(link, "new")
+    assert link.is_symlink() and real.read_text() == "new"
+    dangling = tmp_path / "dangling.png"
+    dangling.symlink_to(tmp_path / "created.png")
+    fileio.atomic_write_text(dangling, "made")
+    assert dangling.is_symlink() and (tmp_path / "created.png").read_text() == "made"
+    os.chmod(real, 0o444)
+    with pytest.raises(OutputPathError, match="read-only"):
+        fileio.check_writable(link)   # checked as its target
+
+
+def test_a_link_to_a_folder_stays_a_link_when_the_folder_is_replaced(tmp_path):
+    real = tmp_path / "real"
+    real.mkdir()
+    (real / "old.txt").write_text("old")
+    link = tmp_path / "results"
+    link.symlink_to(real)
+    with fileio.atomic_directory(link) as tmp:
+        (tmp / "new.txt").write_text("new")
+    assert link.is_symlink() and sorted(p.name for p in real.iterdir()) == ["new.txt"]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_a_link_in_a_file_set_must_point_into_the_sets_folder(tmp_path):
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "a.csv").symlink_to(tmp_path / "elsewhere" / "a.csv")
+    with pytest.raises(OutputPathError, match="outside the folder of its file set"):
+        with fileio.atomic_files(tmp_path / "out", ["a.csv", "b.csv"]):
+            raise AssertionError("refused before the work")
+    (tmp_path / "out" / "c.csv").symlink_to("d.csv")   # inside the folder: written through
+    with fileio.atomic_files(tmp_path / "out", ["c.csv"]) as tmp:
+        (tmp / "c.csv").write_text("set")
+    assert (tmp_path / "out" / "c.csv").is_symlink() and (tmp_path / "out" / "d.csv").read_text() == "set"

@@ -20,6 +20,8 @@ a ``DeprecationWarning`` naming the new one (``legacy``).
 """
 from __future__ import annotations
 
+import importlib
+
 from . import legacy
 from .errors import (
     ActuatorLimitsError,
@@ -44,9 +46,11 @@ from .errors import (
     ThrustvecError,
     WorkspaceError,
 )
-from .kinematics.mechanism import ForwardResult, Mechanism, Pose
-from .model.geometry import Geometry
-from .util.version import __version__
+
+#: The classes of the facade, imported on first use: ``import thrustvec_opt`` (and the console
+#: script, which must install its signal handlers before CasADi loads, ~0.3 s) stays cheap.
+_LAZY = {"Geometry": "model.geometry", "Mechanism": "kinematics.mechanism", "Pose": "kinematics.pose",
+         "ForwardResult": "kinematics.forward", "__version__": "util.version"}
 
 __all__ = [
     "Geometry", "Mechanism", "Pose", "ForwardResult",
@@ -64,7 +68,15 @@ legacy.install()
 
 
 def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        globals()[name] = value   # once: later lookups do not come here
+        return value
     # "from thrustvec_opt import workspace" of the flat layout: the moved module, with a warning
     if name in legacy.MOVED:
         return legacy.moved_module(name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

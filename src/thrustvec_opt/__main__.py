@@ -1,6 +1,6 @@
-"""``python -m thrustvec_opt``: same as the ``thrustvec`` console script."""
+"""``python -m thrustvec_opt``: the ``thrustvec`` command line."""
 import sys
 
-from .cli import main
+from .launch import main
 
 sys.exit(main())

@@ -74,7 +74,7 @@ class GeometryError(ThrustvecError, ValueError):
 
 
 class DeviceLimitsError(GeometryError):
-    """A :class:`~thrustvec_opt.analysis.constraints.DeviceLimits` field is non-physical.
+    """A :class:`~thrustvec_opt.analysis.device_limits.DeviceLimits` field is non-physical.
 
     These are the device's workspace limits (stroke range, cone, clearances, singularity margin);
     the sliders' motion limits are :class:`ActuatorLimitsError`'s.

@@ -222,7 +222,7 @@ def _write_report(out: Path, progress) -> dict:
                                       "beta_deg": math.degrees(worst[1]), "singularity_measure": worst[2],
                                       "rule": "lowest singularity measure on the workspace boundary"}
 
-    progress("planned manoeuvre (and its animation, ~30 s) ...")
+    progress("planned manoeuvre and its animation ...")
     summary["manoeuvre"] = _manoeuvre(mech, out, wb.inscribed_cone)
     with atomic_write(out / "summary.json") as fh:
         json.dump(summary, fh, indent=2)

@@ -5,7 +5,7 @@ The same algorithm as the package's compiled iteration (``csrc/tvn_jerk.c`` behi
 numpy: residuals, the banded Newton system with T as a border (LAPACK ``dgbtrf``/``dgbtrs``),
 the inertia-free curvature test, fraction to the boundary and the filter line search. The
 tests require both to take the same iterations to the same point. It shares with the package
-only the NLP's data: the node rows (:func:`thrustvec_opt.native.kernels.jerk_nodes`), the first iterate
+only the NLP's data: the node rows (:func:`thrustvec_opt.native.jerk.jerk_nodes`), the first iterate
 (:func:`~thrustvec_opt.planning.structured.start_iterate`) and the algorithm's constants.
 
 Kept out of the package on purpose (issue 23): it needs scipy, which the package does not.
@@ -18,7 +18,7 @@ import math
 import numpy as np
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
-from thrustvec_opt.native.kernels import jerk_nodes
+from thrustvec_opt.native.jerk import jerk_nodes
 from thrustvec_opt.planning.structured import (
     CURVATURE,
     LS_RETRIES,

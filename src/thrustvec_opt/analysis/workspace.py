@@ -38,7 +38,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..errors import ConvergenceError, InputError, InputTypeError, WorkspaceError
-from ..model.attitude import real_array
+from ..model.attitude import real_array, real_scalar
 from ..model.geometry import Geometry, geometry_of
 from ..util.fileio import atomic_write_csv
 from ..util.resources import check_memory, progress_enabled, round_up
@@ -228,6 +228,8 @@ def beta_max(constraints: ConstraintSet, alpha, *, bracket_step: float = math.ra
     a = real_array("alpha", alpha).astype(float, copy=False)
     if not np.all(np.isfinite(a)):
         raise WorkspaceError("alpha must be finite")
+    bracket_step = real_scalar("bracket_step", bracket_step)
+    beta_limit = real_scalar("beta_limit", beta_limit)
     if not 0.0 < bracket_step <= math.radians(10.0):
         raise InputError(f"bracket_step must be in (0, 10 deg], got {math.degrees(bracket_step):.6g} deg")
     if not 0.0 < beta_limit < math.pi / 2:
@@ -455,12 +457,15 @@ def check_resolution(resolution: float) -> int:
 
     Raises
     ------
+    InputTypeError
+        If ``resolution`` is not one real number (a string, complex, an array ...).
     InputError
         If ``resolution`` is out of range.
     ResourceLimitError
         Before allocating, when the samples would not fit in memory, naming the finest
         resolution that would.
     """
+    resolution = real_scalar("resolution", resolution)
     if not 0.0 < resolution <= math.radians(10.0):
         raise InputError(f"resolution must be in (0, 10 deg], got {math.degrees(resolution):.6g} deg")
     n = 2 * math.pi / resolution
@@ -506,10 +511,15 @@ def workspace_boundary(geometry, limits: DeviceLimits | None = None, *,
     ResourceLimitError
         Before any work, for a resolution whose samples would not fit in memory (~400 B per
         sample; 0.001 deg: 360000 samples, ~3 min).
+    InputTypeError
+        If ``resolution``, ``bracket_step`` or ``beta_limit`` is not one real number.
     InputError
-        If ``resolution``, ``bracket_step`` or ``beta_limit`` is out of range.
+        If one of them is out of range (checked before any work).
     """
     n = check_resolution(resolution)
+    # checked before the first block of work, as the resolution is
+    bracket_step = real_scalar("bracket_step", bracket_step)
+    beta_limit = real_scalar("beta_limit", beta_limit)
     geometry = geometry_of(geometry)
     cs = default_constraints(geometry, limits)
     alpha = np.arange(n) * (2 * math.pi / n)

@@ -4,7 +4,8 @@ from __future__ import annotations
 import math
 
 from ..errors import InputError
-from ..studies import calibration as cal
+from ..studies.calibration_studies import synthetic_study, table1_study
+from ..studies.extended_model import PARAMETER_UNITS, ExtendedModel
 from . import print_json
 
 NAME = "calibrate"
@@ -20,7 +21,7 @@ def configure(parser):
 
 
 def _mm_or_deg(name: str, value: float) -> tuple[float, str]:
-    return (value * 1e3, "mm") if cal.PARAMETER_UNITS[name] == "m" else (math.degrees(value), "deg")
+    return (value * 1e3, "mm") if PARAMETER_UNITS[name] == "m" else (math.degrees(value), "deg")
 
 
 def _result_json(res) -> dict:
@@ -42,9 +43,9 @@ def run(args) -> int:
         raise InputError(f"--seeds must be >= 0, got {args.seeds}")
     if not (math.isfinite(args.sensor_sigma) and args.sensor_sigma > 0):
         raise InputError(f"--sensor-sigma must be > 0 deg, got {args.sensor_sigma!r} deg")
-    model = cal.ExtendedModel()
-    table1 = cal.table1_study(model)
-    study = (cal.synthetic_study(args.seeds, sensor_sigma=math.radians(args.sensor_sigma), model=model)
+    model = ExtendedModel()
+    table1 = table1_study(model)
+    study = (synthetic_study(args.seeds, sensor_sigma=math.radians(args.sensor_sigma), model=model)
              if args.seeds else None)
     if args.json:
         out = {"table1": [_result_json(r) for r in table1]}

@@ -13,7 +13,8 @@ HELP = ("generate C99 inverse/forward kinematics for the embedded controller (th
 def configure(parser):
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     parser.add_argument("--prefix", default=DEFAULT_PREFIX,
-                        help=f"C identifier prefixing every symbol and file name (default: {DEFAULT_PREFIX})")
+                        help=f"C identifier prefixing every symbol and file name: a letter first, single underscores, "
+                             f"none at the end (default: {DEFAULT_PREFIX})")
     add_geometry_options(parser)
 
 

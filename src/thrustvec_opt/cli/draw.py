@@ -10,7 +10,8 @@ import math
 
 from ..analysis.workspace import workspace_boundary
 from ..errors import InputError
-from ..kinematics.mechanism import ALPHA_LIMIT, Mechanism
+from ..kinematics.arrays import ALPHA_LIMIT
+from ..kinematics.mechanism import Mechanism
 from ..plotting import mechanism_figure, save
 from ..plotting.mechanism3d import NEAR_SINGULAR_MU, scene_state
 from ..util.fileio import check_writable

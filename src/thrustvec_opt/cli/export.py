@@ -2,13 +2,14 @@
 the files themselves are SI, with units in their headers)."""
 from __future__ import annotations
 
+import math
 import os
 
 from ..errors import InputError
 from ..io.setpoints import FORMATS, export_setpoints, file_sha256
-from ..model.drive import AxisDrive, DriveTrain
+from ..model.drive import DRIVE_RANGES, AxisDrive, DriveTrain
 from ..util.fileio import atomic_files, check_writable
-from . import positive_option, print_json
+from . import print_json
 from .manoeuvre import add_manoeuvre_options, build_trajectory
 
 NAME = "export"
@@ -35,11 +36,26 @@ def configure(parser):
                         help="with --drive: axes whose motor counts run opposite to the stroke (default none)")
 
 
+def _drive_option(args, name: str, default: float, unit: str, scale: float) -> float:
+    """A drive option in the CLI's unit, checked against the drive's physical range."""
+    value = getattr(args, name)
+    lo, hi = (scale * x for x in DRIVE_RANGES[name])
+    u = f" {unit}" if unit else ""
+    if value is None:
+        return default
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise InputError(f"--{name.replace('_', '-')} must be in [{lo:g}, {hi:g}]{u}, got {value:g}{u}")
+    return value
+
+
 def run(args) -> int:
     formats = [f.strip().lower() for f in args.format.split(",") if f.strip()]
     bad = [f for f in formats if f".{f}" not in FORMATS]
     if bad or not formats:
         raise InputError(f"--format {args.format!r}: choose one or more of csv, json, npz")
+    twice = sorted({f for f in formats if formats.count(f) > 1})
+    if twice:
+        raise InputError(f"--format {args.format!r} names {', '.join(twice)} twice: list each format once")
     if not args.name or os.path.basename(args.name) != args.name or args.name in (".", ".."):
         raise InputError(f"--name must be a plain file stem without folders, got {args.name!r}")
     drive_opts = {"pitch_radius": args.pitch_radius, "lead": args.lead, "gear_ratio": args.gear_ratio,
@@ -50,11 +66,13 @@ def run(args) -> int:
         raise InputError(f"--{given[0].replace('_', '-')} needs --drive rack or --drive screw")
     if args.drive:
         invert = args.invert or "none"
-        # 0 is refused like any other non-positive value, never replaced by the default
-        pitch_radius = positive_option(args, "pitch-radius", "mm", 10.0)
-        lead = positive_option(args, "lead", "mm", 2.0)
-        gear_ratio = positive_option(args, "gear-ratio", "", 1.0)
-        counts = positive_option(args, "counts-per-rev", "", 4096.0)
+        # 0 is refused like any other value out of its range, never replaced by the default
+        pitch_radius = _drive_option(args, "pitch_radius", 10.0, "mm", 1000.0)
+        lead = _drive_option(args, "lead", 2.0, "mm", 1000.0)
+        gear_ratio = _drive_option(args, "gear_ratio", 1.0, "", 1.0)
+        counts = _drive_option(args, "counts_per_rev", 4096.0, "", 1.0)
+        if counts != int(counts):
+            raise InputError(f"--counts-per-rev must be a whole number of counts per motor turn, got {counts:g}")
 
         def axis(name):
             sign = -1 if invert in (name, "both") else 1

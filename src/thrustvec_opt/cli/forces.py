@@ -17,14 +17,14 @@ import math
 
 import numpy as np
 
-from ..dynamics import inverse as dynamics
+from .. import dynamics
 from ..dynamics.statics import ForceMap
 from ..errors import InputError
 from ..kinematics.mechanism import Mechanism
-from ..model.drive import AxisDrive, DriveTrain
+from ..model.drive import DRIVE_RANGES, AxisDrive, DriveTrain
 from ..plotting import force_map_figure, save
 from ..util.fileio import check_writable
-from . import geometry_from_args, positive_option, print_json
+from . import geometry_from_args, print_json
 from .manoeuvre import add_manoeuvre_options, build_trajectory
 
 NAME = "forces"
@@ -152,39 +152,45 @@ def configure(parser):
     parser.add_argument("--gear-ratio", type=float, default=1.0, help="motor turns per pinion/screw turn")
 
 
-def _finite(args, names):
-    for name in names:
+#: Physical ranges of the options in the CLI's units: (low, high, unit, low end open). A value
+#: outside is a typing error (kg for g, m for mm), refused by name before any SI model sees it.
+_RANGES = {
+    "mass": (0.0, 1000.0, "kg", False), "com_offset": (-1000.0, 1000.0, "mm", False),
+    "inertia": (0.0, 1e9, "kg mm^2", False), "bar_mass": (0.0, 100.0, "kg", False),
+    "carriage_mass": (0.0, 100.0, "kg", False), "coulomb": (0.0, 1e4, "N", False),
+    "viscous": (0.0, 1e4, "N per mm/s", False), "volume": (0.0, 1e12, "mm^3", False),
+    "thrust": (-1e5, 1e5, "N", False), "torque": (-1e4, 1e4, "N m", False), "rpm": (0.0, 1e5, "rev/min", False),
+    "diameter": (0.0, 5000.0, "mm", True), "advance_speed": (-1e5, 1e5, "mm/s", False),
+    "rotor_inertia": (0.0, 1e9, "kg mm^2", False), "vehicle": (-180.0, 180.0, "deg", False),
+    "efficiency": (0.0, 1.0, "", True), "angular_acceleration": (-1e6, 1e6, "deg/s^2", False),
+    "beta_max": (0.0, 90.0, "deg", True),
+}
+
+
+def _check_ranges(args) -> None:
+    for name, (lo, hi, unit, open_low) in _RANGES.items():
         v = getattr(args, name)
-        vals = v if isinstance(v, (list, tuple)) else [v]
-        for x in vals:
-            if x is not None and not math.isfinite(x):
-                raise InputError(f"--{name.replace('_', '-')} must be finite, got {x!r}")
+        u = f" {unit}" if unit else ""
+        for x in (v if isinstance(v, (list, tuple)) else [v]):
+            if x is None:
+                continue
+            opt = f"--{name.replace('_', '-')}"
+            if not math.isfinite(x):
+                raise InputError(f"{opt} must be finite, got {x!r}{u}")
+            if not ((lo < x if open_low else lo <= x) and x <= hi):
+                raise InputError(f"{opt} must be in {'(' if open_low else '['}{lo:g}, {hi:g}]{u}, got {x:g}{u}")
+    for name in ("pitch_radius", "lead", "gear_ratio"):
+        lo, hi = DRIVE_RANGES[name]
+        scale = 1000.0 if name != "gear_ratio" else 1.0
+        unit = " mm" if name != "gear_ratio" else ""
+        v = getattr(args, name)
+        if not (math.isfinite(v) and lo * scale <= v <= hi * scale):
+            raise InputError(f"--{name.replace('_', '-')} must be in [{lo * scale:g}, {hi * scale:g}]{unit}, "
+                             f"got {v:g}{unit}")
 
 
 def _model(args):
-    _finite(
-        args,
-        [
-            "mass",
-            "com_offset",
-            "inertia",
-            "bar_mass",
-            "carriage_mass",
-            "coulomb",
-            "viscous",
-            "volume",
-            "thrust",
-            "torque",
-            "rpm",
-            "diameter",
-            "advance_speed",
-            "rotor_inertia",
-            "vehicle",
-            "efficiency",
-            "angular_acceleration",
-            "beta_max",
-        ],
-    )
+    _check_ranges(args)
     payload = dynamics.Payload(
         mass=args.mass,
         com_offset=args.com_offset / 1000,
@@ -234,8 +240,6 @@ def run(args) -> int:
             check_writable(args.figure)
         if any(getattr(args, k) is not None for k in ("to", "slew", "cone", "waypoints")):
             raise InputError("--map replaces the manoeuvre: drop --to/--slew/--cone/--waypoints")
-        if not 0 < args.beta_max < 90:
-            raise InputError(f"--beta-max must be in (0, 90) deg, got {args.beta_max!r} deg")
         fm = dynamics.dynamic_force_map(
             mech,
             payload,
@@ -304,13 +308,10 @@ def run(args) -> int:
         "payload": payload.as_dict(),
         "load": load.as_dict(),
     }
-    if args.drive:
-        eff = positive_option(args, "efficiency", "")
-        pr = positive_option(args, "pitch-radius", "mm")
-        lead = positive_option(args, "lead", "mm")
-        gr = positive_option(args, "gear-ratio", "")
-        ax = AxisDrive(kind=args.drive, pitch_radius=pr / 1000, lead=lead / 1000, gear_ratio=gr)
-        out["motor_torque_N_m"] = _stats(dynamics.motor_torque(f, traj.velocity, DriveTrain(ax, ax), eff))
+    if args.drive:   # the drive options were checked in mm with the rest (_check_ranges)
+        ax = AxisDrive(kind=args.drive, pitch_radius=args.pitch_radius / 1000, lead=args.lead / 1000,
+                       gear_ratio=args.gear_ratio)
+        out["motor_torque_N_m"] = _stats(dynamics.motor_torque(f, traj.velocity, DriveTrain(ax, ax), args.efficiency))
     if args.json:
         print_json(out)
     else:

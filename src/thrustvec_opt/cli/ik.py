@@ -6,7 +6,8 @@ import math
 import numpy as np
 
 from ..errors import InputError, WorkspaceError
-from ..kinematics.mechanism import ALPHA_LIMIT, Mechanism
+from ..kinematics.arrays import ALPHA_LIMIT
+from ..kinematics.mechanism import Mechanism
 from . import add_geometry_options, geometry_from_args, print_json
 
 NAME = "ik"

@@ -15,8 +15,10 @@ from __future__ import annotations
 import math
 
 from ..errors import InputError
+from ..kinematics.arrays import ALPHA_LIMIT
 from ..kinematics.mechanism import Mechanism
 from ..planning import ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath
+from ..planning.limits import LIMIT_RANGES
 from . import add_geometry_options, geometry_from_args
 
 __all__ = ["add_manoeuvre_options", "check_manoeuvre_values", "build_trajectory"]
@@ -63,9 +65,22 @@ def add_manoeuvre_options(parser, *, mode_required: bool = True) -> None:
     add_geometry_options(parser)
 
 
+#: |alpha| [deg] the kinematics accept (ALPHA_LIMIT rad, as ``thrustvec ik`` states it).
+ALPHA_LIMIT_DEG = math.degrees(ALPHA_LIMIT)
+
+
+def _check_alpha_deg(label: str, alpha: float) -> None:
+    if not math.isfinite(alpha):
+        raise InputError(f"{label} must be finite degrees, got {alpha!r} deg")
+    if abs(alpha) > ALPHA_LIMIT_DEG:
+        raise InputError(f"{label}: |alpha| must be <= {ALPHA_LIMIT_DEG:.0f} deg, got {alpha:g} deg "
+                         f"(reduce it modulo 360)")
+
+
 def _check_attitude_deg(label: str, alpha: float, beta: float) -> None:
     if not (math.isfinite(alpha) and math.isfinite(beta)):
         raise InputError(f"{label} must be finite degrees, got ({alpha!r}, {beta!r}) deg")
+    _check_alpha_deg(label, alpha)
     if not 0.0 <= beta < 90.0:
         raise InputError(f"{label}: beta must be in [0, 90) deg, got {beta!r} deg")
 
@@ -94,8 +109,7 @@ def check_manoeuvre_values(args) -> None:
     if (args.alpha0 is not None or args.sweep is not None) and args.cone is None:
         raise InputError("--alpha0 and --sweep apply to --cone only")
     alpha0, sweep = _coning(args)
-    if not math.isfinite(alpha0):
-        raise InputError(f"--alpha0 must be finite degrees, got {alpha0!r} deg")
+    _check_alpha_deg("--alpha0", alpha0)
     if args.to is not None:
         _check_attitude_deg("--to", *args.to)
     if args.start is not None:
@@ -107,8 +121,9 @@ def check_manoeuvre_values(args) -> None:
         _check_attitude_deg(f"--waypoints #{i + 1}", *wp)
     for opt, unit in (("v_max", "mm/s"), ("a_max", "mm/s^2"), ("j_max", "mm/s^3")):
         v = getattr(args, opt)
-        if not (math.isfinite(v) and v > 0):
-            raise InputError(f"--{opt.replace('_', '-')} must be > 0 {unit}, got {v!r} {unit}")
+        lo, hi = (1000.0 * x for x in LIMIT_RANGES[opt])
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise InputError(f"--{opt.replace('_', '-')} must be in [{lo:g}, {hi:g}] {unit}, got {v:g} {unit}")
     if not (math.isfinite(args.rate) and 1.0 <= args.rate <= 20000.0):
         raise InputError(f"--rate must be in [1, 20000] Hz, got {args.rate!r} Hz")
     if args.cone is not None and not (0.0 < args.cone < 90.0):

@@ -16,15 +16,8 @@ import math
 from ..analysis.workspace import check_resolution
 from ..errors import InputError
 from ..model.geometry import validate_geometry
-from ..studies.optimise import (
-    FREE_PARAMETERS,
-    OBJECTIVES,
-    PARAM_TOL,
-    VALUE_TOL,
-    DesignSpaceError,
-    optimise_design,
-    optimise_multistart,
-)
+from ..studies.multistart import PARAM_TOL, VALUE_TOL, optimise_multistart
+from ..studies.optimise import FREE_PARAMETERS, OBJECTIVES, DesignSpaceError, optimise_design
 from . import add_constraint_options, add_geometry_options, geometry_from_args, limits_from_args, print_json
 from .sweep import connect
 

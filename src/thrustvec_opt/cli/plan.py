@@ -15,14 +15,15 @@ from __future__ import annotations
 
 import math
 import os
+from pathlib import Path
 
 from ..analysis.workspace import workspace_boundary
 from ..errors import InputError
-from ..io.setpoints import export_setpoints
+from ..io.setpoints import Setpoints, check_setpoints, export_setpoints
 from ..kinematics.mechanism import Mechanism
 from ..plotting import animate_trajectory, save, trajectory_figure
 from ..plotting.animation import MAX_FRAMES, check_animation_target
-from ..util.fileio import check_writable
+from ..util.fileio import atomic_paths, check_writable
 from . import print_json
 from .manoeuvre import add_manoeuvre_options, build_trajectory, check_manoeuvre_values
 
@@ -56,19 +57,23 @@ def run(args) -> int:
     if args.animate is not None:
         check_animation_target(args.animate)
     traj = build_trajectory(args)
-    os.makedirs(args.out, exist_ok=True)
+    # everything that can refuse the plan before any file: the export's own checks
+    check_setpoints(Setpoints.from_trajectory(traj))
     png = os.path.join(args.out, "plan.png")
     csv_path = os.path.join(args.out, "plan.csv")
-    save(trajectory_figure(traj), png)
-    # the one setpoint format (export's: SI columns with their units in the header)
-    export_setpoints(traj, csv_path)
     summary = traj.summary()
     summary["files"] = {"png": png, "csv": csv_path}
-    if args.animate is not None:
-        mech = Mechanism(traj.geometry)
-        cone = workspace_boundary(mech.geometry, resolution=math.radians(0.5)).inscribed_cone
-        animate_trajectory(traj, mech, args.animate, frames=args.frames, cone=cone)
-        summary["files"]["animation"] = args.animate
+    targets = [png, csv_path] + ([args.animate] if args.animate is not None else [])
+    # the outputs are one set: all new, or (refused, interrupted) all as they were
+    with atomic_paths(targets) as tmp:
+        save(trajectory_figure(traj), tmp[Path(png)])
+        # the one setpoint format (export's: SI columns with their units in the header)
+        export_setpoints(traj, tmp[Path(csv_path)])
+        if args.animate is not None:
+            mech = Mechanism(traj.geometry)
+            cone = workspace_boundary(mech.geometry, resolution=math.radians(0.5)).inscribed_cone
+            animate_trajectory(traj, mech, tmp[Path(args.animate)], frames=args.frames, cone=cone)
+            summary["files"]["animation"] = args.animate
     if args.json:
         print_json(summary)
     else:

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..plotting import contributions_figure, error_budget_figure, save
 from ..studies import sensitivity as sens
-from ..studies.calibration import EXTENDED_PARAMETER_NAMES, PARAMETER_UNITS
+from ..studies.extended_model import EXTENDED_PARAMETER_NAMES, PARAMETER_UNITS
 from ..util.fileio import check_writable
 from . import print_json
 

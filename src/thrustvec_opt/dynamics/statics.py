@@ -23,7 +23,7 @@ Sign convention: f_i > 0 is a force on slider i in its +d direction (towards -z,
 the bulkhead); F > 0 pushes the platform along +n (a propeller driving the vehicle forward
 along the paper's +z); tau > 0 is a torque about +n on the platform. SI: N, N m, m.
 
-This is the zero-velocity case of the inverse dynamics of :mod:`thrustvec_opt.dynamics.inverse` with a
+This is the zero-velocity case of the inverse dynamics of :mod:`thrustvec_opt.dynamics.forces` with a
 massless payload (one model, not two): the forces are linear in (F, tau), so the two unit loads
 are evaluated there and combined. ``thrustvec forces`` prints the workspace maxima; the figure is
 :func:`thrustvec_opt.plotting.force_map_figure`.
@@ -39,7 +39,8 @@ from ..kinematics.mechanism import Mechanism
 from ..model import attitude
 from ..model.geometry import Geometry
 from ..util.resources import check_samples
-from . import inverse as dynamics
+from . import forces
+from .loads import Payload, PropellerLoad
 
 __all__ = ["ForceMap", "actuator_forces_chart", "actuator_forces", "generalized_forces_chart", "force_map"]
 
@@ -54,12 +55,11 @@ def _check_inputs(name, value):
 def _unit_forces(u, geometry: Geometry, offset: float):
     """Slider forces [N, 2] for a unit thrust and for a unit torque on the platform about +n."""
     u = np.ascontiguousarray(u, dtype=float).reshape(-1, 2)
-    free = dynamics.Payload.massless()
-    unit_thrust = dynamics.PropellerLoad(thrust=1.0, offset=offset)
-    f_thrust = dynamics.actuator_forces_chart(geometry, free, unit_thrust, u)
-    # the platform carries minus the shaft torque (dynamics.PropellerLoad.torque)
-    f_torque = dynamics.actuator_forces_chart(geometry, free, dynamics.PropellerLoad(torque=-1.0, offset=offset),
-                                              u)
+    free = Payload.massless()
+    unit_thrust = PropellerLoad(thrust=1.0, offset=offset)
+    f_thrust = forces.actuator_forces_chart(geometry, free, unit_thrust, u)
+    # the platform carries minus the shaft torque (PropellerLoad.torque)
+    f_torque = forces.actuator_forces_chart(geometry, free, PropellerLoad(torque=-1.0, offset=offset), u)
     return f_thrust, f_torque
 
 

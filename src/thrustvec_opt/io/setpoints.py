@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ExportError
-from ..model.drive import AxisDrive, DriveTrain
+from ..model.drive import MAX_COUNTS, AxisDrive, DriveTrain
 from ..model.geometry import AXES, Geometry
 from ..util.fileio import atomic_write, atomic_write_csv, check_writable
 from ..util.version import __version__
@@ -279,6 +279,31 @@ def _check_strokes_themselves(sp: Setpoints, rate: float, lim: dict) -> None:
                               f"one motion", sample=i, limit=f"{upper}[{AXES[ax]}]")
 
 
+def _check_columns(cols: dict, where: str) -> None:
+    """Every column finite, every motor position within the counts a float64 holds exactly."""
+    for name, arr in cols.items():
+        values = np.asarray(arr, dtype=float)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            i = int(bad[0])
+            raise ExportError(f"{where}: sample {i}: column {name} is {float(values[i])!r}, not a finite number",
+                              sample=i, limit=name)
+        if name.startswith("motor_position"):
+            over = np.flatnonzero(np.abs(values) > MAX_COUNTS)
+            if over.size:
+                i = int(over[0])
+                raise ExportError(f"{where}: sample {i}: column {name} = {values[i]:.6g} counts is beyond 2**53 "
+                                  f"counts (the drive's counts per metre are out of any physical range)",
+                                  sample=i, limit=name)
+
+
+def _csv_header(meta: dict) -> list[str]:
+    """The CSV header row: each column with its unit, ``name [unit]`` (from the metadata, so the
+    labels are covered by the checksum through it)."""
+    units = meta["units"]
+    return [f"{c} [{units[c.rsplit('_', 1)[0]] if c != 'time' else 's'}]" for c in meta["columns"]]
+
+
 def _checksum(meta: dict, cols: dict) -> str:
     """sha256 over the metadata (canonical JSON, without the checksum itself) and the columns."""
     h = hashlib.sha256()
@@ -368,13 +393,13 @@ def export_setpoints(source, path, *, geometry: Geometry | None = None, drive: D
     check_writable(path)
     check_setpoints(sp)
     cols = sp.columns()
+    _check_columns(cols, "export")
     meta = dict(sp.metadata, format=f"{FORMAT_NAME} {FORMAT_VERSION}", package_version=__version__,
                 samples=int(sp.time.shape[0]), columns=list(cols))
     meta = json.loads(json.dumps(meta))  # as it will read back (numpy scalars, tuples -> JSON)
     meta["checksum"] = _checksum(meta, cols)
     if suffix == ".csv":
-        units = meta["units"]
-        atomic_write_csv(path, [f"{c} [{units[c.rsplit('_', 1)[0]] if c != 'time' else 's'}]" for c in cols],
+        atomic_write_csv(path, _csv_header(meta),
                          ([repr(float(v)) for v in row] for row in zip(*cols.values())),
                          comments=[json.dumps(meta, sort_keys=True)])
     elif suffix == ".json":
@@ -409,7 +434,11 @@ def read_setpoints(path) -> Setpoints:
     """
     try:
         return _read_setpoints(path)
-    except (KeyError, IndexError, TypeError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+    # what a damaged file can raise from the parsers (zipfile: NotImplementedError for an unknown
+    # compression method, RuntimeError for an "encrypted" entry; numpy: a header's shape too
+    # large to allocate or to index)
+    except (KeyError, IndexError, TypeError, ValueError, EOFError, OverflowError, MemoryError, NotImplementedError,
+            RuntimeError, zipfile.BadZipFile, zlib.error) as exc:
         if isinstance(exc, ExportError):
             raise
         raise ExportError(f"{os.fspath(path)!r} is not a complete thrustvec_opt setpoint export "
@@ -437,7 +466,8 @@ def _read_setpoints(path) -> Setpoints:
                 raise ExportError(f"{os.fspath(path)!r} is not a thrustvec_opt setpoint CSV (no metadata line)")
             meta = json.loads(first[2:])
             rows = list(csv.reader(fh))
-        names = [h.split(" [")[0] for h in rows[0]]
+        header = rows[0]
+        names = list(meta["columns"])
         data = np.array([[float(v) for v in r] for r in rows[1:]])
         cols = {n: data[:, i] for i, n in enumerate(names)}
     elif suffix == ".json":
@@ -455,6 +485,11 @@ def _read_setpoints(path) -> Setpoints:
     if _checksum(meta, {n: cols[n] for n in meta["columns"]}) != meta["checksum"]:
         raise ExportError(f"checksum mismatch in {os.fspath(path)!r}: the file (data or metadata) was altered "
                           f"or truncated")
+    if suffix == ".csv" and header != _csv_header(meta):
+        # the labels are not data: the checksum covers them through the metadata they must repeat
+        raise ExportError(f"{os.fspath(path)!r}: the CSV header {header!r:.200} does not match its metadata "
+                          f"(columns and units, covered by the checksum): the file was altered")
+    _check_columns({n: cols[n] for n in meta["columns"]}, repr(os.fspath(path)))
     stack = lambda q: np.column_stack([cols[f"{q}_{ax}"] for ax in AXES])  # noqa: E731
     meta = {k: v for k, v in meta.items() if k not in ("checksum", "samples", "columns")}
     return Setpoints(time=cols["time"], strokes=stack("strokes"), velocity=stack("velocity"),

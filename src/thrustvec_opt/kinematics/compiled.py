@@ -35,7 +35,9 @@ from ..model.geometry import Geometry
 
 # re-exported: the toolchain's public names were defined here before it had a module of its own
 from ..native.toolchain import CFLAGS, CompiledFallbackWarning, cache_directory, find_compiler, warn_fallback
-from .mechanism import BETA_LIMIT, ForwardResult, Mechanism, broadcast_pair
+from .arrays import BETA_LIMIT, broadcast_pair
+from .forward import ForwardResult
+from .mechanism import Mechanism
 
 __all__ = ["CompiledKinematics", "compiled_inverse", "CompiledFallbackWarning", "find_compiler",
            "cache_directory", "CFLAGS"]

@@ -17,9 +17,38 @@ import numpy as np
 from ..errors import InputTypeError, WorkspaceError
 
 __all__ = [
-    "euler_to_axis", "axis_to_euler", "axis_to_chart", "chart_to_axis",
+    "real_scalar", "euler_to_axis", "axis_to_euler", "axis_to_chart", "chart_to_axis",
     "euler_to_chart", "chart_to_euler", "euler_to_tilt", "tilt_to_euler", "angle_between",
 ]
+
+
+def real_scalar(name: str, x) -> float:
+    """``float(x)`` if ``x`` is one real number (a Python or numpy int or float, or a 0-d array
+    of one); else InputTypeError.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the argument.
+    x : object
+        The value to check.
+
+    Returns
+    -------
+    float
+        The number (not checked for range or finiteness: the caller's range check does that).
+
+    Raises
+    ------
+    InputTypeError
+        If ``x`` is a string, bytes, bool, None, complex, an array of more than one value, or not
+        a number at all.
+    """
+    arr = real_array(name, x)
+    if arr.ndim != 0 or isinstance(x, (bool, np.bool_)):
+        what = f"an array of shape {arr.shape}" if arr.ndim else type(x).__name__
+        raise InputTypeError(f"{name} must be one real number, got {what} {x!r:.60}")
+    return float(arr)
 
 
 def real_array(name: str, x) -> np.ndarray:

@@ -8,6 +8,7 @@ motor columns and the dynamics (:func:`thrustvec_opt.dynamics.motor_torque`) its
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
@@ -15,7 +16,18 @@ import numpy as np
 from ..errors import ExportError
 from .geometry import AXES
 
-__all__ = ["AxisDrive", "DriveTrain"]
+__all__ = ["AxisDrive", "DriveTrain", "DRIVE_RANGES", "MAX_COUNTS"]
+
+#: Physical ranges (SI) of the drive parameters, inclusive: a pinion of 0.5-200 mm pitch radius,
+#: a screw of 0.1-100 mm lead per turn, a gearbox of 1:100 to 1000:1, an encoder or stepper of
+#: 1 to 2**32 counts per motor turn (a whole number). Outside them a value is a typing error (a
+#: lead in metres where mm were meant), not a drive: the motor columns would overflow or lose
+#: every digit.
+DRIVE_RANGES = {"pitch_radius": (0.5e-3, 0.2), "lead": (0.1e-3, 0.1), "gear_ratio": (0.01, 1000.0),
+                "counts_per_rev": (1.0, 2.0**32)}
+#: Largest |motor position| [counts] a drive may reach (zero offset included): 2**53, the end of
+#: the integers a float64 column holds exactly.
+MAX_COUNTS = 2.0**53
 
 
 @dataclass(frozen=True)
@@ -27,23 +39,27 @@ class AxisDrive:
     kind : {"rack", "screw"}, optional
         Rack and pinion (default) or lead screw.
     pitch_radius : float, optional
-        Pinion pitch radius [m] (``kind="rack"``): one pinion turn moves 2 pi r.
+        Pinion pitch radius [m] (``kind="rack"``): one pinion turn moves 2 pi r; in [0.5 mm,
+        200 mm] (:data:`DRIVE_RANGES`).
     lead : float, optional
-        Screw lead [m per screw turn] (``kind="screw"``).
+        Screw lead [m per screw turn] (``kind="screw"``); in [0.1 mm, 100 mm].
     gear_ratio : float, optional
-        Motor turns per pinion/screw turn (> 0).
+        Motor turns per pinion/screw turn; in [0.01, 1000].
     counts_per_rev : float, optional
-        Encoder counts or motor steps per motor turn (> 0).
+        Encoder counts or motor steps per motor turn: a whole number in [1, 2**32].
     direction : int, optional
         +1 if positive counts move the slider towards positive stroke (-z), else -1.
     zero_offset : float, optional
-        Motor position [counts] at stroke 0 (the home pose).
+        Motor position [counts] at stroke 0 (the home pose); |zero_offset| <= 2**53
+        (:data:`MAX_COUNTS`).
 
     Raises
     ------
     ExportError
-        If ``kind`` or ``direction`` is not one of its values, or a length, ratio or count is not
-        a finite number > 0, or ``zero_offset`` is not finite.
+        If ``kind`` or ``direction`` is not one of its values, a parameter is not a finite
+        number in its range of :data:`DRIVE_RANGES` (naming the parameter, the value and the
+        range), ``counts_per_rev`` is not a whole number, or ``zero_offset`` is not finite or
+        beyond :data:`MAX_COUNTS`.
     """
 
     kind: str = "rack"
@@ -57,14 +73,18 @@ class AxisDrive:
     def __post_init__(self) -> None:
         if self.kind not in ("rack", "screw"):
             raise ExportError(f"AxisDrive.kind must be 'rack' or 'screw', got {self.kind!r}")
-        for name in ("pitch_radius", "lead", "gear_ratio", "counts_per_rev"):
+        for name, (lo, hi) in DRIVE_RANGES.items():
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ExportError(f"AxisDrive.{name} must be a finite number > 0, got {v!r}")
-        if self.direction not in (1, -1):
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not (math.isfinite(v) and lo <= v <= hi):
+                raise ExportError(f"AxisDrive.{name} must be a number in [{lo:g}, {hi:g}], got {v!r}")
+        if self.counts_per_rev != int(self.counts_per_rev):
+            raise ExportError(f"AxisDrive.counts_per_rev must be a whole number of counts per motor turn, "
+                              f"got {self.counts_per_rev!r}")
+        if self.direction not in (1, -1) or isinstance(self.direction, bool):
             raise ExportError(f"AxisDrive.direction must be +1 or -1, got {self.direction!r}")
-        if not math.isfinite(self.zero_offset):
-            raise ExportError(f"AxisDrive.zero_offset must be finite, got {self.zero_offset!r}")
+        z = self.zero_offset
+        if isinstance(z, bool) or not isinstance(z, numbers.Real) or not (math.isfinite(z) and abs(z) <= MAX_COUNTS):
+            raise ExportError(f"AxisDrive.zero_offset must be finite counts within +-2**53, got {z!r}")
 
     @property
     def counts_per_metre(self) -> float:

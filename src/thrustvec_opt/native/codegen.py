@@ -42,16 +42,20 @@ __all__ = ["generate_c", "casadi_c_source", "c_sources", "DEFAULT_PREFIX", "FK_U
 DEFAULT_PREFIX = "thrustvec"
 
 
-_PREFIX_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]{0,30}$")
+_PREFIX_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,30}$")
 
 # The kernels and their public meaning, in generation order.
 _KERNELS = ("ik_euler", "jac_euler", "ik_chart", "jac_chart")
 
 
 def _check_prefix(prefix: str) -> str:
-    if not isinstance(prefix, str) or not _PREFIX_RE.match(prefix):
-        raise InputError(f"C prefix {prefix!r} must be a C identifier of at most 31 characters "
-                         "([A-Za-z_][A-Za-z0-9_]*)")
+    # the rule is CasADi's for the function names made from the prefix (Function.check_name: a
+    # letter first, then letters, digits and single underscores), plus C's length for the symbols
+    made = [f"{prefix}_cg_{k}" for k in _KERNELS] + [f"{prefix}_kin"] if isinstance(prefix, str) else []
+    if not (isinstance(prefix, str) and _PREFIX_RE.match(prefix) and all(map(ca.Function.check_name, made))):
+        raise InputError(f"C prefix {prefix!r} must start with a letter and hold only letters, digits and "
+                         f"single underscores, not ending in one (CasADi's rule for the function names made "
+                         f"from it, e.g. '{prefix}_cg_ik_euler'), at most 31 characters")
     return prefix
 
 
@@ -395,7 +399,8 @@ def c_sources(geometry: Geometry, prefix: str = DEFAULT_PREFIX,
     geometry : Geometry
         The geometry; its lengths [m] are baked into the code as constants.
     prefix : str, optional
-        C identifier (at most 31 characters) prefixed to every file and symbol (default
+        C identifier (a letter first, single underscores, none at the end: CasADi's rule for the
+        function names made from it; at most 31 characters) prefixed to every file and symbol (default
         ``"thrustvec"``).
     functions : KinematicFunctions, optional
         An already built :class:`KinematicFunctions` of the same geometry (for example
@@ -411,7 +416,7 @@ def c_sources(geometry: Geometry, prefix: str = DEFAULT_PREFIX,
     InputTypeError
         If ``geometry`` is not a Geometry.
     InputError
-        If ``prefix`` is not a C identifier of at most 31 characters.
+        If ``prefix`` breaks that rule (a leading, trailing or double underscore, ...).
     """
     if not isinstance(geometry, Geometry):
         raise InputTypeError(f"geometry must be a thrustvec_opt.Geometry, got {type(geometry).__name__}")

@@ -4,7 +4,7 @@ built, keyed and loaded.
 Every compiled library of the package -- the per-geometry batch kinematics
 (:mod:`thrustvec_opt.native.batch`, behind :class:`~thrustvec_opt.kinematics.compiled.CompiledKinematics`), the
 geometry-independent planner kernels (:mod:`thrustvec_opt.native.kernels`) and the per-geometry
-dynamics kernels (:mod:`thrustvec_opt.dynamics.inverse`) -- goes through :func:`load_library` (one cache
+dynamics kernels (:mod:`thrustvec_opt.dynamics`) -- goes through :func:`load_library` (one cache
 key, one lock, one failure rule); the functions here know nothing about kinematics.
 
 * Cache key (:func:`library_key`): the sources, the compiler's path and ``--version``,

@@ -8,6 +8,11 @@
   (ruckig, with a detour where the direct motion leaves the workspace) and ``retarget``
   (leave a running trajectory for a new goal). Every result passes ruckig at the control rate,
   reproduces its plan and is verified: a :class:`Trajectory`, or a :class:`PlanningError`.
+  The planner is a facade over one module per concept: the start (:mod:`.start`), ruckig's
+  margins (:mod:`.margins`), the jerk stage's start guess (:mod:`.warm_start`), the plan and its
+  refinement between the nodes (:mod:`.plan`), the acceptance test of plans and emitted samples
+  (:mod:`.acceptance`, with :mod:`.deviation` and the force model of :mod:`.forces`) and the
+  direct motion's workspace check and detours (:mod:`.point_to_point`).
 
 See ``docs/planning.md`` for the formulations and measured figures.
 
@@ -15,20 +20,15 @@ May import: ``errors``, ``util``, ``model``, ``native``, ``kinematics``, ``analy
 """
 
 from ..errors import renamed
+from .acceptance import LIMIT_TOLERANCE, PATH_TOLERANCE_DEG
+from .deviation import path_deviation
 from .jerk import TimeProfile, solve_jerk
 from .limits import AXES, ActuatorLimits, ActuatorLimitsError, PlanningError
 from .path import BoundPath, ChartPath, ConingPath, GreatCirclePath, PathSamples, WaypointPath
-from .planner import (
-    LIMIT_TOLERANCE,
-    PATH_TOLERANCE_DEG,
-    Plan,
-    Planner,
-    StartState,
-    path_deviation,
-    plan_path,
-    plan_point_to_point,
-)
+from .plan import Plan
+from .planner import Planner, plan_path, plan_point_to_point
 from .reachability import solve_reachability
+from .start import StartState
 from .topp import ToppResult, solve_topp
 from .trajectory import Trajectory, Verification
 from .workspace import ChartConstraints, WorkspaceModel

@@ -7,15 +7,23 @@ passed around unchanged). The stroke range is not here: it belongs to the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import numbers
+from dataclasses import InitVar, dataclass
 
 from ..errors import ActuatorLimitsError, PlanningError, renamed
 from ..model.geometry import AXES
 
-__all__ = ["ActuatorLimits", "ActuatorLimitsError", "PlanningError", "AXES"]
+__all__ = ["ActuatorLimits", "ActuatorLimitsError", "PlanningError", "AXES", "LIMIT_RANGES", "LIMIT_UNITS"]
+
+#: Physical ranges (SI, inclusive) of the limits: a slider between 0.01 mm/s and 10 m/s, 0.1 mm/s^2
+#: and 1000 g, 1 mm/s^3 and 1e7 m/s^3, 1 mN and 1 MN. Outside them a value is a unit slip (mm/s
+#: for m/s), and the planner's numbers would overflow or lose every digit.
+LIMIT_RANGES = {"v_max": (1e-5, 10.0), "a_max": (1e-4, 1e4), "j_max": (1e-3, 1e7), "f_max": (1e-3, 1e6)}
+#: The SI unit of each limit.
+LIMIT_UNITS = {"v_max": "m/s", "a_max": "m/s^2", "j_max": "m/s^3", "f_max": "N"}
 
 
-def _pair(name: str, value) -> tuple[float, float]:
+def _pair(name: str, value, derived: bool = False) -> tuple[float, float]:
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         vals = (value, value)
     else:
@@ -27,9 +35,12 @@ def _pair(name: str, value) -> tuple[float, float]:
         if len(vals) != 2:
             raise ActuatorLimitsError(f"ActuatorLimits.{name} must have one value per axis (d2, d3), got {value!r}")
     out = []
+    # limits derived from validated ones (the planner's margins, a few % below) need only be > 0
+    lo, hi = (0.0, math.inf) if derived else LIMIT_RANGES[name]
     for axis, v in zip(AXES, vals):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0.0:
-            raise ActuatorLimitsError(f"ActuatorLimits.{name}[{axis}] must be a finite number > 0, got {v!r}")
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not (math.isfinite(v) and lo <= v <= hi) or v <= 0:
+            raise ActuatorLimitsError(f"ActuatorLimits.{name}[{axis}] must be a number in [{lo:g}, {hi:g}] "
+                                      f"{LIMIT_UNITS[name]}, got {v!r}")
         out.append(float(v))
     return (out[0], out[1])
 
@@ -43,31 +54,36 @@ class ActuatorLimits:
     Parameters
     ----------
     v_max : float or (float, float)
-        Maximum |stroke velocity| [m/s].
+        Maximum |stroke velocity| [m/s], in [1e-5, 10] (:data:`LIMIT_RANGES`).
     a_max : float or (float, float)
-        Maximum |stroke acceleration| [m/s^2].
+        Maximum |stroke acceleration| [m/s^2], in [1e-4, 1e4].
     j_max : float or (float, float)
-        Maximum |stroke jerk| [m/s^3].
+        Maximum |stroke jerk| [m/s^3], in [1e-3, 1e7].
     f_max : float or (float, float), optional
-        Maximum |actuator force| [N] (default None: no force limit). Planned with the
-        planner's payload and propeller load (:mod:`thrustvec_opt.dynamics.inverse`).
+        Maximum |actuator force| [N], in [1e-3, 1e6] (default None: no force limit). Planned with
+        the planner's payload and propeller load (:mod:`thrustvec_opt.dynamics`).
+    derived : bool, optional
+        True for limits computed from validated ones (the planner's margins below the actuators'
+        limits): they need only be finite and > 0. Default False: the ranges apply.
 
     Raises
     ------
     ActuatorLimitsError
-        A value <= 0 or non-finite, naming the field and axis.
+        A value that is not a number in its range of :data:`LIMIT_RANGES`, naming the field, the
+        axis, the value and the range.
     """
 
     v_max: tuple[float, float]
     a_max: tuple[float, float]
     j_max: tuple[float, float]
     f_max: tuple[float, float] | None = None
+    derived: InitVar[bool] = False
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, derived: bool) -> None:
         for name in ("v_max", "a_max", "j_max"):
-            object.__setattr__(self, name, _pair(name, getattr(self, name)))
+            object.__setattr__(self, name, _pair(name, getattr(self, name), derived))
         if self.f_max is not None:
-            object.__setattr__(self, "f_max", _pair("f_max", self.f_max))
+            object.__setattr__(self, "f_max", _pair("f_max", self.f_max, derived))
 
     @classmethod
     def from_mm(cls, v_max, a_max, j_max, f_max=None) -> ActuatorLimits:
@@ -92,7 +108,7 @@ class ActuatorLimits:
         Raises
         ------
         ActuatorLimitsError
-            A value <= 0 or non-finite (by the constructor).
+            A value out of its range of :data:`LIMIT_RANGES` (by the constructor, in SI).
         """
         def conv(x):
             if isinstance(x, (int, float)) and not isinstance(x, bool):

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .. import native
 from ..errors import fmt_attitude
 from ..model import attitude
-from ..native import kernels as native
 from .limits import PlanningError
 
 __all__ = ["ChartPath", "WaypointPath", "GreatCirclePath", "ConingPath", "BoundPath", "PathSamples"]

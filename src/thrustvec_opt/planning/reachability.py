@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..native import kernels as native
+from .. import native
 from .limits import ActuatorLimits, PlanningError
 
 __all__ = ["SCHEMES", "rows", "velocity_bound", "solve_reachability", "force_rows", "solve_force_limited"]
@@ -195,7 +195,7 @@ def force_rows(coeffs, f_max, x_ref, f_scale=None):
     """Linear rows ``a u + b x <= c`` of |f_i| <= f_max at the first N nodes (collocation).
 
     The actuator forces along the path are f = A s_ddot + B s_dot^2 + C s_dot + D
-    (:func:`thrustvec_opt.dynamics.inverse.path_force_coefficients`). The term C s_dot = C sqrt(x) is
+    (:func:`thrustvec_opt.dynamics.path_force_coefficients`). The term C s_dot = C sqrt(x) is
     not linear in x. It is bounded for every x >= 0 by linear functions exact at x = x_ref:
     above by the tangent of sqrt at x_ref, below by min(x / sqrt(x_ref), sqrt(x_ref)) (two
     rows). The rows are therefore conservative everywhere and exact at x_ref.
@@ -263,7 +263,7 @@ def solve_force_limited(s, dd, ddd, limits: ActuatorLimits, coeffs, x_start, *, 
     limits : ActuatorLimits
         v_max [m/s], a_max [m/s^2] and f_max [N] are used (f_max must be set).
     coeffs : (A, B, C, D), array_like, each shape (N+1, 2)
-        Force coefficients of :func:`thrustvec_opt.dynamics.inverse.path_force_coefficients`.
+        Force coefficients of :func:`thrustvec_opt.dynamics.path_force_coefficients`.
     x_start : array_like, shape (N+1,)
         First linearisation profile s_dot^2 [rad^2/s^2] (the kinematic optimum).
     b_start : float, optional

@@ -21,8 +21,8 @@ limit rows, a monotone barrier parameter (Fiacco-McCormick), fraction-to-the-bou
 rules, Waechter and Biegler's filter line search (without second-order corrections), and
 Hessian regularisation chosen by the inertia-free curvature test of Chiang and Zavala (2016).
 It has no restoration phase: when a solve does not converge it says so (``converged`` False,
-``StructuredState.status`` why: :data:`thrustvec_opt.native.kernels.JERK_IPM_STATUS`) and the caller
-falls back to IPOPT. The iteration runs in C (:func:`thrustvec_opt.native.kernels.jerk_ipm`); the same
+``StructuredState.status`` why: :data:`thrustvec_opt.native.jerk.JERK_IPM_STATUS`) and the caller
+falls back to IPOPT. The iteration runs in C (:func:`thrustvec_opt.native.jerk.jerk_ipm`); the same
 algorithm in numpy with LAPACK's banded LU is the tests' oracle (``tests/oracles/structured_ipm.py``),
 not part of the package. The planner's dense re-sampling and ruckig pass check every result
 either way.
@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..native.jerk import jerk_ipm, jerk_nodes
 from ..native.kernels import JERK_NODE_ROWS as NODE_ROWS
-from ..native.kernels import jerk_ipm, jerk_nodes
 from ..util.interrupt import checkpoint
 
 __all__ = ["StructuredState", "solve_structured", "start_iterate", "active_rows", "NODE_ROWS"]
@@ -86,7 +86,7 @@ class StructuredState:
     zl, zu : ndarray [N+1, 14]
         Multipliers of the slacks' lower and upper bounds.
     status : int
-        How the solve ended: a key of :data:`thrustvec_opt.native.kernels.JERK_IPM_STATUS` (0 converged,
+        How the solve ended: a key of :data:`thrustvec_opt.native.jerk.JERK_IPM_STATUS` (0 converged,
         1 iteration budget, 2 no usable Newton step, 3 line search failed, 6 stalled, 7 non-finite
         values; default 0).
 

@@ -176,3 +176,51 @@ class WorkspaceModel:
         flat = int(np.argmin(g))
         i, k = divmod(flat, len(self.names))
         return float(g[i, k]), self.names[k], i
+
+    def scan(self, u, times, stride: int = 10, with_stretches: bool = False):
+        """The smallest margin over a sampled motion, evaluating only where it can be small.
+
+        Every ``stride``-th point (and the last) first, then every point of the stretches
+        between two evaluated points where a margin comes within twice its largest change
+        between evaluated points of zero: elsewhere no smooth margin reaches zero in between.
+        On a smooth motion this costs about 1 / ``stride`` of evaluating every point.
+
+        Parameters
+        ----------
+        u : ndarray [N, 2]
+            Chart points of the motion, in time order (dimensionless).
+        times : ndarray [N]
+            Their times [s] (or any parameter to report, e.g. s [rad]).
+        stride : int
+            Spacing of the first pass (default 10; 1: every point).
+        with_stretches : bool
+            Also return the indices of the points of the refined stretches.
+
+        Returns
+        -------
+        tuple of (float, str, float)
+            (smallest margin, in its constraint's unit; its constraint name; its ``times``
+            value); NaN margins count as -inf.
+        ndarray of int
+            With ``with_stretches``: the indices of the points evaluated in the second pass.
+        """
+        n = u.shape[0]
+        st = np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))
+        G = self.evaluate(u[st])
+        G = np.where(np.isnan(G), -np.inf, G)
+        best = (float(G.min()), self.names[int(np.argmin(G.min(axis=0)))],
+                float(times[st[int(np.argmin(G.min(axis=1)))]]))
+        if st.size > 1 and np.all(np.isfinite(G)):
+            change = np.abs(np.diff(G, axis=0)).max(axis=0)
+            close = np.flatnonzero(np.any(np.minimum(G[:-1], G[1:]) < 2.0 * change[None, :], axis=1))
+        else:
+            close = np.arange(max(st.size - 1, 0))
+        idx = np.zeros(0, dtype=int)
+        if close.size:
+            idx = np.unique(np.concatenate([np.arange(st[c], st[min(c + 1, st.size - 1)] + 1) for c in close]))
+            Gd = self.evaluate(u[idx])
+            Gd = np.where(np.isnan(Gd), -np.inf, Gd)
+            if Gd.min() < best[0]:
+                best = (float(Gd.min()), self.names[int(np.argmin(Gd.min(axis=0)))],
+                        float(times[idx[int(np.argmin(Gd.min(axis=1)))]]))
+        return (best, idx) if with_stretches else best

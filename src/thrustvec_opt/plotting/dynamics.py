@@ -1,8 +1,8 @@
 """Figures of the dynamics: force maps over the workspace and actuator forces along a manoeuvre.
 
 Forces in N, angles in degrees, time in s on the axes; the data come from
-:func:`thrustvec_opt.dynamics.statics.force_map` / :func:`thrustvec_opt.dynamics.inverse.dynamic_force_map` and
-:func:`thrustvec_opt.dynamics.inverse.actuator_forces`.
+:func:`thrustvec_opt.dynamics.statics.force_map` / :func:`thrustvec_opt.dynamics.dynamic_force_map` and
+:func:`thrustvec_opt.dynamics.actuator_forces`.
 """
 from __future__ import annotations
 

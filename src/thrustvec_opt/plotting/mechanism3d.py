@@ -26,7 +26,8 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from ..analysis.constraints import ConstraintSet, DeviceLimits
 from ..analysis.singularity import singularity_measure
-from ..kinematics.mechanism import Mechanism, Pose
+from ..kinematics.mechanism import Mechanism
+from ..kinematics.pose import Pose
 from ..model import attitude
 from .style import constraint_label, new_figure, styled
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..studies.calibration import EXTENDED_PARAMETER_NAMES
+from ..studies.extended_model import EXTENDED_PARAMETER_NAMES
 from ..studies.sensitivity import PROTOTYPE_MISSES, ErrorBudget
 from .style import legend_below, legend_right, new_figure, styled
 

@@ -26,7 +26,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..dynamics.inverse import Payload, PropellerLoad
+from ..dynamics.loads import Payload, PropellerLoad
 from ..errors import InputError, ShapeError, WorkspaceError
 from ..kinematics.mechanism import Mechanism
 from ..model.geometry import Geometry
@@ -100,11 +100,11 @@ def mjcf(geometry: Geometry | None = None, *, kp: float = 2.0e4, damping: float 
         ``gravity_vector`` sets it).
     bar_mass, platform_mass, slider_mass : float
         Masses [kg] of the kinematic model (ignored with ``payload``).
-    payload : thrustvec_opt.dynamics.inverse.Payload, optional
+    payload : thrustvec_opt.dynamics.Payload, optional
         The dynamics model's masses and inertias, as explicit ``inertial`` elements (bars as
         slender rods, the platform assembly with its centre of mass on the axis); with it a
         rotor body spins on a hinge about the platform axis at the propeller centre.
-    load : thrustvec_opt.dynamics.inverse.PropellerLoad, optional
+    load : thrustvec_opt.dynamics.PropellerLoad, optional
         Propeller centre (``offset``) and rotor polar inertia; the rotor is held at the spin rate
         by a velocity servo (actuator ``spin``). Thrust and torque are applied by
         :func:`replay_forces` as external wrenches.
@@ -379,10 +379,10 @@ def replay(geometry: Geometry | None, times, strokes, **options) -> Replay:
 def _mjcf_dynamic(g: Geometry, payload, load, *, kp, kv, timestep, gravity_vector) -> str:
     """The MJCF of :func:`mjcf` with the dynamics model's masses (see its ``payload``)."""
     if not isinstance(payload, Payload):
-        raise InputError(f"payload must be a thrustvec_opt.dynamics.inverse.Payload, got {type(payload).__name__}")
+        raise InputError(f"payload must be a thrustvec_opt.dynamics.Payload, got {type(payload).__name__}")
     load = load if load is not None else PropellerLoad()
     if not isinstance(load, PropellerLoad):
-        raise InputError(f"load must be a thrustvec_opt.dynamics.inverse.PropellerLoad, got {type(load).__name__}")
+        raise InputError(f"load must be a thrustvec_opt.dynamics.PropellerLoad, got {type(load).__name__}")
     grav = np.zeros(3) if gravity_vector is None else np.asarray(gravity_vector, dtype=float).reshape(-1)
     if grav.shape != (3,) or not np.all(np.isfinite(grav)):
         raise InputError(f"gravity_vector must be a finite 3-vector [m/s^2], got {gravity_vector!r}")
@@ -509,9 +509,9 @@ def replay_forces(geometry: Geometry | None, times, strokes, *, payload, load=No
         Set-points [m] (linearly interpolated between samples).
     geometry : Geometry, optional
         The mechanism's geometry; None: the paper's.
-    payload : thrustvec_opt.dynamics.inverse.Payload
+    payload : thrustvec_opt.dynamics.Payload
         Masses, inertias, buoyancy volume and viscous guide friction of the model.
-    load : thrustvec_opt.dynamics.inverse.PropellerLoad, optional
+    load : thrustvec_opt.dynamics.PropellerLoad, optional
         Thrust T n at the rotor, the water's torque -Q n on the rotor (the spin servo
         supplies +Q and the platform carries -Q), the spin rate held by the spin servo; the
         added mass is not modelled in MuJoCo.

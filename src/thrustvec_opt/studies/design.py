@@ -1,7 +1,7 @@
 """Design studies: per-design metrics, parameter sweeps on any executor, design optimisation.
 
 A *design point* is a :class:`~thrustvec_opt.Geometry` (with its stroke range) and a
-:class:`~thrustvec_opt.analysis.constraints.DeviceLimits`. Its metrics (SI):
+:class:`~thrustvec_opt.analysis.device_limits.DeviceLimits`. Its metrics (SI):
 
 * ``inscribed_cone`` [rad]: the largest nutation reachable at every precession (workspace
   solver), and ``solid_angle`` [sr] of all reachable thrust directions;
@@ -31,6 +31,7 @@ import numpy as np
 
 from ..analysis.constraints import DeviceLimits, geometry_values
 from ..analysis.singularity import minimum_in_disc
+from ..analysis.strokes import stroke_extreme_on_cone
 from ..analysis.workspace import check_resolution, workspace_boundary
 from ..errors import InputError
 from ..kinematics.mechanism import Mechanism
@@ -39,10 +40,12 @@ from ..util.fileio import atomic_write
 from ..util.interrupt import received as _interrupts_received
 from ..util.resources import ResourceLimitError, check_memory
 from . import sweeps
-from .sweeps import ERROR_CHARS, Grid, SweepStore
+from .grid import Grid
+from .sweep_store import SweepStore, check_disk
+from .sweeps import ERROR_CHARS
 
-__all__ = ["METRICS", "SWEEPABLE", "MAX_SWEEP_POINTS", "check_sweep_size", "evaluate_design", "stroke_extreme_on_cone",
-           "sweep", "save_table", "load_table", "open_store", "table_dtype"]
+__all__ = ["METRICS", "SWEEPABLE", "MAX_SWEEP_POINTS", "check_sweep_size", "evaluate_design", "sweep",
+           "save_table", "load_table", "open_store", "table_dtype"]
 
 #: Metric fields of a sweep table, in order (SI units, see the module docstring).
 METRICS = ("inscribed_cone", "inscribed_alpha", "solid_angle", "required_stroke", "max_drift",
@@ -100,63 +103,6 @@ def _split(changes: dict, geometry: Geometry, limits: DeviceLimits) -> tuple[Geo
     g = {k: v for k, v in changes.items() if k in _GEOMETRY_FIELDS}
     lim = {k: v for k, v in changes.items() if k not in _GEOMETRY_FIELDS}
     return (geometry.replace(**g) if g else geometry), (limits.replace(**lim) if lim else limits)
-
-
-def stroke_extreme_on_cone(mech: Mechanism, beta: float, slider: int = 2, kind: str = "max",
-                           tol: float = 1e-12) -> tuple[float, float]:
-    """Extreme stroke of a slider over a precession cycle at a given nutation.
-
-    A 0.1-deg scan brackets the extreme, golden-section search refines it to ``tol``.
-
-    Parameters
-    ----------
-    mech : Mechanism
-        The mechanism.
-    beta : float
-        Nutation [rad].
-    slider : int
-        2 or 3 (the prismatic joints).
-    kind : str
-        ``"max"`` or ``"min"``.
-    tol : float
-        Precession tolerance of the golden-section search [rad].
-
-    Returns
-    -------
-    stroke, alpha : float
-        The extreme stroke [m] and the precession where it occurs [rad, in [0, 2 pi)].
-
-    Raises
-    ------
-    InputError
-        ``slider`` not 2 or 3, or ``kind`` not ``"max"``/``"min"``.
-    """
-    if slider not in (2, 3) or kind not in ("max", "min"):
-        raise InputError(f"slider must be 2 or 3 and kind 'max' or 'min', got {slider!r}, {kind!r}")
-    col, sign = slider - 2, (1.0 if kind == "max" else -1.0)
-    step = math.radians(0.1)
-    alpha = np.arange(3600) * step
-    # the kinematics alone: at a rim limited by the stroke range the extreme is that limit
-    k = int(np.argmax(sign * mech.inverse(alpha, beta, check_range=False)[:, col]))
-    lo, hi = alpha[k] - step, alpha[k] + step
-    golden = (math.sqrt(5) - 1) / 2
-
-    def f(x):
-        return sign * float(mech.inverse(x, beta, check_range=False)[col])
-
-    c, e = hi - golden * (hi - lo), lo + golden * (hi - lo)
-    fc, fe = f(c), f(e)
-    while hi - lo > tol:
-        if fc > fe:
-            hi, e, fe = e, c, fc
-            c = hi - golden * (hi - lo)
-            fc = f(c)
-        else:
-            lo, c, fc = c, e, fe
-            e = lo + golden * (hi - lo)
-            fe = f(e)
-    best = 0.5 * (lo + hi)
-    return sign * f(best), float(np.mod(best, 2 * np.pi))
 
 
 def evaluate_design(geometry: Geometry, limits: DeviceLimits | None = None, *,
@@ -336,7 +282,7 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
     max_workers : int, optional
         Processes of the default executor (ignored with ``executor``).
     store : path-like, optional
-        Folder of an append-only store (:class:`~thrustvec_opt.studies.sweeps.SweepStore`): results
+        Folder of an append-only store (:class:`~thrustvec_opt.studies.sweep_store.SweepStore`): results
         are written there as they arrive, and an existing store of the same sweep is resumed
         (only the missing points are computed). Without it the results are kept in memory.
     resume : bool, optional
@@ -407,7 +353,7 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
                     max_points=max_points)
     done = st.done()
     if not st.manifest["chunks"]:
-        sweeps.check_disk(store, float(g.size) * _row_dtype(g.names).itemsize)
+        check_disk(store, float(g.size) * _row_dtype(g.names).itemsize)
     todo = np.flatnonzero(~done)
     sweeps.run(g, _evaluate_block, context, st.append, todo=todo, executor=executor, max_workers=max_workers,
                points_per_task=points_per_task, max_in_flight=max_in_flight, progress=progress,

@@ -12,12 +12,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..analysis.strokes import stroke_extreme_on_cone
 from ..errors import InputError
 from ..kinematics.mechanism import Mechanism, mechanism_of
 from ..model.geometry import PARAMETER_NAMES, Geometry, geometry_of
 from ..model.symbolic import axis_expressions, euler_axis
 from ..util.interrupt import call_solver
-from .design import stroke_extreme_on_cone
 
 __all__ = [
     "TABLE1_PRINTED", "BETA_MAX_DEG", "D_MAX_MM", "D_MAX_ALPHA_DEG", "DRIFT_LIMIT_MM",
@@ -301,7 +301,7 @@ def stroke_extremes(mech: Mechanism | Geometry, betas, n_alpha: int = 3600):
 def max_stroke(mech: Mechanism | Geometry, beta: float, slider: int = 2, tol: float = 1e-12):
     """Maximum stroke of ``slider`` (2 or 3) over alpha at nutation ``beta``.
 
-    See :func:`thrustvec_opt.studies.design.stroke_extreme_on_cone`.
+    See :func:`thrustvec_opt.analysis.strokes.stroke_extreme_on_cone`.
 
     Parameters
     ----------

@@ -6,7 +6,7 @@ d(u, p) = d_cmd at fixed strokes gives the first-order error exactly::
 
     du/dp = -J_u^-1 dd/dp,        dh/dp = dh/du du/dp + dh/dp|_u
 
-(J_u = dd/du, dd/dp, dh/du, dh/dp|_u from :class:`~thrustvec_opt.studies.calibration.ExtendedModel`;
+(J_u = dd/du, dd/dp, dh/du, dh/dp|_u from :class:`~thrustvec_opt.studies.extended_model.ExtendedModel`;
 h is the axis the tilt sensor reports, u the chart point of the true axis). The axis error is
 expressed in the tangent basis of the commanded axis, (e_beta, e_alpha), as the *angle* error
 components (d beta, sin(beta) d alpha) in radians; its norm is the angle between commanded and
@@ -32,15 +32,14 @@ from ..kinematics.mechanism import Mechanism
 from ..model import attitude
 from ..model.geometry import Geometry, geometry_of
 from ..util.interrupt import call_solver
-from .calibration import EXTENDED_PARAMETER_NAMES, ExtendedModel, nominal_parameters
+from . import paper
+from .extended_model import EXTENDED_PARAMETER_NAMES, PARAMETER_INDEX, ExtendedModel, nominal_parameters
 
 __all__ = [
     "PLAUSIBLE_TOLERANCES", "tolerance_vector", "tangent_basis", "attitude_sensitivity",
     "ErrorBudget", "error_budget", "MissExplanation", "explain_misses", "PROTOTYPE_MISSES",
     "MISS_PARAMETER_SETS", "ToleranceStudy", "tolerance_study",
 ]
-
-_IDX = {n: i for i, n in enumerate(EXTENDED_PARAMETER_NAMES)}
 
 #: Plausible half-widths for a 3D-printed, hand-assembled prototype (SI): +-0.3 mm on bar lengths
 #: and radii, +-0.5 mm on the slider zero positions, +-0.3 mm of a joint's position along its
@@ -53,12 +52,13 @@ PLAUSIBLE_TOLERANCES = {
     "tilt_x": math.radians(0.5), "tilt_y": math.radians(0.5), "azimuth": math.radians(1.0),
 }
 
-#: The prototype experiment of the paper's Section 6.2: commanded and measured (alpha, beta) [deg].
-PROTOTYPE_MISSES = (((127.5, 36.6), (128.8, 36.1)), ((232.7, 36.6), (234.1, 37.2)))
+#: The prototype experiment of the paper's Section 6.2: commanded and measured (alpha, beta) [deg]
+#: (the paper's data, :data:`.paper.PROTOTYPE_MEASUREMENTS_DEG`).
+PROTOTYPE_MISSES = paper.PROTOTYPE_MEASUREMENTS_DEG
 
 
 def tolerance_vector(tolerances: dict) -> np.ndarray:
-    """Tolerance half-widths in the order of :data:`~thrustvec_opt.studies.calibration.EXTENDED_PARAMETER_NAMES`.
+    """Tolerance half-widths in the order of :data:`~thrustvec_opt.studies.extended_model.EXTENDED_PARAMETER_NAMES`.
 
     Parameters
     ----------
@@ -77,11 +77,11 @@ def tolerance_vector(tolerances: dict) -> np.ndarray:
     """
     t = np.zeros(len(EXTENDED_PARAMETER_NAMES))
     for name, value in tolerances.items():
-        if name not in _IDX:
+        if name not in PARAMETER_INDEX:
             raise GeometryError(f"unknown parameter {name!r} in tolerances; known: {list(EXTENDED_PARAMETER_NAMES)}")
         if not (math.isfinite(value) and value >= 0):
             raise GeometryError(f"tolerance of {name} must be finite and >= 0, got {value!r}")
-        t[_IDX[name]] = value
+        t[PARAMETER_INDEX[name]] = value
     return t
 
 
@@ -332,11 +332,12 @@ def explain_misses(geometry: Geometry | None = None, tolerances: dict | None = N
     model = model if model is not None else ExtendedModel()
     g = geometry_of(geometry) if geometry is not None else Geometry.paper()
     tol = tolerance_vector(tolerances if tolerances is not None else PLAUSIBLE_TOLERANCES)
-    free = tuple(free) if free is not None else tuple(n for n in EXTENDED_PARAMETER_NAMES if tol[_IDX[n]] > 0)
-    unknown = [n for n in free if n not in _IDX]
+    free = (tuple(free) if free is not None else
+            tuple(n for n in EXTENDED_PARAMETER_NAMES if tol[PARAMETER_INDEX[n]] > 0))
+    unknown = [n for n in free if n not in PARAMETER_INDEX]
     if unknown:
         raise InputError(f"unknown free parameter(s) {unknown}; known: {list(EXTENDED_PARAMETER_NAMES)}")
-    idx = [_IDX[n] for n in free]
+    idx = [PARAMETER_INDEX[n] for n in free]
     if any(tol[i] <= 0 for i in idx):
         raise GeometryError("every free parameter needs a positive tolerance")
     cmd = np.radians(np.array([m[0] for m in misses], dtype=float))

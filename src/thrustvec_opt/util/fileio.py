@@ -5,6 +5,12 @@ killed hard (SIGKILL, power loss) cannot remove its temporary; the next write of
 target removes every temporary of that target whose process is gone. Replacing an existing
 file keeps its permission bits; a read-only file is refused, not replaced. A folder (the
 report) is written as one set by :func:`atomic_directory`: complete or the old one.
+
+Symbolic links are written through, never replaced: when the output path itself is a link,
+every writer here (and :func:`check_writable`) works on the file or folder it points to
+(:func:`output_target`), so the link stays and its target gets the new content. A link inside
+a file set (:func:`atomic_files`) must point into the set's own folder (the set is replaced by
+renames within one folder); any other is refused before the work.
 """
 from __future__ import annotations
 
@@ -26,7 +32,8 @@ from ..errors import OutputPathError
 from .interrupt import checkpoint
 
 __all__ = ["OutputPathError", "atomic_write", "atomic_write_text", "atomic_write_bytes", "atomic_write_csv",
-           "atomic_savefig", "atomic_directory", "atomic_files", "check_writable", "remove_stale_temporaries"]
+           "atomic_savefig", "atomic_directory", "atomic_files", "atomic_paths", "check_writable",
+           "remove_stale_temporaries", "output_target"]
 
 #: Temporaries without a parseable writer pid (older versions) are removed after this age [s].
 _ORPHAN_AGE_S = 600.0
@@ -100,6 +107,26 @@ def remove_stale_temporaries(path) -> list[Path]:
     return removed
 
 
+def output_target(path) -> Path:
+    """The path a writer replaces: ``path``, or what a symbolic link at ``path`` points to.
+
+    Links are written through (the rule of this module): the link stays, its target gets the
+    new content. A dangling link's target is created.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        An output file or folder.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path`` when it is not a symbolic link, else the absolute path of its final target.
+    """
+    p = Path(path)
+    return Path(os.path.realpath(p)) if p.is_symlink() else p
+
+
 def _existing_ancestor(path: Path) -> Path:
     p = path.parent
     while not p.exists() and p != p.parent:
@@ -111,7 +138,8 @@ def check_writable(path, *, directory: bool = False) -> Path:
     """Check before any work that ``path`` can be written.
 
     Refuses a folder where a file is expected (and the reverse), a read-only existing file,
-    a parent that is a file, and a folder that cannot be written. Creates nothing.
+    a parent that is a file, and a folder that cannot be written. Creates nothing. A symbolic
+    link is checked as its target (:func:`output_target`).
 
     Parameters
     ----------
@@ -130,9 +158,9 @@ def check_writable(path, *, directory: bool = False) -> Path:
     OutputPathError
         Naming the path and the reason, if it cannot be written.
     """
-    path = Path(path)
     if str(path) == "":
         raise OutputPathError("the output path is empty")
+    given, path = Path(path), output_target(path)
     if path.exists():
         if directory and not path.is_dir():
             raise OutputPathError(f"output folder {str(path)!r} is an existing file, not a folder")
@@ -147,7 +175,7 @@ def check_writable(path, *, directory: bool = False) -> Path:
             raise OutputPathError(f"cannot create {str(path)!r}: {str(writable_dir)!r} is a file, not a folder")
     if not os.access(writable_dir, os.W_OK | os.X_OK):
         raise OutputPathError(f"cannot write {str(path)!r}: folder {str(writable_dir)!r} is not writable")
-    return path
+    return given
 
 
 def _refuse_read_only(path: Path) -> None:
@@ -187,7 +215,7 @@ def atomic_write(path, mode: str = "w", **kwargs):
         If a signal was recorded (:func:`~thrustvec_opt.util.interrupt.checkpoint`); nothing is
         replaced.
     """
-    path = Path(path)
+    path = output_target(path)
     if path.is_dir():
         raise OutputPathError(f"output file {str(path)!r} is an existing folder")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -251,7 +279,7 @@ def atomic_directory(path):
     OutputPathError
         If ``path`` is an existing file.
     """
-    path = Path(path).absolute()
+    path = output_target(Path(path).absolute())
     if path.exists() and not path.is_dir():
         raise OutputPathError(f"output folder {str(path)!r} is an existing file, not a folder")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -279,7 +307,7 @@ def atomic_directory(path):
 
 @contextlib.contextmanager
 def atomic_files(directory, names):
-    """Write several files of one folder as a set.
+    """Write several files of one folder as a set (:func:`atomic_paths` for one folder).
 
     For the formats of one export, the sources of one code generation: yields a temporary
     folder beside them to write ``names`` into; on success each is moved into place with
@@ -303,29 +331,81 @@ def atomic_files(directory, names):
     Raises
     ------
     OutputPathError
-        If ``names`` is empty or not plain names, a target cannot be written (checked before
-        anything), or a name was not written into the temporary folder.
+        If ``names`` is empty, not plain names or names a file twice, a target cannot be written
+        or is a link out of ``directory`` (checked before anything), or a name was not written
+        into the temporary folder.
     """
     names = list(names)
     if not names or any(Path(n).name != n or n in (".", "..") for n in names):
         raise OutputPathError(f"a file set needs plain file names, got {names!r}")
-    directory = Path(directory)
-    for name in names:
-        check_writable(directory / name)
-    directory.mkdir(parents=True, exist_ok=True)
-    for name in names:  # a killed run's set folder is named after its first file
-        remove_stale_temporaries(directory / name)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{names[0]}.{os.getpid()}-set", suffix=".tmp", dir=directory))
+    with atomic_paths([Path(directory) / n for n in names]) as temps:
+        yield next(iter(temps.values())).parent
+
+
+@contextlib.contextmanager
+def atomic_paths(paths):
+    """Write files of any folders as one set: all the new ones appear, or none.
+
+    Yields a temporary path per target, in a hidden temporary folder beside it (one per target
+    folder) and with the target's own file name, so a writer that picks its format by the
+    suffix works unchanged. On success every file is renamed into place with SIGINT/SIGTERM
+    held back until all are; on any exception (an interrupt included) the temporaries are
+    removed and every target is as before. Existing targets keep their permission bits; a
+    read-only one is refused before anything moves. A target that is a symbolic link is written
+    through (:func:`output_target`) and must point into its own folder.
+
+    Parameters
+    ----------
+    paths : iterable of str or pathlib.Path
+        The target files (folders are created when missing).
+
+    Yields
+    ------
+    dict of pathlib.Path to pathlib.Path
+        Target (as given, as a Path) -> the temporary file to write it to.
+
+    Raises
+    ------
+    OutputPathError
+        If ``paths`` is empty, names a file twice, a target cannot be written or is a link out
+        of its folder (checked before anything), or a temporary was not written.
+    """
+    given = [Path(p) for p in paths]
+    if not given:
+        raise OutputPathError("a file set needs at least one file")
+    twice = sorted({str(p) for p in given if given.count(p) > 1})
+    if twice:
+        raise OutputPathError(f"a file set names {', '.join(map(repr, twice))} more than once")
+    dest = {}  # given path -> the file it replaces (a link's target, in the link's own folder)
+    for p in given:
+        folder = output_target(p.parent) if str(p.parent) else Path(".")
+        target = output_target(folder / p.name)
+        if target != folder / p.name and target.parent.resolve() != folder.resolve():
+            raise OutputPathError(f"{str(p)!r} is a symbolic link to {str(target)!r}, outside the folder of its "
+                                  f"file set: write the set elsewhere or remove the link")
+        check_writable(target)
+        dest[p] = target
+    if len({d.resolve() if d.exists() else d.absolute() for d in dest.values()}) != len(dest):
+        raise OutputPathError(f"the file set {[str(p) for p in given]!r} names one file twice (through a link)")
+    folders: dict[Path, Path] = {}
     try:
-        yield tmp
+        for target in dest.values():
+            folder = target.parent
+            folder.mkdir(parents=True, exist_ok=True)
+            remove_stale_temporaries(target)  # a killed run's set folder is named after its first file
+            if folder not in folders:
+                folders[folder] = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}-set", suffix=".tmp",
+                                                        dir=folder))
+        temps = {p: folders[dest[p].parent] / p.name for p in given}
+        yield temps
         checkpoint()
-        missing = [n for n in names if not (tmp / n).is_file()]
+        missing = [p.name for p, t in temps.items() if not t.is_file()]
         if missing:
             raise OutputPathError(f"the file set lacks {missing} (nothing was replaced)")
-        for name in names:
+        for p, t in temps.items():
             try:
-                os.chmod(tmp / name, stat.S_IMODE(os.stat(directory / name).st_mode))
-                _refuse_read_only(directory / name)
+                os.chmod(t, stat.S_IMODE(os.stat(dest[p]).st_mode))
+                _refuse_read_only(dest[p])
             except FileNotFoundError:
                 pass
         held = {signal.SIGINT, signal.SIGTERM}
@@ -333,13 +413,14 @@ def atomic_files(directory, names):
         if main:
             signal.pthread_sigmask(signal.SIG_BLOCK, held)
         try:
-            for name in names:
-                os.replace(tmp / name, directory / name)
+            for p, t in temps.items():
+                os.replace(t, dest[p])
         finally:
             if main:
                 signal.pthread_sigmask(signal.SIG_UNBLOCK, held)  # a held signal is delivered now
     finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        for tmp in folders.values():
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 def atomic_write_text(path, text: str) -> Path:

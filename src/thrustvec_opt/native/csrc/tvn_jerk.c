@@ -5,6 +5,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include "tvn_config.h"
 #include "tvn_kin.h"
 
 #define TVN_CALL(F, ARGS, RESS) do { \
@@ -201,7 +202,11 @@ static int tvn_jerk_newton(int64_t n, const double *Jn, const double *Hn, const 
 /* curvature test d'Md >= TVJ_CURV |d|^2 (Chiang and Zavala's inertia-free test) */
 #define TVJ_CURV 1e-12
 #define TVJ_LS_RETRIES 4
-#define TVJ_NR 14
+#define TVJ_NR TVN_JERK_NODE_ROWS
+#if TVN_JERK_NODE_ROWS != 14
+/* the offsets 84 = 6 x 14 (a node's Jacobian) below are written for 14 rows */
+#error "tvn_jerk.c is laid out for 14 limit rows per node"
+#endif
 
 static int tvj_act(int64_t n, int64_t k, int r)
 {

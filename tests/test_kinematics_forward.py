@@ -1,4 +1,4 @@
-"""Forward kinematics (Mechanism.forward, owned by kinematics.py): round trips, warm starts,
+"""Forward kinematics (Mechanism.forward, kinematics/forward.py): round trips, warm starts,
 rejection of unreachable strokes, vectorised shapes, and the assembly-mode study.
 
 Findings (docs/singularity.md): a stroke pair has up to 8 loop-closure solutions; in the
@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 from thrustvec_opt import ConvergenceError, Geometry, Mechanism, WorkspaceError
 from thrustvec_opt.analysis import singularity as sg
+from thrustvec_opt.kinematics.forward import newton_chart
 from thrustvec_opt.model import attitude
 from thrustvec_opt.model import loop_closure as lc
 
@@ -107,7 +108,7 @@ def test_wrong_branch_answer_is_a_genuine_other_solution():
     mech = Mechanism(WIDE["paper"])
     u = attitude.euler_to_chart(np.radians(15.0), np.radians(44.1))
     d = mech.inverse_chart(u)
-    raw_u, _, _, conv, _ = mech._newton(np.zeros((1, 2)), d[None, :].copy(), 1e-13, 60)
+    raw_u, _, _, conv, _ = newton_chart(mech.functions, np.zeros((1, 2)), d[None, :].copy(), 1e-13, 60)
     assert conv[0] and axis_error(raw_u[0], u) > 1e-3
     np.testing.assert_allclose(mech.inverse_chart(raw_u[0]), d, atol=1e-12)
     assert sg.classify(mech, raw_u[0]).det_A < 0 < sg.classify(mech, u).det_A
@@ -219,7 +220,7 @@ def test_docs_home_stroke_solutions_match():
         betas = []
         for alpha in np.radians([60.0, 180.0, 300.0]):
             u0 = attitude.euler_to_chart(alpha, np.radians(64.0))[None, :]
-            u, _, resid, conv, _ = mech._newton(u0.copy(), np.zeros((1, 2)), 1e-14, 60)
+            u, _, resid, conv, _ = newton_chart(mech.functions, u0.copy(), np.zeros((1, 2)), 1e-14, 60)
             assert conv[0] and resid[0] < 1e-14
             al, be = attitude.chart_to_euler(u[0])
             assert abs(np.degrees(al) - np.degrees(alpha)) < 1e-6

@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.native import kernels as native
+from thrustvec_opt import Geometry, Mechanism, native
 from thrustvec_opt.planning import WaypointPath
 
 

@@ -1,0 +1,401 @@
+"""The plan of a path: its time parameterisation before the ruckig pass, and how it is made to
+hold its limits between its nodes.
+
+* :class:`Plan` - the result (the v/a optimum, the plan's profile, its ratios on the dense
+  re-sampling), sampled at the control ticks by :meth:`Plan.ticks`;
+* :func:`force_limited_va` - the v/a optimum with the force rows (``f_max``);
+* :func:`va_plan` - the v/a profile with its limits lowered at the nodes until they hold
+  between them (``jerk=False``);
+* :func:`jerk_plan` - the jerk stage, refined the same way against the acceptance test of a plan
+  (:func:`~thrustvec_opt.planning.acceptance.plan_ratios`).
+
+:meth:`~thrustvec_opt.planning.planner.Planner.parameterise` runs them after its checks of the
+path and the start.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .acceptance import LIMIT_TOLERANCE, PLAN_TOLERANCE, dense_ratios, plan_ratios
+from .forces import ForceModel
+from .jerk import TimeProfile, intervals_for, sample_time_profile, solve_jerk
+from .limits import AXES, ActuatorLimits, PlanningError
+from .reachability import solve_force_limited
+from .start import StartState, start_rates
+from .topp import ToppResult, solve_topp
+from .warm_start import profile_guess, va_guess
+
+__all__ = ["Plan", "force_limited_va", "va_plan", "jerk_plan", "QUICK_SAMPLES"]
+
+#: Samples per jerk-stage interval of the refinement rounds' quick look at the plan (the full
+#: re-sampling, ``dense`` per tick, decides; see :func:`jerk_plan`).
+QUICK_SAMPLES = 16
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The planned time parameterisation of a path before the ruckig pass.
+
+    ``bound`` is the path bound to the mechanism (:class:`~.path.BoundPath`); ``va`` the v/a
+    optimum on the grid, limits at the nodes only (below every jerk-limited duration measured,
+    the benchmark's lower bound); ``profile`` the plan: the jerk-limited one, or with
+    ``jerk=False`` the v/a profile whose limits were lowered at the nodes until they hold between
+    them too (so a little longer than ``va``); ``ratios`` its largest |quantity| / limit on the
+    dense re-sampling, per limit; ``refinements`` how many times limits were lowered between
+    nodes; ``intervals`` the jerk stage's N (0 without it); ``solve_time`` [s].
+
+    The constructor's parameters are the attributes.
+
+    Parameters
+    ----------
+    bound : BoundPath
+        The path bound to the planner's mechanism (exact stroke derivatives along s [rad]).
+    va : ToppResult
+        The v/a optimum on the grid (limits at the nodes only; with ``f_max``, the force-limited
+        one), s [rad] over ``grid`` segments.
+    profile : TimeProfile or ToppResult
+        The plan: the jerk-limited :class:`~.jerk.TimeProfile`, or with ``jerk=False`` the v/a
+        :class:`~.topp.ToppResult` refined to hold its limits between the nodes.
+    ratios : dict
+        Largest |quantity| / limit on the dense re-sampling: keys ``"v_max[d2]"``, ...,
+        ``"j_max[d3]"`` (and ``"f_max[..]"``), against the actuators' limits, for a jerk-limited
+        plan; ``"v_max"`` and ``"a_max"`` (worst axis) for a v/a plan.
+    refinements : int
+        Re-solves with limits lowered at the nodes.
+    intervals : int
+        The jerk stage's number of time intervals N (0 without it).
+    solve_time : float
+        Wall time of the solves [s]: the v/a stage plus every jerk-stage solve for a
+        jerk-limited plan; the last v/a solve only for a v/a plan.
+    notes : tuple of str
+        What the planning had to do besides the plain solve (a re-plan on another grid);
+        carried into the trajectory's ``notes`` (default empty).
+    """
+
+    bound: object
+    va: ToppResult
+    profile: TimeProfile | ToppResult
+    ratios: dict
+    refinements: int
+    intervals: int
+    solve_time: float
+    notes: tuple = ()
+
+    @property
+    def duration(self) -> float:
+        """Planned duration [s]."""
+        return self.profile.duration
+
+    def ticks(self, dt: float):
+        """The plan sampled at the control ticks k ``dt``, k = 0 .. ceil(duration / dt).
+
+        Only for a jerk-limited plan (``profile`` a :class:`~thrustvec_opt.planning.jerk.TimeProfile`).
+
+        Parameters
+        ----------
+        dt : float
+            Control tick [s].
+
+        Returns
+        -------
+        t : ndarray [N]
+            Tick times [s].
+        s : ndarray [N]
+            Path parameters [rad] (the last tick's at or past the profile's end: its end state).
+        strokes : ndarray [N, 2]
+            Strokes (d2, d3) [m].
+        velocity : ndarray [N, 2]
+            Stroke velocities [m/s].
+        acceleration : ndarray [N, 2]
+            Stroke accelerations [m/s^2].
+        chart : ndarray [N, 2]
+            Chart points u of the planned attitudes (dimensionless).
+        """
+        prof = self.profile
+        n = int(math.ceil(prof.duration / dt - 1e-9)) + 1
+        t = np.arange(n) * dt
+        s, sd, sdd, _ = sample_time_profile(prof, t)
+        P = self.bound.sample(s)
+        vel = P.dd * sd[:, None]
+        acc = P.dd * sdd[:, None] + P.ddd * (sd**2)[:, None]
+        return t, s, P.d, vel, acc, P.u
+
+
+def force_limited_va(samples, va: ToppResult, state: StartState, limits: ActuatorLimits, forces: ForceModel, *,
+                     describe=None) -> ToppResult:
+    """The v/a optimum with the force rows (:func:`~thrustvec_opt.planning.reachability.solve_force_limited`).
+
+    Parameters
+    ----------
+    samples : PathSamples
+        The v/a stage's grid (s [rad] and the stroke derivatives).
+    va : ToppResult
+        The v/a optimum without forces on that grid (the passes start from it).
+    state : StartState
+        The start (s_dot [rad/s]).
+    limits : ActuatorLimits
+        v_max [m/s], a_max [m/s^2] and f_max [N].
+    forces : ForceModel
+        The force model.
+    describe : callable, optional
+        ``describe(s [rad]) -> str``: names a path point in an error message.
+
+    Returns
+    -------
+    ToppResult
+        The force-limited v/a optimum on the grid (duration [s]); its ``solve_time`` [s]
+        includes ``va``'s.
+
+    Raises
+    ------
+    PlanningError
+        No force-feasible profile (as :func:`~thrustvec_opt.planning.reachability.solve_force_limited`).
+    """
+    t0 = time.perf_counter()
+    coeffs = forces.coefficients(samples)
+    x, passes = solve_force_limited(samples.s, samples.dd, samples.ddd, limits, coeffs, va.b,
+                                    b_start=state.speed**2, describe=describe)
+    h = np.diff(samples.s)
+    rb = np.sqrt(np.maximum(x, 0.0))
+    t = np.concatenate([[0.0], np.cumsum(2.0 * h / (rb[:-1] + rb[1:]))])
+    return ToppResult(samples.s, x, (x[1:] - x[:-1]) / (2 * h), t, False,
+                      va.solve_time + time.perf_counter() - t0,
+                      f"{va.status} + force limits ({passes} passes)")
+
+
+def va_plan(bound, samples, va: ToppResult, state: StartState, limits: ActuatorLimits, *, scheme: str = "collocation",
+            sub: int = 8, rounds: int = 12) -> tuple[ToppResult, dict, int]:
+    """The v/a plan: ``va`` re-solved with its limits lowered at nodes until it holds them between them.
+
+    The v/a profile is checked at ``sub`` points per segment; where it exceeds v_max or a_max,
+    both nodes of the segment get their limit scaled by 1 / (ratio (1 + 1e-6)) and the v/a stage
+    is solved again, up to ``rounds`` times.
+
+    Parameters
+    ----------
+    bound : BoundPath
+        The path bound to the mechanism.
+    samples : PathSamples
+        The v/a stage's grid (``bound.sample`` of its nodes s [rad]).
+    va : ToppResult
+        The v/a optimum on that grid.
+    state : StartState
+        The start (s_dot [rad/s]; the plan starts at b = s_dot^2).
+    limits : ActuatorLimits
+        The actuators' v_max [m/s] and a_max [m/s^2].
+    scheme : str
+        Discretisation of the v/a stage (:func:`~thrustvec_opt.planning.topp.solve_topp`).
+    sub : int
+        Check points per segment (default 8).
+    rounds : int
+        Most re-solves (default 12).
+
+    Returns
+    -------
+    profile : ToppResult
+        The v/a plan (never shorter than ``va``) [s].
+    ratios : dict
+        Its largest ``"v_max"`` and ``"a_max"`` ratio at the check points (worst axis; dimensionless).
+    refinements : int
+        Re-solves it took.
+
+    Raises
+    ------
+    PlanningError
+        Still over a limit by more than ``LIMIT_TOLERANCE`` after ``rounds`` re-solves
+        (``constraint="between nodes"``), or as :func:`~thrustvec_opt.planning.topp.solve_topp`.
+    """
+    path = bound.path
+    n = samples.s.size - 1
+    kv = np.ones(n + 1)
+    ka = np.ones(n + 1)
+    lim_v = np.asarray(limits.v_max)
+    lim_a = np.asarray(limits.a_max)
+    frac = np.arange(sub + 1) / sub
+    for it in range(rounds + 1):
+        seg = np.repeat(np.arange(n), sub + 1)
+        s = samples.s[seg] + np.tile(frac, n) * np.diff(samples.s)[seg]
+        P = bound.sample(s)
+        b = np.maximum(va.b[seg] + 2.0 * va.a[seg] * (s - samples.s[seg]), 0.0)
+        vel = np.abs(P.dd) * np.sqrt(b)[:, None] / lim_v
+        acc = np.abs(P.dd * va.a[seg][:, None] + P.ddd * b[:, None]) / lim_a
+        rv = np.max(vel.reshape(n, sub + 1, 2), axis=(1, 2))
+        ra = np.max(acc.reshape(n, sub + 1, 2), axis=(1, 2))
+        worst = max(float(rv.max()), float(ra.max()))
+        ratios = {"v_max": float(rv.max()), "a_max": float(ra.max())}
+        if worst <= 1.0 + LIMIT_TOLERANCE or it == rounds:
+            break
+        for r, scale in ((rv, kv), (ra, ka)):
+            over = np.flatnonzero(r > 1.0 + LIMIT_TOLERANCE)
+            f = 1.0 / (r[over] * (1.0 + 1e-6))
+            np.minimum.at(scale, over, scale[over] * f)
+            np.minimum.at(scale, over + 1, scale[over + 1] * f)
+        va = solve_topp(samples, limits, b_start=state.speed**2, scheme=scheme, describe=path.describe,
+                        v_scale=kv, a_scale=ka)
+    if worst > 1.0 + LIMIT_TOLERANCE:
+        raise PlanningError(f"{path.describe(0.0)}: the v/a profile exceeds its limits between the nodes by "
+                            f"{worst - 1:.3g} after {rounds} refinements (raise grid)", constraint="between nodes")
+    return va, ratios, it
+
+
+def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, plan_limits: ActuatorLimits, *,
+              rate: float, dense: int, intervals: int | None = None, forces: ForceModel | None = None,
+              max_rounds: int = 16) -> Plan:
+    """The jerk-limited plan of a path, refined until it holds its limits between its nodes.
+
+    The jerk stage (:func:`~thrustvec_opt.planning.jerk.solve_jerk`, limits at every node and
+    interval middle) from :func:`~thrustvec_opt.planning.warm_start.va_guess` (through a coarse
+    solve on a quarter of the intervals from 120 on), then checked on :func:`dense_ratios`
+    (first :data:`QUICK_SAMPLES` per interval, then ``dense`` per tick); where a limit is
+    exceeded between two nodes it is lowered at both by twice the measured excess and the stage
+    re-solved (warm), up to ``max_rounds`` times, until :func:`~thrustvec_opt.planning.acceptance.plan_ratios`
+    accepts it.
+
+    Parameters
+    ----------
+    bound : BoundPath
+        The path bound to the mechanism (s [rad]).
+    va : ToppResult
+        The v/a optimum (with ``f_max``, the force-limited one): the start guess and the
+        default number of intervals.
+    state : StartState
+        s_dot [rad/s] and s_ddot [rad/s^2] at the start; the plan ends at rest.
+    limits : ActuatorLimits
+        The actuators' limits (the contract; v_max [m/s], a_max [m/s^2], j_max [m/s^3], f_max [N]).
+    plan_limits : ActuatorLimits
+        The limits planned with (:func:`~thrustvec_opt.planning.margins.planning_limits`).
+    rate : float
+        Control rate [Hz] (the dense re-sampling's tick).
+    dense : int
+        Samples per control tick of the dense re-sampling.
+    intervals : int, optional
+        Time intervals N of the jerk stage (default :func:`~thrustvec_opt.planning.jerk.intervals_for`).
+    forces : ForceModel, optional
+        The force model; required with ``limits.f_max``.
+    max_rounds : int
+        Most re-solves with lowered limits (default 16).
+
+    Returns
+    -------
+    Plan
+        The jerk-limited plan; ``ratios`` against the actuators' limits, ``refinements`` the
+        re-solves, ``solve_time`` [s] the v/a stage's and every jerk-stage solve's.
+
+    Raises
+    ------
+    PlanningError
+        A start state above what ruckig can reproduce (the planning limit, by more than
+        ``PLAN_TOLERANCE``), a jerk stage without a feasible profile, or a plan still over a
+        limit between its nodes after ``max_rounds`` re-solves (names the limit and the path point).
+    KeyboardInterrupt
+        On SIGINT / SIGTERM during a solve.
+    """
+    path = bound.path
+    st = state
+    dt = 1.0 / rate
+    n = intervals or intervals_for(va.duration, limits)
+    phase = min(a / j for a, j in zip(plan_limits.a_max, plan_limits.j_max))
+    warm = va_guess(va, path.length, phase, st)
+
+    def jets(s):
+        P = bound.sample(np.clip(s, 0.0, path.length))
+        return P.dd, P.ddd, P.dddd
+
+    force_model = None
+    if limits.f_max is not None:
+        def force_model(s):
+            return forces.coefficients(bound.sample(np.clip(s, 0.0, path.length)))
+    plim = plan_limits
+    # the start state is fixed, and a running plan hands it over at its own limits to its
+    # solver's tolerance (measured: a cruise at v_max, 1e-9 over): node 0's v/a limits admit
+    # it, or the NLP is infeasible, and the refinement may lower them only down to it (the
+    # actuators' limits were checked up front and the emitted motion is verified against them)
+    vel, acc = start_rates(bound, st)
+    need_v = vel / np.asarray(plim.v_max) * (1.0 + 1e-9)
+    need_a = acc / np.asarray(plim.a_max) * (1.0 + 1e-9)
+    for name, need in (("v_max", need_v), ("a_max", need_a)):
+        k = int(np.argmax(need))
+        if need[k] > 1.0 + PLAN_TOLERANCE:
+            # within the actuators' limits (checked before) but above what ruckig can reproduce:
+            # no plan from here can pass the acceptance test; say so instead of 16 rounds
+            raise PlanningError(
+                f"the start state (s_dot={st.speed:.6g} rad/s, s_ddot={st.acceleration:.6g} rad/s^2) is at "
+                f"{need[k] / (1.0 + 1e-9):.9g} of the planning limit {name}[{AXES[k]}] (the actuators' limit less "
+                f"ruckig's margin at {rate:g} Hz, ruckig_margins): start at most 1 + {PLAN_TOLERANCE:g} of it",
+                constraint=name)
+
+    def scales_for(m):
+        out = [np.ones((m + 1, 2)) for _ in range(4 if force_model else 3)]
+        out[0][0], out[1][0] = np.maximum(1.0, need_v), np.maximum(1.0, need_a)
+        return out
+    scales = scales_for(n)
+    solve_time = va.solve_time
+    # midpoints=True in every solve below: the limits at every interval's middle too, on every
+    # path. With node-only limits the solution can chatter on a velocity-limited arc (s_ddot
+    # alternating sign from node to node) and exceed v_max between the nodes, which the
+    # refinement then turns into a slower plan. The first rule (midpoints only for intervals
+    # over 0.3 jerk phases) was measured on 2026-12-15 to give a slew at 8 mm/s (600
+    # intervals, 0.24 phases) 2.2 % and one at 5 mm/s (800 intervals, 0.29 phases) 6.7 %
+    # above the v/a optimum, against 0.4 % and 0.01 % with midpoints; a chatter test
+    # (re-solve with midpoints where the node-only plan exceeds v_max by 1 % between its
+    # nodes) still left slews at 12 and 16 mm/s 1.5 % and 0.9 % slower than with midpoints.
+    # They cost ~1.5x the solve time.
+    if n >= 120:
+        # coarse to fine: a solve on a quarter of the intervals is cheap and a much better
+        # start for the fine one than the v/a profile (measured: about half the total time)
+        nc = max(40, int(math.ceil(n / 80)) * 20)
+        coarse = solve_jerk(jets, plim, warm, length=path.length, intervals=nc, sd_start=st.speed,
+                            sdd_start=st.acceleration, describe=path.describe, midpoints=True,
+                            force_model=force_model, recentre=1, scales=scales_for(nc))
+        solve_time += coarse.solve_time
+        warm = profile_guess(coarse)
+    prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
+                      sdd_start=st.acceleration, describe=path.describe, midpoints=True,
+                      force_model=force_model, near=n >= 120, scales=scales)
+    solve_time += prof.solve_time
+    for rnd in range(max_rounds + 1):
+        # a quick look at QUICK_SAMPLES per interval first: while it finds an excess, it is what
+        # the limits are lowered by; only a plan it passes pays for the full re-sampling,
+        # which alone decides (so the quick look changes the cost, never the verdict)
+        per = dense_ratios(bound, prof, plim, dt, dense, forces=forces, per_interval=QUICK_SAMPLES)
+        ok, worst, ratios = plan_ratios(per, plim, limits)
+        if ok:
+            per = dense_ratios(bound, prof, plim, dt, dense, forces=forces)
+            ok, worst, ratios = plan_ratios(per, plim, limits)
+        if ok:
+            return Plan(bound, va, prof, ratios, rnd, n, solve_time)
+        if rnd == max_rounds:
+            break
+        for q, name in enumerate(("v_max", "a_max", "j_max", "f_max")[:len(scales)]):
+            r = per[name]
+            # what plan_ratios() accepts: the plan's limits to PLAN_TOLERANCE and the actuators' to
+            # LIMIT_TOLERANCE (ruckig's margin can be below PLAN_TOLERANCE: a plan between the
+            # two was never lowered and the rounds repeated the same solve)
+            accept = np.minimum(1.0 + PLAN_TOLERANCE, (1.0 + LIMIT_TOLERANCE) * np.asarray(
+                limits.field(name)) / np.asarray(plim.field(name)))
+            over = r > accept[None, :]
+            if not np.any(over):
+                continue
+            # lower the limit at both nodes of an offending interval by twice the measured excess:
+            # the re-solve saturates the new node limit again, and the excess between the
+            # nodes shrinks with the profile's curvature there, not to zero in one step
+            # (at least 1e-7: IPOPT meets its node limits only to its own tolerance)
+            f = np.where(over, 1.0 / (1.0 + np.maximum(2.0 * (r - 1.0), 1e-7)), 1.0)
+            scales[q][:-1] = np.minimum(scales[q][:-1], scales[q][:-1] * f)
+            scales[q][1:] = np.minimum(scales[q][1:], scales[q][1:] * f)
+        # the start state is given: lowering node 0's limits below it makes the NLP infeasible
+        scales[0][0] = np.maximum(scales[0][0], need_v)
+        scales[1][0] = np.maximum(scales[1][0], need_a)
+        prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
+                          sdd_start=st.acceleration, scales=scales, previous=prof, describe=path.describe,
+                          midpoints=True, force_model=force_model)
+        solve_time += prof.solve_time
+    name = max(per, key=lambda q: per[q].max())
+    k = int(np.unravel_index(np.argmax(per[name]), per[name].shape)[0])
+    raise PlanningError(f"the jerk-limited plan still exceeds {name} between its nodes by {worst - 1:.3g} after "
+                        f"{max_rounds} refinements near {path.describe(float(prof.s[k]))}", constraint=name,
+                        s=float(prof.s[k]))
