@@ -173,7 +173,8 @@ def ship_check(work: Path, record: Path | None) -> dict:
     env3 = _env(base_env, PATH=env_dir / BIN, CC=None, THRUSTVEC_CACHE_DIR=work / "cache-nocc")
     proc, t_nocc = _run([tv, "report", "--out", outside / "report-nocc"], cwd=outside, env=env3,
                         what="thrustvec report without a compiler", capture=True)
-    warnings = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    # stderr holds the progress lines of the slow steps and, without a compiler, one warning
+    warnings = [ln for ln in proc.stderr.splitlines() if "warning" in ln.lower()]
     if len(warnings) != 1 or not warnings[0].startswith("thrustvec: warning:") or "no C compiler" not in warnings[0]:
         raise CheckFailed(f"without a compiler the report must say so in exactly one warning line, got {warnings}")
     if _du(work / "cache-nocc") != 0:

@@ -93,6 +93,9 @@ def _resume(size: str) -> Row:
             np.save(folder / "s" / name, rows[start:start + ROWS_PER_CHUNK])
             chunks.append({"file": name, "rows": int(min(ROWS_PER_CHUNK, n - start))})
         manifest = dict(store.manifest, chunks=chunks)
+        # written behind the store's back, so the store is closed first: an open store keeps its
+        # process's view of the manifest (one writer per store)
+        store.close()
         (folder / "s" / "manifest.json").write_text(json.dumps(manifest))
         flat = folder / "t.npy"
         np.save(flat, recfunctions.repack_fields(rows[[k for k in rows.dtype.names if k != "index"]]))

@@ -27,6 +27,7 @@ from thrustvec_opt.util.docblocks import DocsBlockError, read_block, update_bloc
 ROOT = Path(__file__).resolve().parents[1]
 FIRST_RUN = ROOT / "benchmarks" / "first_run.json"
 FATROP = ROOT / "benchmarks" / "fatrop_jerk.md"
+MUTATION = ROOT / "benchmarks" / "mutation.md"
 COLUMNS = ("benchmark", "case", "project", "project per item", "baseline", "baseline per item",
            "speedup", "goal", "met", "note")
 
@@ -137,16 +138,25 @@ def first_run_block(data: dict) -> str:
     ])
 
 
-def fatrop_block(text: str) -> str:
-    """docs/planning.md: the command and the summary of ``benchmarks/fatrop_jerk.md`` (the solver
-    question of issue 25), from the file ``benchmarks/bench_fatrop_jerk.py`` writes."""
+def summary_block(text: str, source: str, script: str) -> str:
+    """A docs block made of the ``Command:`` line and the ``## Summary`` section of a report
+    written by a measuring script (``benchmarks/<source>`` by ``benchmarks/<script>``)."""
     command = re.search(r"^Command: .*$", text, flags=re.M)
     summary = re.search(r"^## Summary\n(.*?)(?=^## |\Z)", text, flags=re.M | re.S)
     if not command or not summary:
-        raise DocsBlockError("fatrop_jerk.md needs a 'Command:' line and a '## Summary' section")
+        raise DocsBlockError(f"{source} needs a 'Command:' line and a '## Summary' section")
     return "\n".join([command.group(0), "", summary.group(1).strip(), "",
-                       "Per path: `benchmarks/fatrop_jerk.md`; formulation and options: the docstring of "
-                       "`benchmarks/bench_fatrop_jerk.py`."])
+                      f"Per case: `benchmarks/{source}`; the method: the docstring of `benchmarks/{script}`."])
+
+
+def fatrop_block(text: str) -> str:
+    """docs/planning.md: the FATROP-against-the-structured-solver summary (issue 25's solver question)."""
+    return summary_block(text, "fatrop_jerk.md", "bench_fatrop_jerk.py")
+
+
+def mutation_block(text: str) -> str:
+    """docs/planning.md: the mutation score summary (``<!-- mutation:begin -->``)."""
+    return summary_block(text, "mutation.md", "mutation.py")
 
 
 def blocks(results_text: str, first_run_text: str | None = None) -> dict[tuple[str, str], str]:
@@ -157,6 +167,7 @@ def blocks(results_text: str, first_run_text: str | None = None) -> dict[tuple[s
     first_run = json.loads(FIRST_RUN.read_text() if first_run_text is None else first_run_text)
     out[("README.md", "first-run")] = first_run_block(first_run)
     out[("docs/planning.md", "fatrop")] = fatrop_block(FATROP.read_text())
+    out[("docs/planning.md", "mutation")] = mutation_block(MUTATION.read_text())
     return out
 
 

@@ -66,7 +66,7 @@ def test_parser_builds_with_all_commands():
 
 @pytest.mark.parametrize("argv,message", [
     (["ik", "0", "36", "--r", "-5"], "--r = -5 mm is outside the physical range [0.1 mm, 10000 mm]"),
-    (["fk", "500", "500"], "d2 = 500.0 mm is outside the stroke range [-100, 100] mm"),
+    (["fk", "500", "500"], "d2 = 500 mm is outside the stroke range [-100, 100] mm"),
     (["plan", "--to", "10", "20", "--v-max", "-5"], "--v-max must be in [0.01, 10000] mm/s, got -5 mm/s"),
     (["plan", "--to", "10", "20", "--rate", "1e6"], "--rate must be in [1, 20000] Hz"),
     (["plan", "--cone", "0"], "--cone must be a nutation in (0, 90) deg"),
@@ -108,7 +108,15 @@ def test_a_signal_while_the_package_imports_is_one_line_and_its_status(sig, code
     """Issue 24, item 9: signals at seeded moments of the first half second (the import of CasADi,
     numpy, matplotlib: before any sub-command runs) end the program with one line and 130/143."""
     rng = np.random.default_rng(9 + code)
-    for delay in rng.uniform(0.06, 0.5, 8):
+    # before the interpreter runs any of the package's code no handler can exist (launch.py's
+    # docstring): start after three times a bare interpreter's start, measured now (load varies)
+    bare = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "pass"], check=True)
+        bare.append(time.perf_counter() - t0)
+    first = 3 * sorted(bare)[1] + 0.02
+    for delay in rng.uniform(first, first + 0.45, 8):
         proc = subprocess.Popen([*_console_script(), "ik", "10", "10"], stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True)
         time.sleep(delay)

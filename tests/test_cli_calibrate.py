@@ -1,23 +1,31 @@
 """``thrustvec calibrate``: Table 1 and synthetic prototypes of known truth; no python -m demo left."""
 from __future__ import annotations
 
+import contextlib
 import importlib
+import io
 import json
 import math
+import re
 
 import pytest
 from scipy import stats
 
 from thrustvec_opt.cli import main
+from thrustvec_opt.util import resources
 
 
-def _json(capsys, argv):
-    assert main([*argv, "--json"]) == 0
-    return json.loads(capsys.readouterr().out)
+@pytest.fixture(scope="module")
+def synthetic_json():
+    """``calibrate --seeds 2 --json``, run once for the tests that read it (a few seconds)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        assert main(["calibrate", "--seeds", "2", "--json"]) == 0
+    return json.loads(out.getvalue())
 
 
-def test_calibrate_table1_residuals_are_the_tables_rounding(capsys):
-    out = _json(capsys, ["calibrate", "--seeds", "2"])
+def test_calibrate_table1_residuals_are_the_tables_rounding(synthetic_json):
+    out = synthetic_json
     # Table 1 prints strokes to 1e-4 mm: a model that explains the table leaves residuals of
     # uniform rounding, std 1e-4/sqrt(12) = 2.89e-5 mm, max 5e-5 mm (independent of the fit)
     rounding = 1e-4 / math.sqrt(12)
@@ -33,9 +41,8 @@ def test_calibrate_table1_residuals_are_the_tables_rounding(capsys):
     assert out["table1"][1]["weak_directions"]
 
 
-def test_calibrate_synthetic_uncertainties_are_honest(capsys):
-    out = _json(capsys, ["calibrate", "--seeds", "2"])
-    syn = out["synthetic"]
+def test_calibrate_synthetic_uncertainties_are_honest(synthetic_json):
+    syn = synthetic_json["synthetic"]
     assert syn["dof"] == 28 and len(syn["chi2"]) == 2
     # chi-square with 28 dof: a two-sided 99.9 % interval (a statistical check, not a fit)
     lo, hi = stats.chi2.ppf([0.0005, 0.9995], syn["dof"])
@@ -45,11 +52,31 @@ def test_calibrate_synthetic_uncertainties_are_honest(capsys):
         assert 0.03 < res["rms"] < 0.07, res["rms"]
 
 
-def test_calibrate_refuses_bad_options(capsys):
-    assert main(["calibrate", "--seeds", "-1"]) == 2
-    assert "--seeds must be >= 0, got -1" in capsys.readouterr().err
-    assert main(["calibrate", "--sensor-sigma", "0"]) == 2
-    assert "--sensor-sigma must be > 0 deg" in capsys.readouterr().err
+def test_calibrate_shows_progress_and_speaks_mm(monkeypatch, capsys):
+    # a line per update away from a terminal (capsys is not one), from the first second on, so
+    # that a short run shows what a long one does every 10 s
+    monkeypatch.setattr(resources, "LOG_INTERVAL", 0.0)
+    monkeypatch.setattr(resources, "SHOW_AFTER", 0.0)
+    assert main(["calibrate", "--seeds", "2"]) == 0
+    out, err = capsys.readouterr()
+    assert re.search(r"^synthetic prototypes: 2/2 prototypes \(100 %", err, re.MULTILINE), err
+    assert "WARNING" not in err
+    # Table 1's fitted values are millimetres, their uncertainties micrometres: both say so
+    assert re.search(r"r = 68\.410\d\d mm \+- 0\.0\d\d um", out), out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--seeds", "-1"], "--seeds must be in [0, 100] (~0.6 s per prototype), got -1"),
+    (["--seeds", "1000000000"], "--seeds must be in [0, 100] (~0.6 s per prototype), got 1000000000"),
+    (["--sensor-sigma", "0"], "--sensor-sigma must be in [0.0001, 0.5] deg"),
+    (["--sensor-sigma", "1e308"], "got 1e+308 deg"),
+    (["--sensor-sigma", "nan"], "got nan deg"),
+    (["--sensor-sigma", "0.6"], "--sensor-sigma must be in [0.0001, 0.5] deg"),
+])
+def test_calibrate_refuses_bad_options_in_its_units(argv, message, capsys):
+    assert main(["calibrate", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1, err
 
 
 @pytest.mark.parametrize("module", ["studies.extended_model", "studies.calibration", "studies.calibration_studies",

@@ -135,3 +135,53 @@ def test_codegen_json_reports_the_geometry_in_mm(tmp_path, capsys):
     rc, out, _ = run(["codegen", "--out", str(tmp_path / "c"), "--json", "--r", "70"], capsys)
     geometry = json.loads(out)["geometry_mm"]
     assert rc == 0 and geometry["r"] == 70.0 and geometry["l1"] == 140.0 and geometry["stroke_max"] == 100.0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["draw", "0", "80"], "attitude (alpha=0 deg, beta=80 deg) is not reachable: bar 1 (R1-S1) cannot close there"),
+    (["ik", "0", "80"], "attitude (alpha=0 deg, beta=80 deg) is not reachable: bar 1 (R1-S1) cannot close there"),
+    (["plan", "--to", "0", "80"], "the goal attitude (alpha=0 deg, beta=80 deg) is not reachable: bar 1 (R1-S1)"),
+    (["plan", "--from", "0", "80", "--to", "10", "10"], "the start attitude (alpha=0 deg, beta=80 deg)"),
+    (["fk", "nan", "nan"], "d2 must be finite, got nan mm"),
+])
+def test_the_cli_names_an_unreachable_attitude_in_degrees_without_si_margins(argv, message, tmp_path, capsys,
+                                                                             monkeypatch):
+    # issue 24, item 14: "l^2 - offset^2 = -0.0086121 m^2", "margin -0.0086121", "d2 = nan mm is outside"
+    monkeypatch.chdir(tmp_path)
+    err = one_line_error(argv, capsys)
+    assert message in err and "m^2" not in err and "margin" not in err and "outside the stroke range" not in err
+
+
+@pytest.mark.parametrize("vary, message", [
+    # the ranges of --r and the other geometry options (0.1 mm to 10 m for a length)
+    ("r=1e308", "--vary r = 1e+308 mm is outside the physical range [0.1 mm, 10000 mm] of a length"),
+    ("r=1e-3", "--vary r = 0.001 mm is outside the physical range [0.1 mm, 10000 mm] of a length"),
+    ("stroke_max=-5", "the stroke range must contain the home stroke 0 strictly: got stroke_min (preset paper) = "
+                      "-100 mm, --vary stroke_max = -5 mm"),
+    ("cone_limit=1e308", "--vary cone_limit must be in (0, 180) deg, got 1e+308 deg"),
+    ("cone_limit=0,30", "--vary cone_limit must be in (0, 180) deg, got 0 deg"),
+    ("clearance=-1", "--vary clearance must be >= 0 mm, got -1 mm"),
+    ("r=60,60", "--vary r: the value 60 mm is given more than once"),
+    ("r=60,inf", "--vary r: values must be finite, got inf mm"),
+])
+def test_sweep_values_refused_up_front_in_mm_and_deg(vary, message, capsys):
+    err = one_line_error(["sweep", "--vary", vary, "--workers", "1"], capsys)
+    assert message in err and not SI_METRES.search(err) and " rad" not in err, err
+
+
+def test_sweep_values_refused_by_the_rule_of_the_geometry_options(capsys):
+    # one rule: what --r refuses, --vary r refuses, with the same range
+    single = one_line_error(["sweep", "--vary", "l1=140", "--r", "1e308"], capsys)
+    varied = one_line_error(["sweep", "--vary", "r=1e308"], capsys)
+    assert single.split(" is outside ")[1] == varied.split(" is outside ")[1]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--alpha-step", "0"], "--alpha-step must be in [0.5, 60] deg, got 0 deg"),
+    (["--alpha-step", "nan"], "--alpha-step must be in [0.5, 60] deg, got nan deg"),
+    (["--resolution", "0"], "--resolution must be in (0, 10] deg, got 0 deg"),
+    (["--starts", "2", "--seed", "-1"], "--seed must be >= 0, got -1"),
+])
+def test_optimise_options_refused_by_their_names(argv, message, capsys):
+    err = one_line_error(["optimise", "--free", "r=60:90", *argv], capsys)
+    assert message in err and "alpha_step" not in err, err

@@ -136,3 +136,13 @@ def test_report_into_a_link_to_an_empty_folder_replaces_the_folder_and_keeps_the
     assert (tmp_path / "LINK").is_symlink()
     assert sorted(p.name for p in real.iterdir()) == sorted(report.report_files())
     assert sorted(p.name for p in tmp_path.iterdir()) == ["LINK", "empty"]   # no orphaned temporaries
+
+
+def test_a_cone_too_small_to_move_the_strokes_is_one_line_and_exit_2(tmp_path, capsys):
+    # issue 24, item 6: `--cone 1e-10` grew to ~5 GB and ended in an _ArrayMemoryError traceback;
+    # its strokes move less than a picometre, the planner's zero-length move
+    rc = main(["plan", "--cone", "1e-13", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1
+    assert "zero-length path has nothing to plan" in err and "beta=1e-13 deg" in err
+    assert not (tmp_path / "plan.csv").exists()

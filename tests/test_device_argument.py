@@ -23,7 +23,8 @@ ANALYSES = ("analysis.workspace", "analysis.singularity", "analysis.strokes", "s
             "studies.multistart", "dynamics.statics", "sim.mujoco_model")
 DEVICE = {"geometry", "mechanism", "mech"}
 #: Design studies vary the device: the design space comes first, the base geometry after it.
-DESIGN_STUDIES = {"studies.design.sweep", "studies.design.open_store", "studies.optimise.optimise_design",
+DESIGN_STUDIES = {"studies.design.sweep", "studies.design.open_store", "studies.design.check_sweep_values",
+                  "studies.optimise.optimise_design",
                   "studies.multistart.optimise_multistart", "studies.multistart.start_points"}
 #: Modules being rewritten on another branch (dynamics, issue 16): emptied when it is merged.
 PENDING: set = set()

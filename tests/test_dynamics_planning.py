@@ -11,7 +11,13 @@ import numpy as np
 import pytest
 
 from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.dynamics import Payload, PropellerLoad, actuator_forces, path_force_coefficients
+from thrustvec_opt.dynamics import (
+    Payload,
+    PropellerLoad,
+    actuator_forces,
+    actuator_forces_chart,
+    path_force_coefficients,
+)
 from thrustvec_opt.io.setpoints import ExportError, export_setpoints
 from thrustvec_opt.planning import ActuatorLimits, ActuatorLimitsError, GreatCirclePath, Planner
 from thrustvec_opt.planning.reachability import solve_force_limited
@@ -43,7 +49,17 @@ def test_force_limited_plan_is_slower_and_meets_f_max(plans):
     for k, ax in enumerate(("d2", "d3")):
         # the verification also holds the plan's dense re-sampling between the ticks
         assert ratio[k] * (1 - 1e-12) <= forced.verification.ratios[f"f_max[{ax}]"] <= 1 + 1e-6
-    np.testing.assert_allclose(forced.forces, f, rtol=1e-12, atol=1e-12)
+    # the forces the acceptance test recorded, against the chart form of the dynamics fed with
+    # the emitted attitudes differentiated numerically (not the stroke columns): a second
+    # route to the same physics (test_dynamics holds the chart form to Lagrange's equations);
+    # central differences at 1 kHz err by ~1e-3 N where the jerk switches
+    dt = 1.0 / forced.rate
+    u = forced.chart
+    ud = (u[2:] - u[:-2]) / (2 * dt)
+    udd = (u[2:] - 2 * u[1:-1] + u[:-2]) / dt**2
+    f_chart = actuator_forces_chart(mech, PAYLOAD, LOAD, u[1:-1], ud, udd)
+    err = np.abs(f_chart - forced.forces[1:-1]) / np.abs(forced.forces).max()
+    assert err.max() < 3e-3 and np.median(err) < 1e-5, (err.max(), np.median(err))
     assert forced.verification.ok()
 
 

@@ -458,3 +458,45 @@ def test_the_checksum_sees_a_change_in_the_twelfth_digit(tmp_path):
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(ExportError, match="checksum mismatch"):
         read_setpoints(path)
+
+
+# ---------------------------------------------------------------- the limits' own numbers (issue 24, mutation run)
+
+def test_a_stroke_below_stroke_min_is_named_as_such(tmp_path):
+    sp = sine_setpoints()
+    sp.strokes[5, 1] = Geometry.paper().stroke_min - 1e-4
+    with pytest.raises(ExportError, match=r"sample 5 .* violates stroke_min\[d3\]") as err:
+        export_setpoints(sp, tmp_path / "x.npz")
+    assert err.value.sample == 5 and err.value.limit == "stroke_min[d3]"
+
+
+def test_the_limit_slack_is_a_billionth(tmp_path):
+    # LIMIT_RTOL = 1e-9: with v_max[d2] at the motion's peak speed (d2's at t = 1 s, a sample),
+    # that sample 1e-7 over is refused, 1e-10 over exported (both far inside the columns'
+    # trapezoid check: 0.5 h 1e-7 v ~ 5e-12 m)
+    sp = sine_setpoints()
+    peak = float(sp.velocity[1000, 0])
+    assert peak == pytest.approx(-np.abs(sp.velocity[:, 0]).max(), rel=1e-15)
+    sp.metadata["limits"]["v_max"] = [abs(peak), sp.metadata["limits"]["v_max"][1]]
+    export_setpoints(sp, tmp_path / "x.npz")
+    sp.velocity[1000, 0] = peak * (1 + 1e-7)
+    with pytest.raises(ExportError) as err:
+        export_setpoints(sp, tmp_path / "x.npz")
+    assert err.value.sample == 1000 and err.value.limit == "v_max[d2]"
+    sp.velocity[1000, 0] = peak * (1 + 1e-10)
+    export_setpoints(sp, tmp_path / "x.npz")
+
+
+def test_forces_a_millionth_over_f_max_are_refused(tmp_path, planned):
+    import dataclasses
+
+    from thrustvec_opt.planning import ActuatorLimits
+
+    lim = ActuatorLimits(planned.limits.v_max, planned.limits.a_max, planned.limits.j_max, f_max=(10.0, 8.0))
+    forces = np.full((planned.time.size, 2), 4.0)
+    forces[123, 1] = -8.0 * (1 + 1e-5)
+    with pytest.raises(ExportError, match=r"sample 123 .* needs \|f3\| = 8\.00008 N > f_max\[d3\] = 8 N") as err:
+        export_setpoints(dataclasses.replace(planned, limits=lim, forces=forces), tmp_path / "x.csv")
+    assert err.value.sample == 123 and err.value.limit == "f_max[d3]"
+    forces[123, 1] = -8.0 * (1 + 1e-7)
+    export_setpoints(dataclasses.replace(planned, limits=lim, forces=forces), tmp_path / "x.csv")

@@ -55,3 +55,16 @@ def test_dict_round_trip_and_unknown_keys():
         Geometry.from_dict({**g.to_dict(), "bogus": 1})
     with pytest.raises(GeometryError, match="unknown geometry preset"):
         Geometry.preset("nope")
+
+
+def test_a_changed_preset_is_no_longer_named_as_the_preset():
+    # issue 26, item 6: Geometry.table1().replace(r=...) kept the name "table1"
+    from thrustvec_opt import Geometry
+
+    t = Geometry.table1()
+    assert t.replace(r=0.062).name == "table1+custom"
+    assert t.replace(r=0.062, name="prototype").name == "prototype"
+    assert t.replace(r=t.r).name == "table1"   # the same numbers are still the preset
+    assert Geometry.paper().replace(stroke_max=0.09).name == "paper+custom"
+    own = Geometry.paper().replace(r=0.07, name="prototype")
+    assert own.replace(r=0.071).name == "prototype"   # a user's own name stays theirs

@@ -154,3 +154,30 @@ def test_the_force_limited_va_optimum_is_slower_and_holds_f_max_at_its_nodes():
                             acceleration=samples.dd * a[:, None] + samples.ddd * forced.b[:, None])
     f = actuator_forces(mech, payload, load, state)
     assert np.all(np.abs(f[:-1]) <= np.asarray(lim.f_max) * (1 + 1e-6))
+
+
+def test_a_plan_whose_ticks_would_not_fit_in_memory_is_refused_before_its_jerk_stage(mech, monkeypatch):
+    # issue 24, item 7: memory is estimated from the tick count before the work (the v/a optimum's
+    # ticks, a lower bound) and a request that cannot fit is refused naming what would; the rate
+    # it names (with room for the jerk stage's longer plan) then plans
+    import re
+
+    from thrustvec_opt.errors import ResourceLimitError
+    from thrustvec_opt.planning import plan as plan_module
+    from thrustvec_opt.util import resources
+
+    path = ConingPath(r(25))
+    fixed = plan_module.DENSE_BLOCK * plan_module.BYTES_PER_DENSE_SAMPLE
+    budget = fixed + 10 * 1024**2   # room for ~5000 ticks: the 7.1 s plan at 1 kHz does not fit
+    monkeypatch.setattr(resources, "available_memory", lambda: budget / resources.MEMORY_SHARE)
+    calls = []
+    monkeypatch.setattr(plan_module, "solve_jerk", lambda *a, **k: calls.append(1))
+    with pytest.raises(ResourceLimitError, match="ticks at 1000 Hz.*would need.*of memory") as exc:
+        Planner(mech, LIM).follow(path)
+    assert not calls   # refused before the jerk stage
+    rate = float(re.search(r"a control rate of at most ([\d.e+]+) Hz", str(exc.value)).group(1))
+    assert 500.0 < rate < 1000.0
+    monkeypatch.undo()
+    monkeypatch.setattr(resources, "available_memory", lambda: budget / resources.MEMORY_SHARE)
+    traj = Planner(mech, LIM, rate=rate / 1.2).follow(path)
+    assert traj.verification.ok()

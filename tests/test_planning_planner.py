@@ -6,6 +6,7 @@ axis, the v/a optimum as a lower bound, limits checked on the emitted samples.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -112,11 +113,69 @@ def test_va_only_follow_is_refused_and_the_va_optimum_is_a_lower_bound(mech, pla
     assert max(va.ratios.values()) <= 1 + 1e-9
 
 
-def test_a_jerk_dominated_request_too_long_for_the_sample_budget_is_refused_up_front(mech):
-    pl = Planner(mech, ActuatorLimits(0.05, 0.2, 1e-3), rate=20000.0)   # the lowest jerk in range, fast ticks
-    with pytest.raises(PlanningError, match="acceleration ramps") as exc:
-        pl.follow(ConingPath(math.radians(30)))
+JERK_DOMINATED = ActuatorLimits(0.05, 0.2, 1e-3)   # the lowest jerk in range: a/j = 200 s, never reached
+
+
+def test_a_jerk_dominated_request_within_the_sample_budget_is_planned(mech):
+    # issue 24, item 6: this request (at 20 kHz and 1e6 ticks: 765143 ticks) was refused as "taking
+    # about 408 s" (the v/a optimum plus two ramps a_max / j_max, no bound for a motion that never
+    # reaches a_max), and with a colleague's geometry ended in an IndexError. Scaled to 1 kHz and a
+    # budget of 40000 ticks: it plans, within the budget, and no faster than the v/a lower bound
+    pl = Planner(mech, JERK_DOMINATED, max_samples=40_000)
+    path = ConingPath(math.radians(30))
+    traj = pl.follow(path)
+    assert traj.time.size <= 40_000 and traj.verification.ok() and traj.path_deviation_deg <= 1e-6
+    assert traj.duration >= pl.parameterise(path, jerk=False).va.duration
+
+
+def test_a_jerk_limited_plan_over_the_sample_budget_is_refused_with_its_true_duration(mech):
+    # twice the sweep: the v/a optimum (15 s) is within the budget of 40000 ticks, the jerk-limited
+    # plan is not; the refusal states the plan's duration, which is true: no longer than the plan
+    # the same planner makes with a larger budget
+    path = ConingPath(math.radians(30), sweep=math.radians(720))
+    with pytest.raises(PlanningError, match=r"the jerk-limited plan takes ([\d.]+) s, (\d+) ticks") as exc:
+        Planner(mech, JERK_DOMINATED, max_samples=40_000).follow(path)
     assert exc.value.constraint == "samples"
+    stated = float(re.search(r"plan takes ([\d.]+) s", str(exc.value)).group(1))
+    ticks = int(re.search(r"s, (\d+) ticks", str(exc.value)).group(1))
+    assert ticks > 40_000 and ticks == math.ceil(stated * 1000.0 - 1e-6) + 1
+    planned = Planner(mech, JERK_DOMINATED).parameterise(path)
+    assert stated <= planned.duration * (1 + 1e-6)
+
+
+def test_a_tiny_coning_circle_is_planned_and_its_duration_scales_as_the_cube_root_of_its_size(mech):
+    # issue 24, item 6: cones of 1e-4 and 1e-5 deg ended in "IndexError ... maximum.reduceat" (the
+    # structured solver stalled at a negative duration, IPOPT then "converged" from there to one),
+    # 1e-7 deg in minutes of an uninterruptible box average. Such a cone is a legitimate motion of
+    # ~0.4 um / 40 nm of stroke: the strokes are beta J c(alpha) + O(beta^2), so only the jerk limit
+    # binds and the time-optimal duration scales as beta^(1/3) (time t -> t beta^(1/3) maps the
+    # optimum of one size to the other's), independently of how it is solved
+    lim = ActuatorLimits(0.05, 0.2, 2.0)
+    pl = Planner(mech, lim)
+    plans = {}
+    for deg in (1e-4, 1e-5):
+        traj = pl.follow(ConingPath(math.radians(deg)))
+        assert traj.verification.ok() and traj.path_deviation_deg <= 1e-6
+        plans[deg] = traj.planned_duration
+    assert plans[1e-4] / plans[1e-5] == pytest.approx(10.0 ** (1.0 / 3.0), rel=1e-3)
+
+
+def test_a_path_along_which_the_strokes_do_not_move_is_refused_as_zero_length(mech, planner):
+    # issue 24, item 6: ConingPath(1e-12) grew to 5.8 GB and ran 500 s past a SIGTERM; a smaller
+    # one failed to allocate. Its strokes move less than a picometre (ZERO_MOVE, the rule that
+    # refuses point_to_point(x, x)): nothing to plan, said up front
+    from thrustvec_opt.planning.planner import ZERO_MOVE
+
+    path = ConingPath(1e-15)
+    with pytest.raises(PlanningError, match="zero-length path has nothing to plan") as exc:
+        planner.follow(path)
+    assert exc.value.constraint == "zero-length"
+    stated = float(re.search(r"move at most ([\de.+-]+) m", str(exc.value)).group(1))
+    # independently: the strokes by inverse kinematics along the whole circle
+    s = np.linspace(0.0, path.length, 2001)
+    d = mech.inverse_chart(path.jets(s)[0])
+    extent = float(np.max(np.abs(d - d[0])))
+    assert extent <= ZERO_MOVE and stated == pytest.approx(extent, rel=0.05)
 
 
 # ----------------------------------------------------------------------------- point to point

@@ -3,6 +3,7 @@ maximum-velocity curve written here, and a quadrature of the pure velocity-limit
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -13,8 +14,10 @@ from thrustvec_opt.planning import (
     ActuatorLimits,
     ConingPath,
     GreatCirclePath,
+    PlanningError,
     solve_topp,
 )
+from thrustvec_opt.planning.topp import sample_parameterisation
 
 
 @pytest.fixture(scope="module")
@@ -82,3 +85,36 @@ def test_topp_velocity_limited_equals_quadrature(mech):
     assert r.duration == pytest.approx(expected, rel=2e-3)
 
 
+
+
+# ----------------------------------------------------------------------------- sampling and refusals
+def test_sampling_a_va_profile_integrates_its_own_speed(mech):
+    # s(t) must be the integral of the sampled s_dot(t), and s_dot that of s_ddot: finite
+    # differences of the samples at 0.1 ms steps, and the nodes reached at the node times
+    path = GreatCirclePath((0.3, math.radians(30)), (0.3 + math.pi * 0.8, math.radians(25)))
+    S = path.bind(mech).sample(np.linspace(0, path.length, 101))
+    res = solve_topp(S, ActuatorLimits((0.05, 0.04), (0.2, 0.3), 2.0))
+    h = 1e-4
+    t = np.arange(0.0, res.duration, h)
+    s, sd, sdd, sddd = sample_parameterisation(res, t)
+    mid = 0.5 * (sd[1:] + sd[:-1])
+    # exact for a constant s_ddot between two samples; the samples that straddle a node see two
+    inside = np.searchsorted(res.t, t[:-1], side="right") == np.searchsorted(res.t, t[1:], side="right")
+    np.testing.assert_allclose(np.diff(s)[inside] / h, mid[inside], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(np.diff(sd)[inside] / h, sdd[:-1][inside], rtol=0, atol=1e-7)
+    assert np.all(sddd == 0.0)
+    # at the node times (from inside the segment before) the nodes themselves
+    before = res.t[1:] * (1 - 1e-13)
+    np.testing.assert_allclose(sample_parameterisation(res, before)[0], res.s[1:], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sample_parameterisation(res, res.t)[1], np.sqrt(res.b), rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("field,axis", [("dd", 1), ("ddd", 0), ("dddd", 1)])
+def test_a_single_non_finite_derivative_is_an_unreachable_point(mech, field, axis):
+    path = ConingPath(math.radians(25))
+    S = path.bind(mech).sample(np.linspace(0, path.length, 51))
+    bad = getattr(S, field).copy()
+    bad[17, axis] = np.nan
+    with pytest.raises(PlanningError, match="not reachable at") as exc:
+        solve_topp(dataclasses.replace(S, **{field: bad}), ActuatorLimits(0.05, 0.2, 2.0))
+    assert exc.value.constraint == "reachable" and exc.value.s == pytest.approx(S.s[17])

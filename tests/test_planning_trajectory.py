@@ -60,12 +60,42 @@ def test_then_splices_a_continuation_and_checks_the_junction(slew):
 
 
 def test_verification_ratios_are_the_measured_peaks_over_the_limits(slew):
+    # measured here from the emitted columns: finite differences of the strokes (v), of the
+    # velocities (a) and of the accelerations (j) and the columns themselves, each over its
+    # limit; the verification is the larger of those and the plan's own re-sampling
     _, traj = slew
-    ver = traj.verification
-    lim = traj.limits
-    # the verification re-samples between the ticks: its peaks include the ticks' own
+    ver, planned, lim = traj.verification, traj.planned_verification, traj.limits
+    dt = 1.0 / traj.rate
     for j, ax in enumerate(("d2", "d3")):
-        assert ver.ratios[f"v_max[{ax}]"] >= np.abs(traj.velocity[:, j]).max() / lim.v_max[j] * (1 - 1e-12)
-        assert ver.ratios[f"a_max[{ax}]"] >= np.abs(traj.acceleration[:, j]).max() / lim.a_max[j] * (1 - 1e-12)
-    assert ver.ok() and ver.max_ratio <= 1 + 1e-9
+        fd = {"v_max": max(np.abs(np.diff(traj.strokes[:, j])).max() / dt, np.abs(traj.velocity[:, j]).max()),
+              "a_max": max(np.abs(np.diff(traj.velocity[:, j])).max() / dt, np.abs(traj.acceleration[:, j]).max()),
+              "j_max": np.abs(np.diff(traj.acceleration[:, j])).max() / dt}
+        for name, peak in fd.items():
+            key = f"{name}[{ax}]"
+            measured = peak / lim.field(name)[j]
+            assert ver.ratios[key] == pytest.approx(max(measured, planned.ratios[key]), rel=1e-12), key
+            # the plan, re-sampled ten times per tick, sees at least what its ticks show (a tick's
+            # finite difference is a mean over the tick, the column a sample of the plan)
+            assert planned.ratios[key] >= measured * (1 - 1e-3), key
+    # the slew saturates some limit, and the largest ratio is the contract's 1 + 1e-9 at most
+    assert 0.99 < ver.max_ratio <= 1 + 1e-9 and ver.ok()
     assert traj.summary()["samples"] == traj.time.size
+
+
+def test_the_attitudes_of_a_long_trajectory_are_solved_a_block_at_a_time(slew, monkeypatch):
+    # issue 24, item 6: the forward kinematics of a million ticks was one ~5 s call no signal could
+    # stop; in blocks it gives the same attitudes (each point its own warm-started Newton), and an
+    # unreachable stroke is named by its place in the trajectory, not in its block
+    from thrustvec_opt.planning import trajectory
+
+    pl, traj = slew
+    whole = trajectory.forward_attitudes(pl.mechanism, traj.strokes, traj.chart, traj.time)
+    monkeypatch.setattr(trajectory, "FORWARD_BLOCK", 97)
+    blocks = trajectory.forward_attitudes(pl.mechanism, traj.strokes, traj.chart, traj.time)
+    np.testing.assert_array_equal(blocks, whole)
+    np.testing.assert_allclose(blocks, traj.chart, atol=1e-12)
+    bad = traj.strokes.copy()
+    bad[300] = [1.0, 1.0]   # a metre: outside the stroke range
+    with pytest.raises(PlanningError, match=rf"at t={traj.time[300]:.6g} s: .*at index 300 ") as exc:
+        trajectory.forward_attitudes(pl.mechanism, bad, traj.chart, traj.time)
+    assert "stroke range" in exc.value.constraint

@@ -132,3 +132,19 @@ def test_a_profile_guess_samples_the_profile(plan):
     t = np.linspace(0.0, p.duration, 77)
     for got, want in zip(g(t), sample_time_profile(p.profile, t)[:3]):
         np.testing.assert_array_equal(got, want)
+
+
+def test_the_guess_of_a_profile_far_shorter_than_its_window_is_made_on_a_bounded_grid():
+    # issue 24, item 6: a tiny cone's v/a optimum lasts ~1e-8 s against a 0.1 s jerk phase; a
+    # step of duration / 4000 made the grid 4000 w / T long (4e10 steps here: a MemoryError, and
+    # at 1e-7 deg minutes of box averaging that no signal could stop). The guess must still start
+    # from rest at 0, end at the path's end, move forward only and last the profile plus the
+    # window (its end speed is the trapezoidal integral of a profile shorter than one step: ~L / w)
+    T, L, w = 1e-8, 3e-9, 0.1
+    warm = _trapezoid(T=T, a=L / (0.4 * T * (T - 0.4 * T)), ta=0.4 * T)
+    g = smoothed(warm, L, width=w)
+    assert g.duration == pytest.approx(T + w, rel=1e-3)
+    t = np.linspace(0.0, g.duration, 1001)
+    s, sd, _ = g(t)
+    assert s[0] == 0.0 and s[-1] == pytest.approx(L, rel=1e-12) and sd[0] == 0.0
+    assert np.all(np.diff(s) >= 0.0) and np.all(sd >= 0.0) and np.max(sd) <= 2.0 * L / w

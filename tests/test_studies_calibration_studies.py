@@ -6,11 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from thrustvec_opt import Geometry, Mechanism
-from thrustvec_opt.errors import InputError
+from thrustvec_opt.errors import InputError, WorkspaceError
 from thrustvec_opt.model import attitude
-from thrustvec_opt.studies import paper
+from thrustvec_opt.studies import calibration_studies, paper
 from thrustvec_opt.studies.calibration_studies import (
     SYNTHETIC_ERRORS,
     TABLE1_FREE_SETS,
@@ -20,6 +21,7 @@ from thrustvec_opt.studies.calibration_studies import (
     table1_study,
 )
 from thrustvec_opt.studies.extended_model import EXTENDED_PARAMETER_NAMES, ExtendedModel, nominal_parameters
+from thrustvec_opt.util import resources
 
 
 @pytest.fixture(scope="module")
@@ -95,11 +97,64 @@ def test_synthetic_study_prototypes_lie_in_their_error_box(model):
     assert np.degrees(study.attitudes[:, 1]).max() == pytest.approx(paper.BETA_MAX_DEG)
 
 
+# the seeds 100..139 of the issue whose fits failed or printed CasADi warnings: the symmetric model's
+# forward kinematics, the start of the fit (120, 122, 126) and of its final Jacobians (with the fitted
+# lengths: 125, 139), did not reach their strokes at beta = 36.6 deg; 107 and 117 printed NaN
+# evaluations of the fit started there
+RIM_SEEDS = (107, 117, 120, 122, 125, 126, 139)
+
+
+def test_prototypes_whose_strokes_the_start_geometry_cannot_reach_calibrate(model, capfd):
+    chi2 = []
+    for seed in RIM_SEEDS:
+        study = synthetic_study(1, first_seed=seed, model=model)
+        chi2.append(study.chi2[0])
+        if seed == 120:
+            # what made the old start fail is still true: the start geometry (the paper's) has no
+            # pose for this prototype's strokes at sample 31 (beta = 36.6 deg), the prototype has
+            p_true = study.true_parameters[0]
+            d, _ = synthetic_measurements(p_true, study.attitudes, 0.0, seed, model=model)
+            with pytest.raises(WorkspaceError, match="not reachable"):
+                Mechanism(Geometry.paper()).forward(d[31] - p_true[5:7])
+            assert np.degrees(study.attitudes[31, 1]) == pytest.approx(36.6)
+        # the fit finds the truth within the uncertainty it reports (5 sigma per parameter)
+        err = study.results[0].parameters - study.true_parameters[0]
+        assert np.all(np.abs(err) < 5 * study.results[0].std), (seed, err / study.results[0].std)
+    # honest uncertainties over these fits: chi-square of 7 x 14 dof, a two-sided 99.9 % interval
+    lo, hi = stats.chi2.ppf([0.0005, 0.9995], 14 * len(RIM_SEEDS))
+    assert lo < sum(chi2) < hi, chi2
+    captured = capfd.readouterr()
+    assert "WARNING" not in captured.err + captured.out
+
+
+@pytest.mark.parametrize("sigma_deg, seed", [(1e-4, 100), (0.5, 125)])
+def test_the_ends_of_the_noise_range_calibrate(model, sigma_deg, seed):
+    # 1e-4 deg: IPOPT stalls at a round-off floor of the dual infeasibility (~2e-10) short of its
+    # tol 1e-12 (it gave up with Error_In_Step_Computation); 0.5 deg: noisy samples near the rim
+    study = synthetic_study(1, first_seed=seed, sensor_sigma=math.radians(sigma_deg), model=model)
+    rms_deg = math.degrees(study.results[0].rms)
+    # the residual rms is the noise less the share of the 14 fitted dof (74 residuals)
+    assert 0.6 * sigma_deg < rms_deg < 1.2 * sigma_deg, rms_deg
+    assert stats.chi2.ppf(0.0005, 14) < study.chi2[0] < stats.chi2.ppf(0.9995, 14)
+
+
+def test_synthetic_study_shows_progress_when_it_takes_long(model, monkeypatch, capsys):
+    monkeypatch.setattr(resources, "LOG_INTERVAL", 0.0)
+    synthetic_study(1, model=model, progress=True)
+    assert "synthetic prototypes: 1/1 prototypes (100 %" in capsys.readouterr().err
+    assert 5 * calibration_studies._SECONDS_PER_PROTOTYPE > 2.0  # the default five: progress shown
+
+
 @pytest.mark.parametrize("kwargs, match", [
-    ({"seeds": 0}, "seeds must be an integer >= 1"),
-    ({"seeds": True}, "seeds must be an integer >= 1"),
-    ({"seeds": 1, "sensor_sigma": 0.0}, "sensor_sigma must be a positive number"),
-    ({"seeds": 1, "sensor_sigma": float("nan")}, "sensor_sigma must be a positive number"),
+    ({"seeds": 0}, r"seeds must be an integer in \[1, 100\]"),
+    ({"seeds": True}, r"seeds must be an integer in \[1, 100\]"),
+    ({"seeds": 101}, r"seeds must be an integer in \[1, 100\] \(~0.6 s each\), got 101"),
+    ({"seeds": 10**9}, r"seeds must be an integer in \[1, 100\]"),
+    ({"seeds": 1, "sensor_sigma": 0.0}, r"sensor_sigma must be a number in \[1.74533e-06, 0.00872665\] rad"),
+    ({"seeds": 1, "sensor_sigma": float("nan")}, "sensor_sigma must be a number in"),
+    ({"seeds": 1, "sensor_sigma": 1e308}, r"\(1e-4 to 0.5 deg\), got 1e\+308"),
+    ({"seeds": 1, "sensor_sigma": "0.1"}, "sensor_sigma must be a number in"),
+    ({"seeds": 1, "first_seed": -1}, "first_seed must be an integer >= 0, got -1"),
 ])
 def test_synthetic_study_refuses_bad_options(kwargs, match):
     with pytest.raises(InputError, match=match):

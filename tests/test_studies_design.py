@@ -8,7 +8,8 @@ import pytest
 from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.analysis.constraints import DeviceLimits
 from thrustvec_opt.analysis.workspace import workspace_boundary
-from thrustvec_opt.studies.design import METRICS, evaluate_design, load_table, save_table, sweep
+from thrustvec_opt.errors import DeviceLimitsError, GeometryError, InputError
+from thrustvec_opt.studies.design import METRICS, check_sweep_values, evaluate_design, load_table, save_table, sweep
 
 
 def test_metrics_of_the_paper_design_are_consistent():
@@ -79,3 +80,54 @@ def test_sweep_limits_parameters_and_bad_input():
         sweep({}, progress=False)
     with pytest.raises(ValueError, match=".csv or .npy"):
         save_table(table, "x.txt")
+
+
+class _NoExecutor(cf.Executor):
+    """An executor that must not be reached: the values are refused before any point runs."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        raise AssertionError("a point was submitted")
+
+
+@pytest.mark.parametrize("grid, error, message", [
+    # Geometry's physical range of a length is 0.1 mm to 10 m (its docstring), of a stroke +-10 m
+    ({"r": [0.07, 1e305]}, GeometryError,
+     r"sweep value r = 1e\+305 m is outside the physical range \[0.0001 m, 10 m\]"),
+    ({"r": [1e-5]}, GeometryError, r"sweep value r = 1e-05 m is outside the physical range"),
+    ({"l2": [0.14, 11.0]}, GeometryError, r"sweep value l2 = 11 m is outside"),
+    ({"stroke_min": [-20.0]}, GeometryError, r"sweep value stroke_min = -20 m is outside .* of a stroke"),
+    # every point's stroke range must hold the home stroke 0
+    ({"stroke_max": [0.05, -0.005]}, GeometryError,
+     r"must contain the home stroke 0 strictly: got stroke_min \(base paper\) = -0.1 m, "
+     r"sweep value stroke_max = -0.005"),
+    ({"stroke_min": [-0.05, 0.01], "stroke_max": [0.05]}, GeometryError, r"sweep value stroke_min = 0.01 m"),
+    # DeviceLimits: the cone limit in (0, pi) rad, clearances >= 0, the singularity margin in [0, 1)
+    ({"cone_limit": [0.8, 1e308]}, DeviceLimitsError, r"sweep value cone_limit must be in \(0, pi\) rad, got 1e\+308"),
+    ({"cone_limit": [0.0]}, DeviceLimitsError, r"cone_limit must be in \(0, pi\) rad, got 0.0 rad"),
+    ({"clearance": [-0.001]}, DeviceLimitsError, r"sweep value clearance must be >= 0 m, got -0.001 m"),
+    ({"singularity_margin": [0.5, 1.0]}, DeviceLimitsError, r"singularity_margin must be in \[0, 1\), got 1.0"),
+    # a value twice would only repeat its rows
+    ({"r": [0.06, 0.07, 0.06]}, InputError, r"sweep value r: the value 0.06 m is given more than once"),
+])
+def test_swept_values_follow_the_geometry_and_limits_rules_before_any_point_runs(grid, error, message):
+    with pytest.raises(error, match=message):
+        sweep(grid, executor=_NoExecutor(), progress=False)
+    # the same values as a Geometry / DeviceLimits field are refused as well (one rule)
+    name, values = next(iter(grid.items()))
+    bad = values[-1]
+    with pytest.raises(ValueError):
+        if name in ("cone_limit", "clearance", "singularity_margin"):
+            DeviceLimits(**{name: bad})
+        elif error is not InputError:
+            Geometry.paper().replace(**{name: bad})
+        else:
+            raise ValueError("a duplicate is no field value")
+
+
+def test_swept_values_at_the_ends_of_their_ranges_are_accepted():
+    # accepted up front; what the points then compute is their business (rows, maybe with errors)
+    with cf.ThreadPoolExecutor(2) as ex:
+        table = sweep({"singularity_margin": [0.0, 0.999]}, executor=ex, progress=False)
+    assert table["singularity_margin"].tolist() == [0.0, 0.999]
+    check_sweep_values({"r": [1e-4, 10.0], "stroke_max": [1e-9, 10.0], "cone_limit": [1e-9, math.pi - 1e-9],
+                        "clearance": [0.0]})

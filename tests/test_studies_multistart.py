@@ -18,6 +18,7 @@ from thrustvec_opt.studies.multistart import (
     start_points,
 )
 from thrustvec_opt.studies.optimise import optimise_design
+from thrustvec_opt.util import resources
 
 MM = 1e-3
 R_BOUNDS = (60 * MM, 90 * MM)
@@ -72,10 +73,16 @@ def test_multistart_records_failed_starts_as_data():
         optimise_multistart({"r": R_BOUNDS}, starts=0)
 
 
-def test_cli_multistart_json(capsys):
+def test_cli_multistart_json(capsys, monkeypatch):
+    # progress lines at every update away from a terminal, so that this short run shows them
+    monkeypatch.setattr(resources, "LOG_INTERVAL", 0.0)
+    monkeypatch.setattr(resources, "SHOW_AFTER", 0.0)
     rc = cli_main(["optimise", "--free", "r=80:90", "--alpha-step", "10", "--resolution", "0.5", "--starts", "2",
                    "--workers", "2", "--json"])
-    out = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)
+    # the starts' progress (stderr), also beside the JSON of stdout
+    assert "multistart: 2/2 start (100 %" in captured.err, captured.err
     assert rc == 0 and out["starts"] == 2 and out["distinct_optima"] == 1
     assert out["optima"][0]["starts"] == [0, 1] and out["optima"][0]["geometry_mm"]["r"] == pytest.approx(80, abs=1e-6)
     assert cli_main(["optimise", "--free", "r=80:90", "--workers", "2"]) == 2

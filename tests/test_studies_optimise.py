@@ -4,6 +4,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import json
 import math
+import re
 
 import casadi as ca
 import numpy as np
@@ -23,6 +24,7 @@ from thrustvec_opt.analysis.workspace import beta_max, workspace_boundary
 from thrustvec_opt.cli import main as cli_main
 from thrustvec_opt.studies.design import sweep
 from thrustvec_opt.studies.optimise import DesignSpaceError, optimise_design
+from thrustvec_opt.util import resources
 
 MM = 1e-3
 R_BOUNDS = (60 * MM, 90 * MM)
@@ -201,9 +203,13 @@ def test_unknown_objective_rejected():
 
 
 # ---------------------------------------------------------------- CLI
-def test_cli_json_reports_a_verified_design(capsys):
+def test_cli_json_reports_a_verified_design(capsys, monkeypatch):
+    monkeypatch.setattr(resources, "LOG_INTERVAL", 0.0)
+    monkeypatch.setattr(resources, "SHOW_AFTER", 0.0)
     rc = cli_main(["optimise", "--free", "r=80:90", "--alpha-step", "10", "--resolution", "0.5", "--json"])
-    out = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)
+    assert re.search(r"^optimise: \d+/20 round", captured.err, re.MULTILINE), captured.err  # the rounds' progress
     assert rc == 0 and out["success"]
     geom = Geometry(**{k: v * MM for k, v in out["geometry_mm"].items()})
     wb = workspace_boundary(geom, resolution=math.radians(0.5))

@@ -236,3 +236,31 @@ def test_interruptible_passes_results_and_other_errors_through_and_nests():
         outer()
     # the process's own SIGINT handler is back in place afterwards
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_signal_a_library_swallows_inside_an_interruptible_call_stops_it_at_the_next_checkpoint():
+    # the planner's long loops call checkpoint(); a signal whose KeyboardInterrupt a C extension
+    # swallowed must still stop them (it was recorded only in the decorator's own list)
+    import os
+    import signal
+
+    from thrustvec_opt.util import interrupt
+
+    steps = []
+
+    @interrupt.interruptible
+    def work():
+        for k in range(1000):
+            if k == 3:
+                try:
+                    os.kill(os.getpid(), signal.SIGINT)   # the handler raises here ...
+                except KeyboardInterrupt:
+                    pass                                  # ... and a "library" swallows it
+            interrupt.checkpoint()
+            steps.append(k)
+        return "finished"
+
+    with pytest.raises(KeyboardInterrupt):
+        work()
+    assert steps == [0, 1, 2] and interrupt.received == []   # stopped at once; nothing left on record
+    assert interrupt.checkpoint() is None                     # later work is not stopped by it

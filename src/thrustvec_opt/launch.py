@@ -41,19 +41,25 @@ def main(argv: list[str] | None = None) -> int:
     try:
         # the heavy import, deferred until the handlers are in place (the point of this module)
         cli = importlib.import_module("thrustvec_opt.cli")
-    except KeyboardInterrupt:
-        if received and received[0] == signal.SIGTERM:
-            print("thrustvec: terminated (SIGTERM)", file=sys.stderr)
-            return 143
-        print("thrustvec: interrupted", file=sys.stderr)
-        return 130
+    except BaseException:
+        # an extension's import that the signal interrupted can surface it as its own error
+        # (numpy: "ImportError: PyCapsule_Import could not import module datetime")
+        if not received:
+            raise
+        terminated = received[0] == signal.SIGTERM
+        print("thrustvec: terminated (SIGTERM)" if terminated else "thrustvec: interrupted", file=sys.stderr)
+        _leave(143 if terminated else 130)
     code = cli.main(argv)
     if code in (130, 143):
-        # Stopped by a signal: the work has unwound (temporaries removed, files as they were, one
-        # line said). Leave without the interpreter's finalization, where an extension whose
-        # call the signal cut short has been seen to abort the process ("Fatal Python error:
-        # PyThreadState_Get", status -6 instead of 143; once in ~100 trials under load).
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
+        _leave(code)
     return code
+
+
+def _leave(code: int) -> None:
+    """Exit after a signal: the work has unwound (temporaries removed, files as they were, one
+    line said), so leave without the interpreter's finalization, where an extension whose call
+    (or import) the signal cut short has been seen to abort the process ("Fatal Python error:
+    PyThreadState_Get", status -6 instead of 143; once in ~100 trials under load)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)

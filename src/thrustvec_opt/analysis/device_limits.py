@@ -24,7 +24,8 @@ import numpy as np
 
 from ..errors import DeviceLimitsError
 
-__all__ = ["Capsule", "DeviceLimits", "constraint_names", "GROUPS", "DEFAULT_BODIES"]
+__all__ = ["Capsule", "DeviceLimits", "constraint_names", "GROUPS", "DEFAULT_BODIES", "SCALAR_RANGES",
+           "validate_limits"]
 
 #: Constraint groups; a group name in ``DeviceLimits.disabled`` disables all its members.
 GROUPS = ("assembly", "stroke", "cone", "clearance", "singularity", "paper_s5", "paper_s5_spindle")
@@ -37,6 +38,65 @@ def _real(owner: str, name: str, value) -> float:
     if not math.isfinite(value):
         raise DeviceLimitsError(f"{owner}.{name} must be finite, got {value!r}")
     return value
+
+
+#: Accepted range of each scalar field of :class:`DeviceLimits` (SI): name -> (low, high, whether
+#: low is included, the SI unit); high is never included.
+SCALAR_RANGES = {
+    "assembly_margin": (0.0, math.inf, True, "m"),
+    "cone_limit": (0.0, math.pi, False, "rad"),
+    "bar_radius": (0.0, math.inf, True, "m"),
+    "clearance": (0.0, math.inf, True, "m"),
+    "singularity_margin": (0.0, 1.0, True, ""),
+}
+
+
+def validate_limits(values: dict, *, label=lambda name: f"DeviceLimits.{name}", units=None) -> dict:
+    """Check scalar :class:`DeviceLimits` fields (:data:`SCALAR_RANGES`); return them as floats.
+
+    The rule of the constructor, with messages that name the field through ``label(name)`` and
+    state values in the caller's units (the command line speaks mm and degrees).
+
+    Parameters
+    ----------
+    values : dict
+        Field name (a key of :data:`SCALAR_RANGES`) -> value (SI: m, rad, 1).
+    label : callable, optional
+        ``label(name) -> str``: how a message names the field (default ``"DeviceLimits.<name>"``).
+    units : dict, optional
+        Field name -> (unit, factor from SI to it) for messages, e.g. ``{"cone_limit": ("deg",
+        180 / pi)}``; default the SI unit.
+
+    Returns
+    -------
+    dict
+        The same keys, values as floats (SI).
+
+    Raises
+    ------
+    DeviceLimitsError
+        A value that is not a real number, not finite, or outside its range.
+    """
+    out = {}
+    for name, value in values.items():
+        lo, hi, low_included, si = SCALAR_RANGES[name]
+        unit, scale = (units or {}).get(name, (si, 1.0))
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            raise DeviceLimitsError(f"{label(name)} must be a real number, got {value!r}")
+        v = float(value)
+        if not math.isfinite(v):
+            raise DeviceLimitsError(f"{label(name)} must be finite, got {value!r}")
+        if not ((lo <= v if low_included else lo < v) and v < hi):
+            u = f" {unit}" if unit else ""
+            if hi == math.inf:
+                rule = f"must be >= {lo * scale:g}{u}"
+            else:
+                top = "pi" if hi == math.pi and scale == 1.0 else f"{hi * scale:g}"
+                rule = f"must be in {'[' if low_included else '('}{lo * scale:g}, {top}){u}"
+            got = repr(v) if scale == 1.0 else f"{v * scale:.6g}"
+            raise DeviceLimitsError(f"{label(name)} {rule}, got {got}{u}")
+        out[name] = v
+    return out
 
 
 def _vec3(owner: str, name: str, value) -> tuple[float, float, float]:
@@ -137,19 +197,8 @@ class DeviceLimits:
 
     def __post_init__(self) -> None:
         owner = "DeviceLimits"
-        for name in ("assembly_margin", "bar_radius", "clearance"):
-            value = _real(owner, name, getattr(self, name))
-            if value < 0.0:
-                raise DeviceLimitsError(f"{owner}.{name} must be >= 0 m, got {value!r} m")
+        for name, value in validate_limits({n: getattr(self, n) for n in SCALAR_RANGES}).items():
             object.__setattr__(self, name, value)
-        cone = _real(owner, "cone_limit", self.cone_limit)
-        if not 0.0 < cone < math.pi:
-            raise DeviceLimitsError(f"{owner}.cone_limit must be in (0, pi) rad, got {cone!r} rad")
-        object.__setattr__(self, "cone_limit", cone)
-        sing = _real(owner, "singularity_margin", self.singularity_margin)
-        if not 0.0 <= sing < 1.0:
-            raise DeviceLimitsError(f"{owner}.singularity_margin must be in [0, 1) (mu is in [0, 1]), got {sing!r}")
-        object.__setattr__(self, "singularity_margin", sing)
         if self.joint_axes is not None:
             axes = tuple(self.joint_axes)
             if len(axes) != 3:

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from tqdm.auto import tqdm
 
 from ..errors import InputError
 from ..kinematics.mechanism import Mechanism
@@ -21,7 +20,7 @@ from ..model.geometry import Geometry
 from ..model.geometry import geometry_of as _geometry_of
 from ..model.symbolic import euler_axis
 from ..util.interrupt import call_solver
-from ..util.resources import check_memory, check_samples, progress_enabled
+from ..util.resources import check_memory, check_samples, progress_bar
 from .singularity_measure import check_reachable, measure_functions, tangent_jacobian
 
 __all__ = ["MeasureMap", "check_map_grid", "measure_map", "MinimumResult", "minimum_in_disc", "PAPER_BETA_MAX",
@@ -117,8 +116,8 @@ def measure_map(mechanism, *, extent: float = math.radians(85.0), n: int = 241,
     n : int, optional
         Grid nodes per side (default 241), >= 3.
     progress : bool or None, optional
-        Show a tqdm bar; None (default): when stderr is a terminal and the map takes more than
-        ~2 s (n >~ 460).
+        Show progress; None (default): when the map is expected to take more than ~2 s (n >~ 460;
+        :func:`~thrustvec_opt.util.resources.progress_bar`).
 
     Returns
     -------
@@ -145,8 +144,8 @@ def measure_map(mechanism, *, extent: float = math.radians(85.0), n: int = 241,
     d = np.empty((n, n, 2))
     ok = np.empty((n, n), dtype=bool)
     rows = max(1, _MAP_BLOCK_NODES // n)
-    show = progress_enabled(progress, nodes * _MAP_SECONDS_PER_NODE)
-    with tqdm(total=n, disable=not show, desc="singularity map", unit="row", leave=False) as bar:
+    with progress_bar(total=n, desc="singularity map", unit="row", expected_seconds=nodes * _MAP_SECONDS_PER_NODE,
+                      progress=progress) as bar:
         for r0 in range(0, n, rows):
             sl = slice(r0, min(r0 + rows, n))
             qx, qy = np.meshgrid(q, q[sl])

@@ -35,13 +35,12 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
-from tqdm.auto import tqdm
 
 from ..errors import ConvergenceError, InputError, InputTypeError, WorkspaceError
 from ..model.attitude import real_array, real_scalar
 from ..model.geometry import Geometry, geometry_of
 from ..util.fileio import atomic_write_csv
-from ..util.resources import check_memory, progress_enabled, round_up
+from ..util.resources import check_memory, progress_bar, round_up
 from .constraints import ConstraintSet, DeviceLimits, default_constraints
 
 __all__ = ["WorkspaceBoundary", "RayFunctions", "ray_functions", "beta_max", "workspace_boundary",
@@ -496,8 +495,8 @@ def workspace_boundary(geometry, limits: DeviceLimits | None = None, *,
     beta_limit : float, optional
         Upper end of the search [rad] (default 89 deg).
     progress : bool or None, optional
-        Show a tqdm bar; None (default): when stderr is a terminal and the work takes more
-        than ~2 s.
+        Show progress; None (default): when the work is expected to take more than ~2 s
+        (:func:`~thrustvec_opt.util.resources.progress_bar`).
 
     Returns
     -------
@@ -525,8 +524,8 @@ def workspace_boundary(geometry, limits: DeviceLimits | None = None, *,
     alpha = np.arange(n) * (2 * math.pi / n)
     beta = np.empty(n)
     active = np.empty(n, dtype=object)
-    show = progress_enabled(progress, n * _SECONDS_PER_SAMPLE)
-    with tqdm(total=n, disable=not show, desc="workspace boundary", unit="alpha", leave=False) as bar:
+    with progress_bar(total=n, desc="workspace boundary", unit="alpha", expected_seconds=n * _SECONDS_PER_SAMPLE,
+                      progress=progress) as bar:
         for s in range(0, n, _BLOCK):
             beta[s:s + _BLOCK], active[s:s + _BLOCK] = beta_max(cs, alpha[s:s + _BLOCK], bracket_step=bracket_step,
                                                               beta_limit=beta_limit)

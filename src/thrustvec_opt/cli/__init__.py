@@ -20,7 +20,7 @@ import warnings
 import numpy as np
 
 from ..analysis.constraints import GROUPS, DeviceLimits, constraint_names
-from ..errors import GeometryError, InputError, ThrustvecError
+from ..errors import GeometryError, InputError, PlanningError, ThrustvecError, WorkspaceError
 from ..model.geometry import Geometry, validate_geometry
 from ..util import interrupt
 from ..util.version import __version__
@@ -74,7 +74,7 @@ def geometry_from_args(args: argparse.Namespace) -> Geometry:
     given = {k: getattr(args, k) for k in fields if getattr(args, k, None) is not None}
     for k, v in given.items():
         if not math.isfinite(v):
-            raise GeometryError(f"--{k.replace('_', '-')} must be finite, got {v!r} mm")
+            raise GeometryError(f"--{k.replace('_', '-')} must be finite, got {v:g} mm")
     changes = {k: v / 1000.0 for k, v in given.items()}
 
     def label(name):
@@ -82,6 +82,40 @@ def geometry_from_args(args: argparse.Namespace) -> Geometry:
 
     validate_geometry({k: changes.get(k, getattr(geom, k)) for k in fields}, label=label, unit="mm", scale=1000.0)
     return geom.replace(**changes, name=geom.name + "+custom") if changes else geom
+
+
+def unreachable(exc: Exception, what: str) -> Exception:
+    """An attitude's refusal in the CLI's terms: which bar or constraint fails there, no SI margins.
+
+    The API's messages quote the failing margin in SI (m^2 of a bar's closure); on the command
+    line the attitude in degrees and the name of what fails are the information.
+
+    Parameters
+    ----------
+    exc : WorkspaceError or PlanningError
+        The refusal of an attitude (with ``attitude`` and ``branch`` or ``constraint``).
+    what : str
+        How the CLI names the attitude, e.g. ``"--to"`` or ``"attitude"``.
+
+    Returns
+    -------
+    Exception
+        A WorkspaceError (or PlanningError) of the same kind with the CLI's message, or ``exc``
+        itself when it is not an unreachable attitude (a stroke range, a hemisphere, ...).
+    """
+    att = getattr(exc, "attitude", None)
+    if att is None:
+        return exc
+    where = f"(alpha={math.degrees(att[0]):.6g} deg, beta={math.degrees(att[1]):.6g} deg)"
+    branch = getattr(exc, "branch", None)
+    if isinstance(exc, WorkspaceError) and branch and branch.startswith("bar"):
+        return WorkspaceError(f"{what} {where} is not reachable: {branch} cannot close there", attitude=att,
+                              branch=branch)
+    constraint = getattr(exc, "constraint", None)
+    if isinstance(exc, PlanningError) and constraint and "(margin" in str(exc):
+        return PlanningError(f"{what} {where} is not reachable: {constraint} is violated there",
+                             waypoint=exc.waypoint, constraint=constraint, attitude=att)
+    return exc
 
 
 def positive_option(args: argparse.Namespace, name: str, unit: str, default: float | None = None) -> float | None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from ..errors import InputError
-from ..studies.calibration_studies import synthetic_study, table1_study
+from ..studies.calibration_studies import MAX_SYNTHETIC_SEEDS, SENSOR_SIGMA_RANGE, synthetic_study, table1_study
 from ..studies.extended_model import PARAMETER_UNITS, ExtendedModel
 from . import print_json
 
@@ -14,10 +14,13 @@ HELP = ("kinematic calibration: Table 1 read as measurements, and random prototy
 
 
 def configure(parser):
+    lo, hi = (math.degrees(v) for v in SENSOR_SIGMA_RANGE)
     parser.add_argument("--seeds", type=int, default=5, metavar="N",
-                        help="number of synthetic prototypes, 0 for none (default 5; ~2 s each)")
+                        help=f"number of synthetic prototypes, 0 for none, at most {MAX_SYNTHETIC_SEEDS} "
+                             f"(default 5; ~0.6 s each)")
     parser.add_argument("--sensor-sigma", type=float, default=0.05, metavar="DEG",
-                        help="tilt-sensor noise of the synthetic measurements [deg] (default 0.05)")
+                        help=f"tilt-sensor noise of the synthetic measurements [deg], {lo:g} to {hi:g} "
+                             f"(default 0.05)")
 
 
 def _mm_or_deg(name: str, value: float) -> tuple[float, str]:
@@ -39,10 +42,12 @@ def _result_json(res) -> dict:
 
 
 def run(args) -> int:
-    if args.seeds < 0:
-        raise InputError(f"--seeds must be >= 0, got {args.seeds}")
-    if not (math.isfinite(args.sensor_sigma) and args.sensor_sigma > 0):
-        raise InputError(f"--sensor-sigma must be > 0 deg, got {args.sensor_sigma!r} deg")
+    if not 0 <= args.seeds <= MAX_SYNTHETIC_SEEDS:
+        raise InputError(f"--seeds must be in [0, {MAX_SYNTHETIC_SEEDS}] (~0.6 s per prototype), got {args.seeds}")
+    lo, hi = (math.degrees(v) for v in SENSOR_SIGMA_RANGE)
+    if not lo <= args.sensor_sigma <= hi:
+        raise InputError(f"--sensor-sigma must be in [{lo:g}, {hi:g}] deg (finer than any tilt sensor to a poor "
+                         f"MEMS inclinometer), got {args.sensor_sigma:g} deg")
     model = ExtendedModel()
     table1 = table1_study(model)
     study = (synthetic_study(args.seeds, sensor_sigma=math.radians(args.sensor_sigma), model=model)
@@ -58,7 +63,7 @@ def run(args) -> int:
         return 0
     print("Table 1 as measurements (strokes, rounding sigma = 1e-4 mm / sqrt(12)):")
     for res in table1:
-        vals = ", ".join(f"{n} = {res.value(n) * 1e3:.5f} +- {res.uncertainty(n) * 1e6:.3f} um" for n in res.free)
+        vals = ", ".join(f"{n} = {res.value(n) * 1e3:.5f} mm +- {res.uncertainty(n) * 1e6:.3f} um" for n in res.free)
         print(f"  free {', '.join(res.free)}: {vals}; residual rms {res.rms * 1e3:.2e} mm, "
               f"max {res.max_abs * 1e3:.2e} mm, condition {res.condition_number:.3g}")
         for wd in res.weak_directions(1e-2):

@@ -9,13 +9,13 @@ from __future__ import annotations
 import math
 
 from ..analysis.workspace import workspace_boundary
-from ..errors import InputError
+from ..errors import InputError, WorkspaceError
 from ..kinematics.arrays import ALPHA_LIMIT
 from ..kinematics.mechanism import Mechanism
 from ..plotting import mechanism_figure, save
 from ..plotting.mechanism3d import NEAR_SINGULAR_MU, scene_state
 from ..util.fileio import check_writable
-from . import add_geometry_options, geometry_from_args, print_json
+from . import add_geometry_options, geometry_from_args, print_json, unreachable
 
 NAME = "draw"
 HELP = "3-D drawing of the mechanism at attitude ALPHA BETA [deg], written to --out (png, svg, pdf)"
@@ -34,17 +34,20 @@ def configure(parser):
 def run(args) -> int:
     for name, v, bound in (("alpha", args.alpha, math.degrees(ALPHA_LIMIT)), ("beta", args.beta, 90.0)):
         if not math.isfinite(v):
-            raise InputError(f"{name} must be finite, got {v!r} deg")
+            raise InputError(f"{name} must be finite, got {v:g} deg")
         if abs(v) > bound:
             raise InputError(f"{name} = {v:g} deg is out of range: |{name}| must be <= {bound:.6g} deg")
     if not 0.0 <= args.beta < 90.0:
-        raise InputError(f"beta must be in [0, 90) deg, got {args.beta!r} deg")
+        raise InputError(f"beta must be in [0, 90) deg, got {args.beta:g} deg")
     if not args.out.lower().endswith(_SUFFIXES):
         raise InputError(f"--out {args.out!r}: the picture must end in one of {', '.join(_SUFFIXES)}")
     check_writable(args.out)
     mech = Mechanism(geometry_from_args(args))
     a, b = math.radians(args.alpha), math.radians(args.beta)
-    state = scene_state(mech, a, b)  # refuses an attitude where a bar cannot close, by name
+    try:
+        state = scene_state(mech, a, b)  # refuses an attitude where a bar cannot close, by name
+    except WorkspaceError as exc:
+        raise unreachable(exc, "attitude") from None
     cone = (None if args.no_cone
             else workspace_boundary(mech.geometry, resolution=math.radians(0.5)).inscribed_cone)
     save(mechanism_figure(mech, a, b, cone=cone), args.out)

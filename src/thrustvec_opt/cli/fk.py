@@ -1,6 +1,8 @@
 """``thrustvec fk``: attitude of a stroke pair (mm in, degrees out)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import ConvergenceError, InputError, WorkspaceError
@@ -21,8 +23,10 @@ def run(args) -> int:
     geom = geometry_from_args(args)
     for name in ("d2", "d3"):
         v = getattr(args, name)
+        if not math.isfinite(v):
+            raise InputError(f"{name} must be finite, got {v:g} mm")
         if not (geom.stroke_min * 1000 <= v <= geom.stroke_max * 1000):
-            raise InputError(f"{name} = {v!r} mm is outside the stroke range [{geom.stroke_min * 1000:g}, "
+            raise InputError(f"{name} = {v:g} mm is outside the stroke range [{geom.stroke_min * 1000:g}, "
                              f"{geom.stroke_max * 1000:g}] mm")
     mech = Mechanism(geom)
     try:

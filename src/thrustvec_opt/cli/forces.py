@@ -176,7 +176,7 @@ def _check_ranges(args) -> None:
                 continue
             opt = f"--{name.replace('_', '-')}"
             if not math.isfinite(x):
-                raise InputError(f"{opt} must be finite, got {x!r}{u}")
+                raise InputError(f"{opt} must be finite, got {x:g}{u}")
             if not ((lo < x if open_low else lo <= x) and x <= hi):
                 raise InputError(f"{opt} must be in {'(' if open_low else '['}{lo:g}, {hi:g}]{u}, got {x:g}{u}")
     for name in ("pitch_radius", "lead", "gear_ratio"):

@@ -8,7 +8,7 @@ import numpy as np
 from ..errors import InputError, WorkspaceError
 from ..kinematics.arrays import ALPHA_LIMIT
 from ..kinematics.mechanism import Mechanism
-from . import add_geometry_options, geometry_from_args, print_json
+from . import add_geometry_options, geometry_from_args, print_json, unreachable
 
 NAME = "ik"
 HELP = "inverse kinematics: strokes d2, d3 [mm] of attitudes alpha, beta [deg]"
@@ -26,7 +26,7 @@ def run(args) -> int:
     limit = math.degrees(ALPHA_LIMIT)
     for name, v, bound in (("alpha", args.alpha, limit), ("beta", args.beta, 90.0)):
         if not math.isfinite(v):
-            raise InputError(f"{name} must be finite, got {v!r} deg")
+            raise InputError(f"{name} must be finite, got {v:g} deg")
         if name == "alpha" and abs(v) > bound:
             raise InputError(f"alpha = {v:g} deg is too large: |alpha| must be <= {bound:.6g} deg")
     mech = Mechanism(geom)
@@ -38,9 +38,7 @@ def run(args) -> int:
         if exc.strokes is None:
             if exc.attitude is None or exc.branch in (None, "hemisphere"):
                 raise
-            raise WorkspaceError(f"attitude {where} is not reachable: "
-                                 f"{exc.branch} cannot close there", attitude=exc.attitude,
-                                 branch=exc.branch) from None
+            raise unreachable(exc, "attitude") from None
         k = int(exc.branch[-1]) - 2  # branch "stroke_min d2" / "stroke_max d3"
         raise WorkspaceError(
             f"attitude {where} needs stroke d{k + 2} = "

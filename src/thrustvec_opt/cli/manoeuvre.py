@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import math
 
-from ..errors import InputError
+from ..errors import InputError, PlanningError
 from ..kinematics.arrays import ALPHA_LIMIT
 from ..kinematics.mechanism import Mechanism
 from ..planning import ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath
 from ..planning.limits import LIMIT_RANGES
-from . import add_geometry_options, geometry_from_args
+from . import add_geometry_options, geometry_from_args, unreachable
 
 __all__ = ["add_manoeuvre_options", "check_manoeuvre_values", "build_trajectory"]
 
@@ -71,7 +71,7 @@ ALPHA_LIMIT_DEG = math.degrees(ALPHA_LIMIT)
 
 def _check_alpha_deg(label: str, alpha: float) -> None:
     if not math.isfinite(alpha):
-        raise InputError(f"{label} must be finite degrees, got {alpha!r} deg")
+        raise InputError(f"{label} must be finite degrees, got {alpha:g} deg")
     if abs(alpha) > ALPHA_LIMIT_DEG:
         raise InputError(f"{label}: |alpha| must be <= {ALPHA_LIMIT_DEG:.0f} deg, got {alpha:g} deg "
                          f"(reduce it modulo 360)")
@@ -82,7 +82,7 @@ def _check_attitude_deg(label: str, alpha: float, beta: float) -> None:
         raise InputError(f"{label} must be finite degrees, got ({alpha!r}, {beta!r}) deg")
     _check_alpha_deg(label, alpha)
     if not 0.0 <= beta < 90.0:
-        raise InputError(f"{label}: beta must be in [0, 90) deg, got {beta!r} deg")
+        raise InputError(f"{label}: beta must be in [0, 90) deg, got {beta:g} deg")
 
 
 def _coning(args) -> tuple[float, float]:
@@ -125,11 +125,11 @@ def check_manoeuvre_values(args) -> None:
         if not (math.isfinite(v) and lo <= v <= hi):
             raise InputError(f"--{opt.replace('_', '-')} must be in [{lo:g}, {hi:g}] {unit}, got {v:g} {unit}")
     if not (math.isfinite(args.rate) and 1.0 <= args.rate <= 20000.0):
-        raise InputError(f"--rate must be in [1, 20000] Hz, got {args.rate!r} Hz")
+        raise InputError(f"--rate must be in [1, 20000] Hz, got {args.rate:g} Hz")
     if args.cone is not None and not (0.0 < args.cone < 90.0):
-        raise InputError(f"--cone must be a nutation in (0, 90) deg, got {args.cone!r} deg")
+        raise InputError(f"--cone must be a nutation in (0, 90) deg, got {args.cone:g} deg")
     if args.cone is not None and not (0.0 < sweep <= 3600.0):
-        raise InputError(f"--sweep must be in (0, 3600] deg, got {sweep!r} deg")
+        raise InputError(f"--sweep must be in (0, 3600] deg, got {sweep:g} deg")
 
 
 def build_trajectory(args):
@@ -147,6 +147,17 @@ def build_trajectory(args):
         Point to point for ``--to``, else the followed path; verified by the planner.
     """
     check_manoeuvre_values(args)
+    try:
+        return _plan(args)
+    except PlanningError as exc:
+        if exc.waypoint is None:   # a path's crossing: the planner's message names where
+            raise
+        label = ({0: "the start attitude", 1: "the goal attitude"}.get(exc.waypoint) if args.to is not None
+                 else f"waypoint {exc.waypoint}")
+        raise unreachable(exc, label) from None
+
+
+def _plan(args):
     mech = Mechanism(geometry_from_args(args))
     limits = ActuatorLimits.from_mm(args.v_max, args.a_max, args.j_max)
     planner = Planner(mech, limits, rate=args.rate)

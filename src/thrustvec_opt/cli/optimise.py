@@ -17,7 +17,7 @@ from ..analysis.workspace import check_resolution
 from ..errors import InputError
 from ..model.geometry import validate_geometry
 from ..studies.multistart import PARAM_TOL, VALUE_TOL, optimise_multistart
-from ..studies.optimise import FREE_PARAMETERS, OBJECTIVES, DesignSpaceError, optimise_design
+from ..studies.optimise import ALPHA_STEP_RANGE, FREE_PARAMETERS, OBJECTIVES, DesignSpaceError, optimise_design
 from . import add_constraint_options, add_geometry_options, geometry_from_args, limits_from_args, print_json
 from .sweep import connect
 
@@ -88,13 +88,18 @@ def run(args) -> int:
             raise DesignSpaceError(f"--free {name} given twice", parameter=name)
         free[name] = bounds
     limits = limits_from_args(args)
+    lo, hi = (math.degrees(v) for v in ALPHA_STEP_RANGE)
+    if not lo <= args.alpha_step <= hi:
+        raise InputError(f"--alpha-step must be in [{lo:g}, {hi:g}] deg, got {args.alpha_step:g} deg")
     if not 0.0 < args.resolution <= 10.0:
-        raise InputError(f"--resolution must be in (0, 10] deg, got {args.resolution!r}")
+        raise InputError(f"--resolution must be in (0, 10] deg, got {args.resolution:g} deg")
     check_resolution(math.radians(args.resolution))
     geom = geometry_from_args(args)
     _check_free_mm(free, geom)
     if not 1 <= args.starts <= 10_000:
         raise InputError(f"--starts must be in [1, 10000], got {args.starts}")
+    if args.seed < 0:
+        raise InputError(f"--seed must be >= 0, got {args.seed}")
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be >= 1, got {args.workers}")
     if args.starts == 1 and (args.workers is not None or args.scheduler):
@@ -136,8 +141,7 @@ def _multistart(args, free, geom, limits) -> int:
         ms = optimise_multistart(free, starts=args.starts, seed=args.seed, geometry=geom, limits=limits,
                                  objective=args.objective, alpha_step=math.radians(args.alpha_step),
                                  resolution=math.radians(args.resolution), max_workers=args.workers,
-                                 executor=client.get_executor() if client is not None else None,
-                                 progress=None if not args.json else False)
+                                 executor=client.get_executor() if client is not None else None)
     finally:
         if client is not None:
             client.close()

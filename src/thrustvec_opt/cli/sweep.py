@@ -14,7 +14,15 @@ import sys
 import numpy as np
 
 from ..errors import InputError
-from ..studies.design import MAX_SWEEP_POINTS, SWEEPABLE, check_sweep_size, open_store, save_table, sweep
+from ..studies.design import (
+    MAX_SWEEP_POINTS,
+    SWEEPABLE,
+    check_sweep_size,
+    check_sweep_values,
+    open_store,
+    save_table,
+    sweep,
+)
 from ..util.fileio import check_writable
 from ..util.resources import ResourceLimitError
 from . import _plain, add_geometry_options, geometry_from_args
@@ -24,6 +32,10 @@ HELP = "sweep design parameters: inscribed cone, solid angle, stroke, drift, sin
 
 _ANGLES = {"cone_limit"}
 _UNITLESS = {"singularity_margin"}
+
+
+def _unit(name: str) -> str:
+    return "deg" if name in _ANGLES else "" if name in _UNITLESS else "mm"
 
 
 def _to_si(name: str, value: float) -> float:
@@ -72,6 +84,9 @@ def parse_values(text: str, limit: int = MAX_SWEEP_POINTS) -> tuple[str, list[fl
                                  f"{limit} points: use a step >= {min_step:.6g}") from None
     except ValueError:
         raise InputError(f"bad values for {name}: {spec!r} (use v1,v2,... or start:stop:step with step > 0)") from None
+    bad = [x for x in values if not math.isfinite(x)]
+    if bad:
+        raise InputError(f"--vary {name}: values must be finite, got {bad[0]!r} {_unit(name)}".rstrip())
     return name, [_to_si(name, v) for v in values]
 
 
@@ -165,29 +180,39 @@ def run(args) -> int:
         raise InputError("--workers and --scheduler exclude each other (the cluster has its own workers)")
     check_sweep_size({n: len(v) for n, v in grid.items()}, limit)
     geometry = geometry_from_args(args)
-    store = None
-    if args.out:
-        check_writable(args.out)
-        check_writable(store_path(args.out), directory=True)
-        # refuse a store of another sweep before connecting to anything
-        store = open_store(store_path(args.out), grid, geometry=geometry, resume=True if args.resume else None,
-                           max_points=limit)
+    # the rules of Geometry and DeviceLimits, at every point, in the units and names of this command
+    check_sweep_values(grid, geometry, label=lambda n: f"--vary {n}",
+                       base_label=lambda n: (f"--{n.replace('_', '-')}" if getattr(args, n, None) is not None
+                                             else f"{n} (preset {args.geometry})"),
+                       length_unit=("mm", 1000.0), angle_unit=("deg", 180.0 / math.pi))
+    if not args.out:
+        table = _run_sweep(args, grid, geometry, limit, None)
+        _print_rows([table], list(grid), args.json)
+        return 0
+    check_writable(args.out)
+    check_writable(store_path(args.out), directory=True)
+    # refuse a store of another sweep, or one another run is writing, before connecting to
+    # anything; its lock is held until the table is written
+    with open_store(store_path(args.out), grid, geometry=geometry, resume=True if args.resume else None,
+                    max_points=limit) as store:
         done = int(store.done().sum())
         if done and not args.json:
             print(f"resuming {store_path(args.out)}: {done} of {store.size} points already stored", file=sys.stderr)
+        _run_sweep(args, grid, geometry, limit, store.path)
+        with open_store(store.path, grid, geometry=geometry, resume=True, max_points=limit) as written:
+            save_table(written, args.out)
+            _print_rows(written.windows(), list(grid), args.json)
+    if not args.json:
+        print(f"table written to {args.out}")
+    return 0
+
+
+def _run_sweep(args, grid, geometry, limit, store):
     client = connect(args.scheduler) if args.scheduler else None
     try:
-        table = sweep(grid, geometry=geometry, progress=not args.json, max_workers=args.workers,
-                      executor=client.get_executor() if client is not None else None,
-                      store=store.path if store is not None else None, max_points=limit,
-                      return_table=store is None)
+        return sweep(grid, geometry=geometry, progress=not args.json, max_workers=args.workers,
+                     executor=client.get_executor() if client is not None else None, store=store,
+                     max_points=limit, return_table=store is None)
     finally:
         if client is not None:
             client.close()
-    if store is not None:
-        store = open_store(store.path, grid, geometry=geometry, resume=True, max_points=limit)  # as written
-        save_table(store, args.out)
-    _print_rows(store.windows() if store is not None else [table], list(grid), args.json)
-    if args.out and not args.json:
-        print(f"table written to {args.out}")
-    return 0

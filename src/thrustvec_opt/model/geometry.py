@@ -17,7 +17,8 @@ from dataclasses import dataclass, field
 
 from ..errors import GeometryError, InputTypeError
 
-__all__ = ["Geometry", "AXES", "PARAMETER_NAMES", "LENGTH_RANGE", "STROKE_RANGE", "geometry_of", "validate_geometry"]
+__all__ = ["Geometry", "AXES", "PARAMETER_NAMES", "LENGTH_RANGE", "STROKE_RANGE", "PRESETS", "geometry_of",
+           "validate_geometry"]
 
 #: Names of the two actuated axes (the strokes of sliders 2 and 3), in stroke order: the one
 #: spelling used by the planner, the export format and every table column.
@@ -32,6 +33,10 @@ LENGTH_RANGE = (1e-4, 10.0)
 #: Largest |stroke_min|, |stroke_max| [m] (the travel of a slider, with the same reasoning).
 STROKE_RANGE = 10.0
 _CHECKED = (*PARAMETER_NAMES, "stroke_min", "stroke_max")
+
+
+#: The names of the presets (:meth:`Geometry.preset`).
+PRESETS = ("paper", "table1")
 
 
 def validate_geometry(values: dict, *, label=lambda name: f"Geometry.{name}", unit: str = "m",
@@ -197,7 +202,7 @@ class Geometry:
         try:
             return presets[name]()
         except KeyError:
-            raise GeometryError(f"unknown geometry preset {name!r}; choose one of {sorted(presets)}") from None
+            raise GeometryError(f"unknown geometry preset {name!r}; choose one of {sorted(PRESETS)}") from None
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -208,10 +213,14 @@ class Geometry:
     def replace(self, **changes) -> Geometry:
         """A copy with some fields changed (validated like a new geometry).
 
+        A preset's name (``"paper"``, ``"table1"``) names the preset's numbers only: a copy with
+        other numbers and no ``name`` given is named ``"<preset>+custom"``, so that reports never
+        label a modified geometry as the paper's.
+
         Parameters
         ----------
         **changes : float or str
-            New values of fields, by name (lengths and strokes in metres).
+            New values of fields, by name (lengths and strokes in metres; ``name`` a string).
 
         Returns
         -------
@@ -227,6 +236,9 @@ class Geometry:
         unknown = sorted(set(changes) - fields)
         if unknown:
             raise GeometryError(f"unknown Geometry field(s) {unknown}; fields: {sorted(fields)}")
+        changed = any(getattr(self, k) != v for k, v in changes.items() if k != "name")
+        if "name" not in changes and changed and self.name in PRESETS:
+            changes["name"] = f"{self.name}+custom"
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:

@@ -72,9 +72,9 @@ def warn_fallback(reason: str, advice: str = "Install a C compiler (cc/gcc/clang
         if _warned:
             return
         _warned = True
-    warnings.warn(f"thrustvec_opt.kinematics.compiled: {reason}; using the CasADi virtual machine and Python instead "
-                  f"(same results to the documented tolerances, slower: roughly 30-50x for large batches). "
-                  f"{advice}", CompiledFallbackWarning, stacklevel=3)
+    warnings.warn(f"thrustvec_opt: {reason}; the compiled kernels are off: using the CasADi virtual machine "
+                  f"and Python (same results to the documented tolerances, slower: roughly 30-50x for large "
+                  f"batches). {advice}", CompiledFallbackWarning, stacklevel=3)
 
 
 def find_compiler() -> str | None:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import attitude
+from ..util.interrupt import checkpoint
 from .deviation import path_deviation
 from .forces import ForceModel
 from .jerk import sample_time_profile
@@ -29,8 +30,8 @@ from .limits import AXES, ActuatorLimits, PlanningError
 from .trajectory import Trajectory, Verification, axes_and_euler, forward_attitudes
 from .workspace import WorkspaceModel
 
-__all__ = ["AcceptanceTest", "dense_ratios", "plan_ratios", "tick_ratios", "PATH_TOLERANCE_DEG", "LIMIT_TOLERANCE",
-           "PLAN_TOLERANCE", "EMITTED_TOLERANCE", "CERTIFY_TOLERANCE"]
+__all__ = ["AcceptanceTest", "dense_ratios", "check_profile", "plan_ratios", "tick_ratios", "PATH_TOLERANCE_DEG",
+           "LIMIT_TOLERANCE", "PLAN_TOLERANCE", "EMITTED_TOLERANCE", "CERTIFY_TOLERANCE", "DENSE_BLOCK"]
 
 #: A returned trajectory is within this angle of its path and of its plan [deg].
 PATH_TOLERANCE_DEG = 1e-6
@@ -50,13 +51,46 @@ CERTIFY_TOLERANCE = 5e-9
 
 
 # ----------------------------------------------------------------------------- the plan
+#: Samples of the dense re-sampling evaluated at a time (:func:`dense_ratios`): ~0.5 kB each at
+#: the peak (the path's jets and stroke derivatives, the profile, the three quantities), so a
+#: block costs ~50 MB and ~0.2 s instead of the whole re-sampling at once (measured 2026-12-18:
+#: 1.47e6 samples of a 147 s plan at 1 kHz, 450 MB in one batch).
+DENSE_BLOCK = 100_000
+
+
+def check_profile(profile, describe=None) -> None:
+    """Refuse a jerk-stage profile that is not one: non-finite values or a duration <= 0.
+
+    Parameters
+    ----------
+    profile : TimeProfile
+        The profile (t [s], s [rad], s_dot [rad/s], s_ddot [rad/s^2], sigma [rad/s^3]).
+    describe : callable, optional
+        ``describe(s [rad]) -> str``: names the path's start in the message.
+
+    Raises
+    ------
+    PlanningError
+        ``constraint="solver"``: the solver returned non-finite node values or a non-positive
+        duration (a failed solve, never a plan to sample).
+    """
+    parts = (profile.t, profile.s, profile.sd, profile.sdd, profile.sigma)
+    if all(np.all(np.isfinite(p)) for p in parts) and profile.duration > 0.0:
+        return
+    where = describe(0.0) if describe else "the path"
+    raise PlanningError(f"{where}: the jerk stage's solver ({profile.status}) returned a profile with "
+                        f"non-finite values or a duration of {profile.duration!r} s: the solve failed",
+                        constraint="solver", s=0.0)
+
+
 def dense_ratios(bound, profile, limits: ActuatorLimits, dt: float, dense: int, *, forces: ForceModel | None = None,
-                 per_interval: int | None = None) -> dict:
+                 per_interval: int | None = None, progress=None) -> dict:
     """Largest |v|, |a|, |j| (and |f|) / ``limits`` per interval of a jerk-limited ``profile``.
 
     Sampled ``dense`` times per control tick (the contract's re-sampling), or at
     ``per_interval`` samples per interval when that is fewer (the refinement rounds' quick
     look), with the exact stroke derivatives of the path; at least four samples per interval.
+    Evaluated :data:`DENSE_BLOCK` samples at a time (memory bounded by the block, not the plan).
 
     Parameters
     ----------
@@ -74,6 +108,8 @@ def dense_ratios(bound, profile, limits: ActuatorLimits, dt: float, dense: int, 
         The force model; with it and ``limits.f_max`` the forces are compared too.
     per_interval : int, optional
         Samples per interval of the quick look (at least 4).
+    progress : callable, optional
+        ``progress(samples)``: called after each block with the number of samples it held.
 
     Returns
     -------
@@ -81,30 +117,54 @@ def dense_ratios(bound, profile, limits: ActuatorLimits, dt: float, dense: int, 
         ``"v_max"``, ``"a_max"``, ``"j_max"`` (and ``"f_max"``): ndarray [N, 2] of the largest
         ratio per interval and axis (dimensionless; the sample on the next node is counted in
         the interval too).
+
+    Raises
+    ------
+    PlanningError
+        A profile with non-finite values or a duration <= 0 (:func:`check_profile`).
     """
+    check_profile(profile, bound.path.describe)
     n = profile.t.size - 1
     m = max(int(math.ceil(profile.duration / dt)) * dense, n * 4) + 1
     if per_interval is not None:
         m = min(m, n * max(per_interval, 4) + 1)
-    t = np.linspace(0.0, profile.duration, m)
-    s, sd, sdd, sddd = sample_time_profile(profile, t)
-    P = bound.sample(s)
-    vel = P.dd * sd[:, None]
-    acc = P.dd * sdd[:, None] + P.ddd * (sd**2)[:, None]
-    jer = P.dd * sddd[:, None] + 3 * P.ddd * (sd * sdd)[:, None] + P.dddd * (sd**3)[:, None]
-    # samples are sorted in time and every interval holds at least four: per-interval maxima
-    # by one reduceat; the first sample of the next interval is counted in this one too
-    # (a sample on a node belongs to both; one just past it only errs towards tightening)
-    start = np.searchsorted(t, profile.t[:-1], side="left")
-    nxt = np.minimum(np.append(start[1:], m - 1), m - 1)
-    out = {}
-    quantities = [("v_max", vel), ("a_max", acc), ("j_max", jer)]
-    if limits.f_max is not None and forces is not None:
-        A, B, C, D = forces.coefficients(P)
-        quantities.append(("f_max", A * sdd[:, None] + B * (sd**2)[:, None] + C * sd[:, None] + D))
-    for name, q in quantities:
-        r = np.abs(q) / np.asarray(limits.field(name))[None, :]
-        out[name] = np.maximum(np.maximum.reduceat(r, start, axis=0), r[nxt])
+    step = profile.duration / (m - 1)
+    names = ["v_max", "a_max", "j_max"]
+    with_forces = limits.f_max is not None and forces is not None
+    if with_forces:
+        names.append("f_max")
+    lims = {name: np.asarray(limits.field(name))[None, :] for name in names}
+    out = {name: np.zeros((n, 2)) for name in names}
+    prev = -1  # the interval of the last sample of the previous block
+    for i0 in range(0, m, DENSE_BLOCK):
+        i1 = min(i0 + DENSE_BLOCK, m)
+        # the samples of np.linspace(0, duration, m), a block at a time (the same numbers)
+        t = np.arange(i0, i1) * step
+        if i1 == m:
+            t[-1] = profile.duration
+        s, sd, sdd, sddd = sample_time_profile(profile, t)
+        P = bound.sample(s)
+        quantities = [P.dd * sd[:, None], P.dd * sdd[:, None] + P.ddd * (sd**2)[:, None],
+                      P.dd * sddd[:, None] + 3 * P.ddd * (sd * sdd)[:, None] + P.dddd * (sd**3)[:, None]]
+        if with_forces:
+            A, B, C, D = forces.coefficients(P)
+            quantities.append(A * sdd[:, None] + B * (sd**2)[:, None] + C * sd[:, None] + D)
+        # samples are sorted in time: the interval of each, the runs of one interval in the block
+        # (per-interval maxima by one reduceat), and the first sample of each interval, which is
+        # counted in the interval before too (a sample on a node belongs to both; one just past
+        # it only errs towards tightening)
+        k = np.clip(np.searchsorted(profile.t, t, side="right") - 1, 0, n - 1)
+        runs = np.flatnonzero(np.diff(k, prepend=k[0] - 1))
+        opened = runs[(k[runs] != np.concatenate([[prev], k[runs[1:] - 1]])) & (k[runs] > 0)]
+        for name, q in zip(names, quantities):
+            r = np.abs(q) / lims[name]
+            o = out[name]
+            o[k[runs]] = np.maximum(o[k[runs]], np.maximum.reduceat(r, runs, axis=0))
+            o[k[opened] - 1] = np.maximum(o[k[opened] - 1], r[opened])
+        prev = int(k[-1])
+        if progress is not None:
+            progress(i1 - i0)
+        checkpoint()
     return out
 
 

@@ -27,14 +27,23 @@ from dataclasses import dataclass
 import numpy as np
 import ruckig
 
+from ..util.interrupt import checkpoint
 from .limits import AXES, ActuatorLimits, PlanningError
 
 __all__ = ["EnforcedSamples", "Certificate", "certify_ticks", "enforce_limits", "ruckig_motion", "ruckig_to_rest",
-           "concatenate", "ruckig_message",
+           "concatenate", "ruckig_message", "numerical_failure", "NUMERICAL_FAILURES", "RETRY_TIGHTENING",
            "MAX_SAMPLES", "sample_ruckig"]
 
 #: Largest number of control ticks a trajectory may have (refused up front beyond).
 MAX_SAMPLES = 1_000_000
+#: Relative tightenings of all of ruckig's limits with which :func:`certify_ticks` retries a tick
+#: transition on which ruckig's own calculation failed (:func:`numerical_failure`). A profile
+#: within tighter limits is within the actuators' too, so a retry that succeeds certifies the
+#: transition; the plan keeps at least 5e-9 of v_max below them at 20 kHz (``ruckig_margins``).
+#: Measured (2026-12-18): a 10 mm/s coning manoeuvre at 1 kHz, a cruise at 0.9999875 v_max, has
+#: one tick (65796 of 146677) where ruckig 0.19's step 1 fails; a change of 5e-10 m/s in the
+#: start velocity or of 1e-9 in v_max makes it succeed.
+RETRY_TIGHTENING = (1e-9, 1e-7)
 
 _MESSAGES = {
     -1: "ruckig reported an unclassified error",
@@ -42,26 +51,99 @@ _MESSAGES = {
     -101: "the trajectory would be longer than ruckig's 7e3 s limit (the limits are too small for this motion)",
     -102: "the positional limits cannot be met",
     -104: "a limit is zero",
-    -110: "the minimum-time profile of one axis could not be calculated (limits far out of scale "
-          "with the distance)",
-    -111: "the axes could not be time-synchronised",
+    -110: "ruckig's calculation of the minimum-time profile of one axis failed (ErrorExecutionTimeCalculation: a "
+          "numerical failure inside ruckig, seen with limits far out of scale with the distance and on rare "
+          "near-degenerate inputs)",
+    -111: "ruckig could not time-synchronise the axes (ErrorSynchronizationCalculation: a numerical failure "
+          "inside ruckig)",
 }
 
 
-def ruckig_message(code: int) -> str:
-    """A sentence for a ruckig result code (``ruckig.Result`` value or its integer).
+#: ruckig's exception texts (``RuckigError``; the input dump after "input:" left out) and their
+#: sentences; ``{axis}`` is the axis of ruckig's "dof", ``{t}`` its synchronised duration [s].
+_TEXTS = (
+    (r"error in step 1, dof: (?P<dof>\d+)",
+     "ruckig could not calculate the time-optimal profile of {axis} (step 1 of its algorithm failed: a numerical "
+     "failure inside ruckig on these states, not a limit they violate)"),
+    (r"error in step 2 in dof: (?P<dof>\d+) for t sync: (?P<t>\S+)",
+     "ruckig could not stretch the profile of {axis} to the synchronised duration {t} s (step 2 of its algorithm "
+     "failed: a numerical failure inside ruckig on these states, not a limit they violate)"),
+    (r"error in time synchronization: (?P<t>\S+)",
+     "ruckig could not find a duration common to both axes (its time synchronisation failed at {t} s)"),
+    (r"zero limits conflict in step 1, dof: (?P<dof>\d+)",
+     "a zero limit of {axis} leaves ruckig no profile to the target"),
+    (r"zero limits conflict with other degrees of freedom",
+     "a zero limit of one axis leaves ruckig no duration common to both axes"),
+)
+#: Result codes of ruckig's own numerical failures (not a property of the input): -110
+#: (ErrorExecutionTimeCalculation, "error in step 1"), -111 (ErrorSynchronizationCalculation,
+#: "error in step 2", "error in time synchronization").
+NUMERICAL_FAILURES = (-110, -111)
+
+
+def _axis(dof: str) -> str:
+    k = int(dof)
+    return f"axis {AXES[k]}" if 0 <= k < len(AXES) else f"degree of freedom {k}"
+
+
+def ruckig_message(code) -> str:
+    """A sentence for a ruckig result code or for the text of a ruckig exception.
 
     Parameters
     ----------
-    code : int or ruckig.Result
-        ruckig's result code (negative for an error).
+    code : int, ruckig.Result, Exception or str
+        ruckig's result code (negative for an error), or a ``RuckigError`` (or its text, which
+        begins with a newline and ends with a dump of ruckig's input after "input:").
 
     Returns
     -------
     str
-        What the code means, or ``"ruckig failed with result code <code>"`` for an unknown one.
+        What the code or the error means, as a whole sentence: ruckig's known failures translated
+        (the axis named d2 / d3), any other text in full without ruckig's input dump; an unknown
+        result code as ``"ruckig failed with result code <code>"``.
     """
+    if isinstance(code, (BaseException, str)):
+        text = str(code)
+        number = _code_of(text)
+        if number is not None:
+            return ruckig_message(number)
+        for pattern, sentence in _TEXTS:
+            m = re.search(pattern, text)
+            if m:
+                groups = m.groupdict()
+                return sentence.format(axis=_axis(groups.get("dof", "0")), t=groups.get("t", ""))
+        # the rest (ruckig's input checks: "target velocity 0.020000 of DoF 0 exceeds its maximum
+        # velocity limit 0.010000."): the whole text up to the input dump, on one line, axes named
+        body = " ".join(re.split(r"\binput:", text)[0].replace("[ruckig]", " ").split())
+        body = re.sub(r"\bDoF (\d+)", lambda g: _axis(g.group(1)), body).rstrip(" :,")
+        if not body:
+            return "ruckig reported an error without a message"
+        return f"ruckig rejected the state: {body}" + ("" if body.endswith(".") else ".")
     return _MESSAGES.get(int(code), f"ruckig failed with result code {int(code)}")
+
+
+def numerical_failure(code) -> bool:
+    """Whether a ruckig result code or exception is one of ruckig's own numerical failures.
+
+    Parameters
+    ----------
+    code : int, ruckig.Result, Exception or str
+        As :func:`ruckig_message`.
+
+    Returns
+    -------
+    bool
+        True for the result codes :data:`NUMERICAL_FAILURES` and for the exceptions of ruckig's
+        steps 1 and 2 and of its time synchronisation: failures of ruckig's calculation on that
+        input, which say nothing about whether the motion is feasible.
+    """
+    if isinstance(code, (BaseException, str)):
+        text = str(code)
+        number = _code_of(text)
+        if number is not None:
+            return number in NUMERICAL_FAILURES
+        return bool(re.search(r"error in step [12]\b|error in time synchronization", text))
+    return int(code) in NUMERICAL_FAILURES
 
 
 #: ruckig.RuckigError derives from Exception (not RuntimeError) in ruckig 0.19; an unknown
@@ -69,15 +151,15 @@ def ruckig_message(code: int) -> str:
 _RUCKIG_ERRORS = (getattr(ruckig, "RuckigError", RuntimeError), RuntimeError, ValueError)
 
 
-def _code_of(exc: Exception) -> int | None:
+def _code_of(exc) -> int | None:
     m = re.search(r"(-?\d+) is not a valid Result", str(exc))
     return int(m.group(1)) if m else None
 
 
 def _why(exc: Exception) -> str:
-    """One sentence for a ruckig exception: its result code translated, else its first line."""
-    code = _code_of(exc)
-    return ruckig_message(code) if code is not None else str(exc).strip().split("\n")[0]
+    """One sentence for a ruckig exception (:func:`ruckig_message`): ruckig's text begins with a
+    newline and ends with its input dump, and its first line alone was cut at "input:"."""
+    return ruckig_message(exc)
 
 
 @dataclass(frozen=True)
@@ -270,6 +352,11 @@ class Certificate:
         None when ruckig reproduced every transition.
     refused_reason : str
         ruckig's refusal as a sentence (:func:`ruckig_message`); empty without a refusal.
+    retried : tuple of int
+        Ticks on which ruckig's own calculation failed with the actuators' limits and that it
+        reproduced with limits tightened by one of :data:`RETRY_TIGHTENING` (default none).
+    retry_reason : str
+        ruckig's first such failure as a sentence (default empty).
     """
 
     position: float
@@ -278,6 +365,8 @@ class Certificate:
     worst_tick: int
     refused_tick: int | None = None
     refused_reason: str = ""
+    retried: tuple = ()
+    retry_reason: str = ""
 
     def ok(self, position_tol: float, limits: ActuatorLimits, dt: float) -> bool:
         """Every transition reproduced within ``position_tol`` [m], and velocity and acceleration
@@ -305,7 +394,21 @@ class Certificate:
                 and self.acceleration <= 1e-3 * min(limits.a_max) + position_tol / dt**2)
 
 
-def certify_ticks(position, velocity, acceleration, limits: ActuatorLimits, dt: float) -> Certificate:
+#: Ticks of :func:`certify_ticks` per chunk: made into ruckig's Python lists at a time, and
+#: between two calls of its ``progress`` callback.
+PROGRESS_TICKS = 10_000
+
+
+def _make_otg(limits: ActuatorLimits, dt: float):
+    otg = ruckig.Ruckig(2, dt)
+    inp = ruckig.InputParameter(2)
+    _configure(inp, limits)
+    inp.minimum_duration = dt
+    return otg, inp
+
+
+def certify_ticks(position, velocity, acceleration, limits: ActuatorLimits, dt: float, *,
+                  progress=None) -> Certificate:
     """ruckig's verdict on every transition of a planned tick sequence ([N, 2] each, SI).
 
     For each tick k, ruckig (``Synchronization.Time``, ``minimum_duration`` = one tick) starts
@@ -314,7 +417,10 @@ def certify_ticks(position, velocity, acceleration, limits: ActuatorLimits, dt: 
     respects v/a/j between its ticks is reached to ~1e-11 m. The planner emits the plan's own
     states once ruckig has certified every transition: emitting ruckig's outputs instead would
     inject that 1e-11 m rounding, which a third finite difference at 1 kHz (the export's check)
-    amplifies into a jerk excursion of several per cent (measured).
+    amplifies into a jerk excursion of several per cent (measured). Where ruckig's own
+    calculation fails (:func:`numerical_failure`: its step 1 or 2, on rare near-degenerate
+    inputs), the transition is tried again with all limits tightened by :data:`RETRY_TIGHTENING`;
+    only a transition that fails every time is refused.
 
     Parameters
     ----------
@@ -325,61 +431,109 @@ def certify_ticks(position, velocity, acceleration, limits: ActuatorLimits, dt: 
         Per-axis v_max [m/s], a_max [m/s^2], j_max [m/s^3] given to ruckig.
     dt : float
         Control tick [s].
+    progress : callable, optional
+        ``progress(ticks)``: called with the number of ticks done since its last call, every
+        :data:`PROGRESS_TICKS` ticks (a progress bar's ``update``).
 
     Returns
     -------
     Certificate
         The largest deviations and the refused tick, if any (a refusal is recorded, not raised:
-        the planner re-plans on it).
+        the planner re-plans on it), and the ticks certified under tightened limits.
     """
     position = np.asarray(position, float)
     n = position.shape[0]
-    otg = ruckig.Ruckig(2, dt)
-    inp = ruckig.InputParameter(2)
+    otg, inp = _make_otg(limits, dt)
     out = ruckig.OutputParameter(2)
-    _configure(inp, limits)
     vel = np.array(velocity, float)
     acc = np.array(acceleration, float)
     vel[-1] = 0.0
     acc[-1] = 0.0
-    tp, tv, ta = position.tolist(), vel.tolist(), acc.tolist()
-    # ruckig's outputs are collected and compared with the plan in numpy afterwards: the loop
-    # does only what ruckig needs (the Python per tick was ~40 % of the pass)
-    got_p, got_v, got_a = [tp[0]], [tv[0]], [ta[0]]
+    plan = (position, vel, acc)
+    # ruckig's states after each tick, compared with the plan in numpy afterwards: the loop does
+    # only what ruckig needs (the Python per tick was ~40 % of the pass); ruckig takes and gives
+    # Python lists, made and collected a chunk of ticks at a time (a list per tick and state was
+    # ~0.8 kB per tick held for the whole pass: 240 MB of a 2 kHz plan of 293352 ticks)
+    got = np.empty((3, n, 2))
+    got[:, 0] = position[0], vel[0], acc[0]
     update = otg.update
     working, finished = ruckig.Result.Working, ruckig.Result.Finished
-    inp.minimum_duration = dt
     refused = None
-    for k in range(1, n):
-        inp.current_position, inp.current_velocity, inp.current_acceleration = tp[k - 1], tv[k - 1], ta[k - 1]
-        inp.target_position, inp.target_velocity, inp.target_acceleration = tp[k], tv[k], ta[k]
-        last = k == n - 1
-        if last:
-            inp.minimum_duration = None
-        try:
-            res = update(inp, out)
-        except _RUCKIG_ERRORS as exc:
-            res, why = None, _why(exc)
-        if res not in (working, finished):
-            if last and _tiny_remainder(tp[k - 1], tv[k - 1], ta[k - 1], tp[k], limits, dt):
-                # ruckig's synchronisation fails on a sub-nanometre approach to rest
-                got_p.append(tp[k])
-                got_v.append(tv[k])
-                got_a.append(ta[k])
-                continue
-            refused = (k, why if res is None else ruckig_message(int(res)))
+    retried, retry_reason = [], ""
+    m = n
+    for c0 in range(1, n, PROGRESS_TICKS):
+        c1 = min(c0 + PROGRESS_TICKS, n)
+        tp, tv, ta = (q[c0 - 1:c1].tolist() for q in plan)
+        gp, gv, ga = [], [], []
+        for k in range(c0, c1):
+            i = k - c0 + 1   # tick k in the chunk's lists (tick k - 1 at i - 1)
+            inp.current_position, inp.current_velocity, inp.current_acceleration = tp[i - 1], tv[i - 1], ta[i - 1]
+            inp.target_position, inp.target_velocity, inp.target_acceleration = tp[i], tv[i], ta[i]
+            last = k == n - 1
+            if last:
+                inp.minimum_duration = None
+            why = None
+            try:
+                res = update(inp, out)
+            except _RUCKIG_ERRORS as exc:
+                res, why = None, exc
+            if res not in (working, finished) and numerical_failure(why if res is None else int(res)):
+                first = why if res is None else int(res)
+                res = _retry(inp, out, limits, dt, last)
+                if res is not None:
+                    retried.append(k)
+                    retry_reason = retry_reason or ruckig_message(first)
+                else:
+                    res, why = None, first
+            if res not in (working, finished):
+                if last and _tiny_remainder(tp[i - 1], tv[i - 1], ta[i - 1], tp[i], limits, dt):
+                    # ruckig's synchronisation fails on a sub-nanometre approach to rest
+                    gp.append(tp[i])
+                    gv.append(tv[i])
+                    ga.append(ta[i])
+                    continue
+                refused = (k, ruckig_message(why if res is None else int(res)))
+                break
+            gp.append(out.new_position)
+            gv.append(out.new_velocity)
+            ga.append(out.new_acceleration)
+        if gp:
+            got[0, c0:c0 + len(gp)], got[1, c0:c0 + len(gp)], got[2, c0:c0 + len(gp)] = gp, gv, ga
+        if refused is not None:
+            m = refused[0]
             break
-        got_p.append(out.new_position)
-        got_v.append(out.new_velocity)
-        got_a.append(out.new_acceleration)
-    m = len(got_p)
-    dev = [np.abs(np.array(g) - ref[:m]).max(axis=1)
-           for g, ref in ((got_p, position), (got_v, vel), (got_a, acc))]
+        if progress is not None:
+            progress(c1 - c0)
+        checkpoint()
+    dev = [np.abs(got[q, :m] - plan[q][:m]).max(axis=1) for q in range(3)]
     worst = int(np.argmax(dev[0]))
     ep, ev, ea = (float(d.max()) for d in dev)
+    extra = {"retried": tuple(retried), "retry_reason": retry_reason}
     if refused is not None:
-        return Certificate(ep, ev, ea, worst, *refused)
-    return Certificate(ep, ev, ea, worst)
+        return Certificate(ep, ev, ea, worst, *refused, **extra)
+    return Certificate(ep, ev, ea, worst, **extra)
+
+
+def _retry(inp, out, limits: ActuatorLimits, dt: float, last: bool):
+    """ruckig's result for ``inp`` with all limits tightened by each of :data:`RETRY_TIGHTENING`
+    in turn (``out`` filled by the first that succeeds), or None when every one fails."""
+    for eps in RETRY_TIGHTENING:
+        f = 1.0 - eps
+        tight = ActuatorLimits(*(tuple(x * f for x in limits.field(q)) for q in ("v_max", "a_max", "j_max")),
+                               derived=True)
+        otg, retry_inp = _make_otg(tight, dt)
+        retry_inp.minimum_duration = None if last else dt
+        retry_inp.current_position, retry_inp.current_velocity = inp.current_position, inp.current_velocity
+        retry_inp.current_acceleration = inp.current_acceleration
+        retry_inp.target_position, retry_inp.target_velocity = inp.target_position, inp.target_velocity
+        retry_inp.target_acceleration = inp.target_acceleration
+        try:
+            res = otg.update(retry_inp, out)
+        except _RUCKIG_ERRORS:
+            continue
+        if res in (ruckig.Result.Working, ruckig.Result.Finished):
+            return res
+    return None
 
 
 def _tiny_remainder(p, v, a, target, limits: ActuatorLimits, dt: float) -> bool:

@@ -257,6 +257,11 @@ def _end_conditions(n: int, L: float, T1: float, sd_start: float, sdd_start: flo
             (2 * n + 2, sdd_start / (L / T1**2)), (3 * n + 2, 0.0))
 
 
+def _physical(x) -> bool:
+    """Whether a scaled iterate is a profile at all: finite, and a positive duration (TT > 0)."""
+    return bool(np.all(np.isfinite(x)) and x[-1] > 0.0)
+
+
 def _profile(x, n: int, L: float, T1: float, solve_time: float, status: str, iterations: int,
              **extra) -> TimeProfile:
     """The :class:`TimeProfile` of a scaled iterate x (see :func:`_start_point`), re-expressed
@@ -304,9 +309,13 @@ def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start
             # from the same point without the old multipliers, as from a coarser solution
             x, new_state, ok, its = solve_structured(n, q, x_in, mu_init=NEAR_MU)
             total += its
+        if ok and not _physical(x):
+            ok = False  # "converged" to a point without a time axis: a failure, never a profile
         if not ok:
-            if new_state.status == 6:
-                # stalled (see STALLED): IPOPT starts from this iterate
+            if new_state.status == 6 and _physical(x):
+                # stalled (see STALLED): IPOPT starts from this iterate (the structured solver has
+                # no bound T > 0: on a 1e-5 deg cone it stalled at T < 0, and IPOPT, scaled by that
+                # T, then "converged" to a negative duration)
                 return _profile(x, n, L, T1, time.perf_counter() - t_start, STALLED, total)
             return None
         state = new_state
@@ -401,10 +410,13 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
     Raises
     ------
     PlanningError
-        ``force_model`` without ``limits.f_max``, or IPOPT finds no feasible profile (names the
-        constraint kind and the path point).
+        ``force_model`` without ``limits.f_max``, IPOPT finds no feasible profile (names the
+        constraint kind and the path point), or it reports success on a point without a time axis
+        (non-finite, or a duration <= 0; ``constraint="solver"``).
     KeyboardInterrupt
-        On SIGINT/SIGTERM during a solve.
+        On SIGINT during the work (within about a second). SIGTERM goes to
+        the handler in place: the CLI's ends the command with status 143, Python's default
+        ends the process.
     """
     n = int(intervals)
     forces = force_model is not None
@@ -462,6 +474,13 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         stats = solver.stats()
         status = stats["return_status"]
         total_iter += int(stats.get("iter_count", 0))
+        if stats["success"] and not (T1 > 0.0 and _physical(np.asarray(sol["x"]).ravel())):
+            # IPOPT's success on non-finite values or a duration <= 0 is not a profile (never a
+            # negative-time plan reaching the dense check), and no proof of infeasibility either
+            where = describe(0.0) if describe else "s=0 rad"
+            raise PlanningError(f"the jerk stage's solver failed on {where}: IPOPT reported {status} with a "
+                                f"non-finite or non-positive duration "
+                                f"({float(np.asarray(sol['x']).ravel()[-1]) * T1:.3g} s)", constraint="solver", s=0.0)
         if not stats["success"]:
             g = np.asarray(sol["g"]).ravel()
             viol = np.maximum(lbg - g, g - ubg)

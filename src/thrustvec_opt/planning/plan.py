@@ -20,7 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .acceptance import LIMIT_TOLERANCE, PLAN_TOLERANCE, dense_ratios, plan_ratios
+from ..util.resources import check_memory
+from .acceptance import DENSE_BLOCK, LIMIT_TOLERANCE, PLAN_TOLERANCE, dense_ratios, plan_ratios
 from .forces import ForceModel
 from .jerk import TimeProfile, intervals_for, sample_time_profile, solve_jerk
 from .limits import AXES, ActuatorLimits, PlanningError
@@ -29,11 +30,69 @@ from .start import StartState, start_rates
 from .topp import ToppResult, solve_topp
 from .warm_start import profile_guess, va_guess
 
-__all__ = ["Plan", "force_limited_va", "va_plan", "jerk_plan", "QUICK_SAMPLES"]
+__all__ = ["Plan", "force_limited_va", "va_plan", "jerk_plan", "check_ticks", "QUICK_SAMPLES", "BYTES_PER_TICK",
+           "BYTES_PER_DENSE_SAMPLE"]
 
 #: Samples per jerk-stage interval of the refinement rounds' quick look at the plan (the full
 #: re-sampling, ``dense`` per tick, decides; see :func:`jerk_plan`).
 QUICK_SAMPLES = 16
+#: Peak memory per control tick of emitting and verifying a path plan [bytes]: the ticks and
+#: their stroke derivatives, ruckig's pass, the forward kinematics, the path deviation and the
+#: trajectory's own arrays (~130 B), and an export of it. Measured 2026-12-18 on a 10 mm/s coning
+#: manoeuvre of 293352 ticks at 2 kHz: ``follow`` 0.7 kB per tick above the imports, ``thrustvec
+#: export`` (its JSON) 0.9 kB; with slack.
+BYTES_PER_TICK = 2000
+#: Peak memory per sample of the dense re-sampling [bytes], of which one block
+#: (:data:`~thrustvec_opt.planning.acceptance.DENSE_BLOCK`) is held at a time (measured ~550 B).
+BYTES_PER_DENSE_SAMPLE = 700
+
+
+def check_ticks(duration: float, rate: float, max_samples: int, what: str, *, memory: bool = True) -> int:
+    """Refuse a plan of ``duration`` [s] whose ticks exceed ``max_samples`` or would not fit in memory.
+
+    Parameters
+    ----------
+    duration : float
+        The plan's duration [s], or a lower bound of it (the v/a optimum's).
+    rate : float
+        Control rate [Hz].
+    max_samples : int
+        Largest number of ticks allowed.
+    what : str
+        Names the plan in the message (``"path 'coning' at s=0 rad (...): the jerk-limited plan"``).
+    memory : bool
+        Also check the memory of emitting the ticks (default True; False for a plan that is not
+        emitted, the v/a-only ``parameterise(jerk=False)``).
+
+    Returns
+    -------
+    int
+        The number of ticks, ceil(duration rate) + 1.
+
+    Raises
+    ------
+    PlanningError
+        More than ``max_samples`` ticks (``constraint="samples"``).
+    ResourceLimitError
+        With ``memory``, when emitting and verifying them (:data:`BYTES_PER_TICK` per tick and one
+        dense block) would need more than half the available memory; names the control rate that
+        would fit.
+    """
+    ticks = int(math.ceil(duration * rate - 1e-9)) + 1
+    if ticks > max_samples:
+        raise PlanningError(f"{what} takes {duration:.6g} s, {ticks} ticks at {rate:g} Hz (more than "
+                            f"{max_samples}): raise the limits or lower the control rate", constraint="samples")
+    if not memory:
+        return ticks
+    fixed = DENSE_BLOCK * BYTES_PER_DENSE_SAMPLE
+
+    def fits(budget):
+        if budget <= fixed:
+            return f"a machine with more memory (the dense check alone holds ~{fixed / 2**20:.0f} MB)"
+        return f"a control rate of at most {(budget - fixed) / BYTES_PER_TICK / duration:.3g} Hz or higher limits"
+    check_memory(ticks * BYTES_PER_TICK + fixed,
+                 f"{what} takes {duration:.6g} s: emitting and verifying its {ticks} ticks at {rate:g} Hz", fits)
+    return ticks
 
 
 @dataclass(frozen=True)
@@ -244,7 +303,7 @@ def va_plan(bound, samples, va: ToppResult, state: StartState, limits: ActuatorL
 
 def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, plan_limits: ActuatorLimits, *,
               rate: float, dense: int, intervals: int | None = None, forces: ForceModel | None = None,
-              max_rounds: int = 16) -> Plan:
+              max_rounds: int = 16, max_samples: int | None = None, progress=None) -> Plan:
     """The jerk-limited plan of a path, refined until it holds its limits between its nodes.
 
     The jerk stage (:func:`~thrustvec_opt.planning.jerk.solve_jerk`, limits at every node and
@@ -278,6 +337,12 @@ def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, 
         The force model; required with ``limits.f_max``.
     max_rounds : int
         Most re-solves with lowered limits (default 16).
+    max_samples : int, optional
+        Largest number of control ticks: the first solve's plan is checked by
+        :func:`check_ticks` before anything is sampled per tick (default: no check).
+    progress : object, optional
+        Told what is being done: ``progress.stage(what, total, unit)`` and
+        ``progress.update(count)`` (the planner's progress bar; default none).
 
     Returns
     -------
@@ -289,10 +354,15 @@ def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, 
     ------
     PlanningError
         A start state above what ruckig can reproduce (the planning limit, by more than
-        ``PLAN_TOLERANCE``), a jerk stage without a feasible profile, or a plan still over a
-        limit between its nodes after ``max_rounds`` re-solves (names the limit and the path point).
+        ``PLAN_TOLERANCE``), a jerk stage without a feasible profile, a plan still over a
+        limit between its nodes after ``max_rounds`` re-solves (names the limit and the path point),
+        or more than ``max_samples`` ticks.
+    ResourceLimitError
+        A plan whose ticks would not fit in memory (:func:`check_ticks`).
     KeyboardInterrupt
-        On SIGINT / SIGTERM during a solve.
+        On SIGINT during the work (within about a second). SIGTERM goes to
+        the handler in place: the CLI's ends the command with status 143, Python's default
+        ends the process.
     """
     path = bound.path
     st = state
@@ -344,6 +414,8 @@ def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, 
     # (re-solve with midpoints where the node-only plan exceeds v_max by 1 % between its
     # nodes) still left slews at 12 and 16 mm/s 1.5 % and 0.9 % slower than with midpoints.
     # They cost ~1.5x the solve time.
+    if progress is not None:
+        progress.stage("jerk stage", max_rounds + 2 + (n >= 120), "solves")
     if n >= 120:
         # coarse to fine: a solve on a quarter of the intervals is cheap and a much better
         # start for the fine one than the v/a profile (measured: about half the total time)
@@ -353,19 +425,34 @@ def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, 
                             force_model=force_model, recentre=1, scales=scales_for(nc))
         solve_time += coarse.solve_time
         warm = profile_guess(coarse)
+        if progress is not None:
+            progress.update(1)
     prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
                       sdd_start=st.acceleration, describe=path.describe, midpoints=True,
                       force_model=force_model, near=n >= 120, scales=scales)
     solve_time += prof.solve_time
+    if max_samples is not None:
+        # the optimum of the first solve: the refinement only lowers limits, so the plan is never
+        # shorter than this (a true bound of what the emission would need)
+        check_ticks(prof.duration, rate, max_samples, f"{path.describe(0.0)}: the jerk-limited plan")
     for rnd in range(max_rounds + 1):
+        if progress is not None:
+            progress.update(1)
         # a quick look at QUICK_SAMPLES per interval first: while it finds an excess, it is what
         # the limits are lowered by; only a plan it passes pays for the full re-sampling,
         # which alone decides (so the quick look changes the cost, never the verdict)
         per = dense_ratios(bound, prof, plim, dt, dense, forces=forces, per_interval=QUICK_SAMPLES)
         ok, worst, ratios = plan_ratios(per, plim, limits)
         if ok:
-            per = dense_ratios(bound, prof, plim, dt, dense, forces=forces)
+            full = None
+            if progress is not None:
+                m = max(int(math.ceil(prof.duration / dt)) * dense, n * 4) + 1
+                progress.stage("dense check of the plan", m, "samples")
+                full = progress.update
+            per = dense_ratios(bound, prof, plim, dt, dense, forces=forces, progress=full)
             ok, worst, ratios = plan_ratios(per, plim, limits)
+            if progress is not None and not ok:
+                progress.stage("jerk stage", max_rounds + 1 - rnd, "solves")
         if ok:
             return Plan(bound, va, prof, ratios, rnd, n, solve_time)
         if rnd == max_rounds:

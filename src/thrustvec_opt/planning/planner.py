@@ -31,23 +31,23 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 import numpy as np
-from tqdm import tqdm
 
 from ..errors import fmt_attitude
 from ..kinematics.mechanism import Mechanism
 from ..model import attitude
 from ..util.interrupt import interruptible
-from ..util.resources import progress_enabled
+from ..util.resources import SHOW_AFTER, progress_bar
 from .acceptance import CERTIFY_TOLERANCE, AcceptanceTest
-from .enforce import MAX_SAMPLES, EnforcedSamples, certify_ticks, ruckig_motion
+from .enforce import MAX_SAMPLES, RETRY_TIGHTENING, EnforcedSamples, certify_ticks, ruckig_motion
 from .forces import ForceModel
 from .jerk import INFEASIBLE, intervals_for
 from .limits import ActuatorLimits, PlanningError
 from .margins import planning_limits
 from .path import ChartPath
-from .plan import Plan, force_limited_va, jerk_plan, va_plan
+from .plan import Plan, check_ticks, force_limited_va, jerk_plan, va_plan
 from .point_to_point import detour_candidates, leaves_workspace
 from .start import StartState, as_start_state, check_start, fit_start
 from .topp import solve_topp
@@ -59,6 +59,35 @@ from .workspace import WorkspaceModel
 ZERO_MOVE = 1e-12
 
 __all__ = ["Planner", "plan_path", "plan_point_to_point", "ZERO_MOVE"]
+
+
+class _Progress:
+    """The progress of one :meth:`Planner.follow`: one bar (``progress_bar``: it appears once the
+    plan has taken ``SHOW_AFTER`` s; away from a terminal a line every 10 s) that names the long
+    part in progress (the jerk stage's solves, the dense check of the plan, the ruckig pass, the
+    acceptance test) and counts it in its own units."""
+
+    def __init__(self, name: str, progress: bool | None):
+        self.name, self.progress = name, progress
+        self.started = time.monotonic()
+        self.bar = progress_bar(total=1, desc=f"planning {name}", unit="stage", expected_seconds=3.0,
+                                progress=progress)
+
+    def stage(self, what: str, total: int, unit: str) -> None:
+        bar = self.bar
+        bar.set_description_str(f"planning {self.name}: {what}", refresh=False)
+        bar.unit = unit
+        if self.progress or time.monotonic() - self.started >= SHOW_AFTER:
+            bar.reset(total=total)   # drawn at once: the new part, its count and rate from zero
+        else:
+            # not shown yet: nothing to redraw (a reset would draw the bar of a quick plan)
+            bar.total, bar.n, bar.last_print_n = total, 0, 0
+
+    def update(self, count: int) -> None:
+        self.bar.update(count)
+
+    def close(self) -> None:
+        self.bar.close()
 
 
 def _is_mechanism(obj) -> bool:
@@ -89,8 +118,10 @@ class Planner:
     max_samples : int
         Largest number of control ticks of a trajectory; longer ones are refused up front.
     progress : bool, optional
-        A tqdm bar over the stages of :meth:`follow` (None: when stderr is a terminal and the
-        plan is expected to take more than ~2 s).
+        Progress of :meth:`follow`: a bar naming the part in progress (the jerk stage's solves,
+        the dense check, the ruckig pass over the ticks, the acceptance test) with its count
+        (None: once the plan has taken ~2 s; True from the start; False never;
+        :func:`~thrustvec_opt.util.resources.progress_bar`).
     payload, load : thrustvec_opt.dynamics.Payload, PropellerLoad, optional
         The dynamics model of the force limit ``limits.f_max`` (defaults ``Payload()`` and
         ``PropellerLoad()`` when f_max is set; without f_max they are not used). Path plans
@@ -256,22 +287,30 @@ class Planner:
         Raises
         ------
         PlanningError
-            Infeasible path or limits (names the point and the constraint), a start state over
-            v_max / a_max or given twice, ``jerk=False`` with ``f_max``, or a plan that would
-            need more than ``max_samples`` control ticks.
+            Infeasible path or limits (names the point and the constraint), a path along which
+            the strokes move no more than :data:`ZERO_MOVE` (``constraint="zero-length"``), a
+            start state over v_max / a_max or given twice, ``jerk=False`` with ``f_max``, or a
+            plan that would need more than ``max_samples`` control ticks (checked on the v/a
+            optimum, then on the jerk-limited plan's first solve).
+        ResourceLimitError
+            When the plan's ticks would not fit in memory (:func:`~thrustvec_opt.planning.plan.check_ticks`;
+            names the control rate that would).
         KeyboardInterrupt
-            On SIGINT / SIGTERM during a solve (never reported as infeasibility).
+            On SIGINT during the work (within about a second; never reported as infeasibility). SIGTERM goes to
+            the handler in place: the CLI's ends the command with status 143, Python's default
+            ends the process.
         """
+        return self._parameterise(path, as_start_state(start_state, start_speed), jerk, None)
+
+    def _parameterise(self, path: ChartPath, st: StartState, jerk: bool, progress: _Progress | None) -> Plan:
         self.check_path(path)
-        st = as_start_state(start_state, start_speed)
         bound = path.bind(self.mechanism)
         samples = bound.sample(np.linspace(0.0, path.length, self.grid + 1))
+        self._check_extent(path, samples)
         va = solve_topp(samples, self.limits, b_start=st.speed**2, scheme=self.scheme, describe=path.describe)
-        ticks = va.duration / self.dt
-        if ticks > self.max_samples:
-            raise PlanningError(f"{path.describe(0.0)}: even the v/a optimum takes {va.duration:.6g} s, "
-                                f"{ticks:.0f} ticks at {self.rate:g} Hz (more than {self.max_samples}): raise the "
-                                "limits or lower the control rate", constraint="samples")
+        # the v/a optimum is a lower bound of the plan's duration: a refusal on it is true
+        check_ticks(va.duration, self.rate, self.max_samples,
+                    f"{path.describe(0.0)}: even the v/a optimum (a lower bound of the plan's duration)", memory=jerk)
         check_start(bound, st, self.limits)
         if self.limits.f_max is not None:
             if not jerk:
@@ -281,14 +320,12 @@ class Planner:
         if not jerk:
             safe, ratios, refinements = va_plan(bound, samples, va, st, self.limits, scheme=self.scheme)
             return Plan(bound, va, safe, ratios, refinements, 0, safe.solve_time)
-        est = va.duration + 2.0 * max(a / j for a, j in zip(self.limits.a_max, self.limits.j_max))
-        if est / self.dt > self.max_samples:
-            raise PlanningError(f"{path.describe(0.0)}: with the jerk limit the manoeuvre takes about {est:.6g} s "
-                                f"(the v/a optimum {va.duration:.6g} s plus two acceleration ramps a_max / j_max), "
-                                f"{est / self.dt:.0f} ticks at {self.rate:g} Hz (more than {self.max_samples}): raise "
-                                "j_max or lower the control rate", constraint="samples")
+        # the jerk-limited plan's own ticks are checked after its first solve (jerk_plan): the v/a
+        # optimum plus two acceleration ramps, checked here before, is no lower bound (a motion too
+        # short to reach a_max ramps for less), and refused a 30 deg cone at j_max = 1 mm/s^3 and
+        # 20 kHz "taking about 408 s" that takes 38 s
         try:
-            return self._jerk_plan(bound, va, st)
+            return self._jerk_plan(bound, va, st, progress=progress)
         except PlanningError as first:
             if not (st.speed or st.acceleration) or self.intervals or not str(first).startswith(INFEASIBLE):
                 raise
@@ -299,15 +336,29 @@ class Planner:
             n0 = intervals_for(va.duration, self.limits)
             for n in [m for m in (n0 + 20, n0 + 40, n0 - 20, n0 - 40) if 60 <= m <= 400][:2]:
                 try:
-                    plan = self._jerk_plan(bound, va, st, intervals=n)
+                    plan = self._jerk_plan(bound, va, st, intervals=n, progress=progress)
                 except PlanningError:
                     continue
                 return dataclasses.replace(plan, notes=(*plan.notes, f"re-planned on {n} intervals: on {n0}, {first}"))
             raise
 
-    def _jerk_plan(self, bound, va, st: StartState, intervals: int | None = None) -> Plan:
+    def _jerk_plan(self, bound, va, st: StartState, intervals: int | None = None, progress=None) -> Plan:
         return jerk_plan(bound, va, st, self.limits, self.plan_limits, rate=self.rate, dense=self.dense,
-                         intervals=intervals or self.intervals, forces=self.force_model)
+                         intervals=intervals or self.intervals, forces=self.force_model,
+                         max_samples=self.max_samples, progress=progress)
+
+    @staticmethod
+    def _check_extent(path: ChartPath, samples) -> None:
+        """Refuse a path whose strokes stay within :data:`ZERO_MOVE` of its start: a zero-length move
+        (the rule of point to point), which at the planner's resolution is no motion at all."""
+        extent = float(np.max(np.abs(samples.d - samples.d[:1])))
+        if extent <= ZERO_MOVE:
+            a, b = (float(x) for x in attitude.chart_to_euler(samples.u[0]))
+            raise PlanningError(
+                f"{path.describe(0.0)}: along the whole path the strokes move at most {extent:.3g} m from their "
+                f"start, within {ZERO_MOVE:g} m (a picometre, where two stroke pairs are one attitude): a "
+                "zero-length path has nothing to plan; a motion needs a path on which the strokes move more than "
+                f"{ZERO_MOVE:g} m", constraint="zero-length", s=0.0, attitude=(a, b))
 
     # ------------------------------------------------------------------ path following
     @interruptible
@@ -341,10 +392,14 @@ class Planner:
         Raises
         ------
         PlanningError
-            Infeasible request, ``jerk=False``, an emitted trajectory off its path or over a
-            limit, or a plan ruckig cannot reproduce even after re-planning.
+            Infeasible request (as :meth:`parameterise`), ``jerk=False``, an emitted trajectory
+            off its path or over a limit, or a plan ruckig cannot reproduce even after re-planning.
+        ResourceLimitError
+            As :meth:`parameterise`.
         KeyboardInterrupt
-            On SIGINT / SIGTERM during a solve (never reported as infeasibility).
+            On SIGINT during the work (within about a second; never reported as infeasibility). SIGTERM goes to
+            the handler in place: the CLI's ends the command with status 143, Python's default
+            ends the process.
         """
         if not jerk:
             raise PlanningError("follow(jerk=False) is not emitted: a v/a-only profile has unbounded jerk and no "
@@ -354,17 +409,15 @@ class Planner:
         if not isinstance(path, ChartPath):
             self.check_path(path)  # raises, naming the type
         st = as_start_state(start_state, start_speed)
-        # a path plan takes 0.2-6 s on the benchmark machine (docs/planning.md): on a terminal the
-        # bar is shown unless asked otherwise
-        with tqdm(total=3, desc=f"planning {path.name}", unit="stage", leave=False,
-                  disable=not progress_enabled(self.progress, 3.0)) as bar:
-            plan = self.parameterise(path, start_state=st)
-            bar.update(2)
-            traj = self._emit(path, plan, st)
-            bar.update(1)
-        return traj
+        # a long plan names what it is doing and counts it (solves, dense samples, ticks)
+        progress = _Progress(path.name, self.progress)
+        try:
+            plan = self._parameterise(path, st, True, progress)
+            return self._emit(path, plan, st, progress)
+        finally:
+            progress.close()
 
-    def _emit(self, path, plan: Plan, st: StartState) -> Trajectory:
+    def _emit(self, path, plan: Plan, st: StartState, progress: _Progress | None = None) -> Trajectory:
         """Certify ``plan`` tick by tick with ruckig and build the verified trajectory (re-plans
         with finer intervals where ruckig does not reproduce a tick)."""
         notes = []
@@ -374,7 +427,10 @@ class Planner:
                          "holds them on the dense re-sampling")
         for attempt in range(3):
             t, s, pos, vel, acc, u_plan = plan.ticks(self.dt)
-            cert = certify_ticks(pos, vel, acc, self.limits, self.dt)
+            if progress is not None:
+                progress.stage("ruckig pass", t.size - 1, "ticks")
+            cert = certify_ticks(pos, vel, acc, self.limits, self.dt,
+                                 progress=None if progress is None else progress.update)
             if cert.ok(CERTIFY_TOLERANCE, self.limits, self.dt):
                 vel[-1] = 0.0
                 acc[-1] = 0.0
@@ -383,9 +439,19 @@ class Planner:
                 emitted = EnforcedSamples(t, pos, vel, acc, jerk, t, pos, vel, acc)
                 notes.append(f"ruckig certified every tick transition (largest deviation from the plan "
                              f"{cert.position:.2g} m)")
-                return self.acceptance.accept_plan(emitted, u_plan, s, path, planned_duration=plan.duration,
+                if cert.retried:
+                    notes.append(f"on {len(cert.retried)} tick(s) (the first {cert.retried[0]}, t="
+                                 f"{t[cert.retried[0]]:.6g} s) {cert.retry_reason}; ruckig reproduced each with "
+                                 "its limits tightened by at most "
+                                 f"{RETRY_TIGHTENING[-1]:g} (a profile within those is within the actuators' limits)")
+                if progress is not None:
+                    progress.stage("acceptance test", 1, "checks")
+                traj = self.acceptance.accept_plan(emitted, u_plan, s, path, planned_duration=plan.duration,
                                                    planned_ratios=plan.ratios, solve_time=plan.solve_time,
                                                    route="path (jerk-limited)", notes=notes)
+                if progress is not None:
+                    progress.update(1)
+                return traj
             k = cert.refused_tick if cert.refused_tick is not None else cert.worst_tick
             failure = (f"ruckig refused tick {k} (t={t[k]:.6g} s): {cert.refused_reason}"
                        if cert.refused_tick is not None
@@ -395,7 +461,7 @@ class Planner:
                 break
             n2 = min(plan.intervals * 2, 4000)
             notes.append(f"re-planned with {n2} intervals: {failure}")
-            plan = self._jerk_plan(plan.bound, plan.va, st, intervals=n2)
+            plan = self._jerk_plan(plan.bound, plan.va, st, intervals=n2, progress=progress)
         raise PlanningError(f"ruckig does not reproduce the jerk-limited plan near {where}: {failure}",
                             constraint="ruckig tracking", s=float(s[min(k, s.size - 1)]))
 
@@ -434,7 +500,9 @@ class Planner:
             ``max_samples`` ticks, braking that leaves the workspace, no detour, or an emitted
             motion over a limit (f_max included).
         KeyboardInterrupt
-            On SIGINT / SIGTERM during a solve.
+            On SIGINT during the work (within about a second). SIGTERM goes to
+            the handler in place: the CLI's ends the command with status 143, Python's default
+            ends the process.
         """
         for k, (label, pair) in enumerate((("start attitude", start), ("goal attitude", goal),
                                            ("start_velocity", start_velocity),
@@ -520,7 +588,9 @@ class Planner:
             Not a :class:`Trajectory`, a different control rate, a time outside the trajectory,
             a path that does not start at the current state, or an infeasible new plan.
         KeyboardInterrupt
-            On SIGINT / SIGTERM during a solve.
+            On SIGINT during the work (within about a second). SIGTERM goes to
+            the handler in place: the CLI's ends the command with status 143, Python's default
+            ends the process.
         """
         if not isinstance(trajectory, Trajectory):
             raise PlanningError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}",

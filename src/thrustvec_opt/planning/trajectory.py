@@ -2,12 +2,14 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import WorkspaceError
 from ..model import attitude
+from ..util.interrupt import checkpoint
 from .limits import AXES, ActuatorLimits, PlanningError
 
 __all__ = ["Trajectory", "Verification", "forward_attitudes"]
@@ -75,8 +77,17 @@ class Verification:
                 "samples": self.samples}
 
 
+#: Strokes solved per call of the forward kinematics in :func:`forward_attitudes` (~5 us each,
+#: compiled: a block takes ~0.25 s, so a signal is acted on between blocks, not after a
+#: million-tick trajectory's ~5 s).
+FORWARD_BLOCK = 50_000
+
+
 def forward_attitudes(mechanism, strokes, guess, times=None):
     """Chart points of strokes by warm-started forward kinematics.
+
+    Solved :data:`FORWARD_BLOCK` strokes at a time (each point by its own warm-started Newton,
+    so the blocks give the same numbers as one call).
 
     Parameters
     ----------
@@ -100,12 +111,28 @@ def forward_attitudes(mechanism, strokes, guess, times=None):
         Naming the first unreachable sample (and its time when given); its ``constraint`` is
         the kinematic failure's branch, or ``"reachable set"``.
     """
+    strokes = np.asarray(strokes, dtype=float)
+    guess = np.asarray(guess, dtype=float)
+    if strokes.ndim != 2 or strokes.shape[0] <= FORWARD_BLOCK:
+        return _forward(mechanism, strokes, guess, times, 0)
+    guesses = np.broadcast_to(guess, strokes.shape)
+    out = np.empty_like(strokes)
+    for i0 in range(0, strokes.shape[0], FORWARD_BLOCK):
+        i1 = min(i0 + FORWARD_BLOCK, strokes.shape[0])
+        out[i0:i1] = _forward(mechanism, strokes[i0:i1], guesses[i0:i1], times, i0)
+        checkpoint()
+    return out
+
+
+def _forward(mechanism, strokes, guess, times, offset: int):
     try:
         return mechanism.forward(strokes, guess=guess).chart
     except WorkspaceError as exc:
         i = exc.index if exc.index is not None else 0
-        when = f" at t={times[i]:.6g} s" if times is not None else f" at sample {i}"
-        raise PlanningError(f"the stroke trajectory leaves the reachable set{when}: {exc}",
+        # the index in the kinematics' message is the block's; the trajectory's is offset + i
+        text = re.sub(rf"\bat index {i}\b", f"at index {offset + i}", str(exc)) if offset else str(exc)
+        when = f" at t={times[offset + i]:.6g} s" if times is not None else f" at sample {offset + i}"
+        raise PlanningError(f"the stroke trajectory leaves the reachable set{when}: {text}",
                             constraint=exc.branch or "reachable set") from None
 
 

@@ -149,7 +149,8 @@ def smoothed(warm, length: float, width: float, samples: int = 4000):
     width : float
         Averaging window [s].
     samples : int
-        Resolution: about this many averaging steps over ``warm.duration`` (default 4000).
+        Resolution: about this many averaging steps over the longer of ``warm.duration`` and
+        ``width`` (default 4000), so at most ~3 ``samples`` steps in all.
 
     Returns
     -------
@@ -159,7 +160,11 @@ def smoothed(warm, length: float, width: float, samples: int = 4000):
     """
     T0 = warm.duration
     w = float(width)
-    m = int(round(w / (T0 / samples)))
+    # the step is a ``samples``-th of the longer of the profile and the window: a step of T0 /
+    # samples alone made the grid 4000 w / T0 long and the box average O(grid x window), which
+    # on a tiny path (a 1e-7 deg cone: T0 ~ 1e-6 s against a 0.1 s jerk phase) ran for minutes
+    # and on a 1e-10 deg cone allocated gigabytes
+    m = int(round(w / (max(T0, w) / samples)))
     if m < 2:
         return warm
     h = w / m

@@ -16,14 +16,13 @@ from matplotlib import animation as mpl_animation
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from PIL import Image
-from tqdm.auto import tqdm
 
 from ..analysis.constraints import ConstraintSet, DeviceLimits
 from ..errors import InputError
 from ..kinematics.mechanism import Mechanism
 from ..model.attitude import euler_to_tilt
 from ..util.fileio import OutputPathError, atomic_files, atomic_write, check_writable
-from ..util.resources import progress_enabled
+from ..util.resources import progress_bar
 from .mechanism3d import draw_mechanism, scene_states, set_scene_limits
 from .planning import STROKE_NAMES
 from .style import LIMIT_STYLE, legend_right, new_figure, styled
@@ -250,8 +249,8 @@ def animate_trajectory(traj, mech: Mechanism, path, *, frames: int = 80, dpi: in
     cone : float, optional
         Half-angle [rad] of the inscribed workspace cone to draw.
     progress : bool, optional
-        Force the tqdm bar on or off (default: when the drawing is expected to take > 2 s and
-        stderr is a terminal).
+        Force the progress on or off (default: when the drawing is expected to take > 2 s;
+        :func:`~thrustvec_opt.util.resources.progress_bar`).
 
     Returns
     -------
@@ -285,9 +284,10 @@ def animate_trajectory(traj, mech: Mechanism, path, *, frames: int = 80, dpi: in
         artist.set_animated(True)
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
-    show = progress_enabled(progress, idx.size * SECONDS_PER_FRAME * (dpi / 80.0) ** 2)
+
     images = []
-    for k in tqdm(range(idx.size), disable=not show, desc="animation", unit="frame", leave=False):
+    for k in progress_bar(range(idx.size), desc="animation", unit="frame", progress=progress,
+                          expected_seconds=idx.size * SECONDS_PER_FRAME * (dpi / 80.0) ** 2):
         scene.show(k)
         canvas.restore_region(background)
         for artist in moving:

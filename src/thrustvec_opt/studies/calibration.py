@@ -262,7 +262,10 @@ def calibrate(strokes, measured, *, free, p0=None, kind: str = "attitude", sigma
     fixed_scale = 1e-3 if kind == "strokes" else 1e-3  # residual units: mm or mrad inside the NLP
     res, cons, xs, x0s = [], [], [], []
     if kind == "attitude":
-        start = model.start_state(d, p_start).T
+        # Start at the measured attitudes, not at the start geometry's forward kinematics of the
+        # strokes: a prototype's strokes near the workspace rim (beta = 36.6 deg) may lie outside
+        # what the start geometry reaches at all (5 of the seeds 100..139 did).
+        start = model.start_state(d, p_start, guess=u_meas).T
     else:
         start = np.vstack([u_meas.T, model.closure_unknowns(u_meas, p_start).T])
     for s in range(n):
@@ -281,9 +284,13 @@ def calibrate(strokes, measured, *, free, p0=None, kind: str = "attitude", sigma
         xs.append(x)
     r_all = ca.vertcat(*res)
     nlp = {"x": ca.vertcat(z, *xs), "f": 0.5 * ca.sumsqr(r_all), "g": ca.vertcat(*cons)}
+    # IPOPT cuts back a step that leaves the bars' closure domain (NaN there): CasADi's warning about
+    # each such evaluation is not news for the user. Noise below ~1e-3 deg leaves the dual
+    # infeasibility at a round-off floor of ~2e-10 that tol 1e-12 never reaches, hence the
+    # acceptable level.
     solver = ca.nlpsol("calibration", "ipopt", nlp, {
-        "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-12,
-        "ipopt.acceptable_tol": 1e-10, "ipopt.max_iter": 300})
+        "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "show_eval_warnings": False,
+        "ipopt.tol": 1e-12, "ipopt.acceptable_tol": 1e-9, "ipopt.max_iter": 300})
     ng = nlp["g"].shape[0]
     sol = call_solver(solver, x0=np.concatenate([np.zeros(k), *x0s]), lbg=np.zeros(ng),
                       ubg=np.zeros(ng))
@@ -291,13 +298,16 @@ def calibrate(strokes, measured, *, free, p0=None, kind: str = "attitude", sigma
     if not stats["success"] and stats["return_status"] not in ("Solved_To_Acceptable_Level",):
         raise ConvergenceError(f"calibration did not converge: Ipopt returned {stats['return_status']}",
                                residual=float(sol["f"]))
-    zopt = np.asarray(sol["x"]).ravel()[:k]
+    x_opt = np.asarray(sol["x"]).ravel()
+    zopt = x_opt[:k]
     p_opt = p_start.copy()
     p_opt[idx] = p_start[idx] + scale * zopt
 
     # Exact reduced Jacobian at the optimum (through the rootfinder: implicit differentiation).
     if kind == "attitude":
-        u_fit, h_fit = model.forward(d, p_opt)
+        # warm-started at the NLP's own chart points, for the same reason as its start
+        u_nlp = x_opt[k:].reshape(n, 6)[:, :2]
+        u_fit, h_fit = model.forward(d, p_opt, guess=u_nlp)
         r = (axis_tilt(h_fit) - q_meas).ravel()
         _, _, Jq = model.forward_jacobians(d, p_opt, guess=u_fit)
         J = Jq[:, :, idx].reshape(m_res, k)
@@ -306,6 +316,11 @@ def calibrate(strokes, measured, *, free, p0=None, kind: str = "attitude", sigma
         r = (d_fit - d).ravel()
         _, Jp, _, _ = model.inverse_jacobians(u_meas, p_opt)
         J = Jp[:, :, idx].reshape(m_res, k)
+    if not (np.all(np.isfinite(J)) and np.all(np.isfinite(r))):
+        # the SVD below would fail with numpy's own message
+        raise ConvergenceError("calibration did not converge: the residuals or their Jacobian are not finite at "
+                               "Ipopt's optimum (a sample beyond the fitted geometry's workspace)",
+                               residual=float(sol["f"]))
     dof = m_res - k
     rss = float(r @ r)
     s_used = float(sigma) if sigma is not None else math.sqrt(rss / dof)

@@ -16,13 +16,14 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import attitude
+from ..util.resources import progress_bar
 from . import paper
 from .calibration import CalibrationResult, calibrate
 from .extended_model import EXTENDED_PARAMETER_NAMES, ExtendedModel, axis_tilt, nominal_parameters
 
 __all__ = [
     "table1_measurements", "synthetic_measurements", "TABLE1_FREE_SETS", "SYNTHETIC_ERRORS", "table1_study",
-    "SyntheticStudy", "synthetic_study",
+    "SyntheticStudy", "synthetic_study", "MAX_SYNTHETIC_SEEDS", "SENSOR_SIGMA_RANGE",
 ]
 
 
@@ -89,6 +90,16 @@ def synthetic_measurements(p_true, attitudes, sigma_deg: float, seed: int,
 TABLE1_FREE_SETS = (("r",), ("l1", "l2", "l3", "r", "R"), ("l1", "l2", "l3", "r", "R", "o2", "o3"))
 #: Half-widths of the random errors of :func:`synthetic_study`'s prototypes [m, m, rad].
 SYNTHETIC_ERRORS = {"lengths": 4e-4, "offsets": 5e-4, "angles": math.radians(0.5)}
+#: Most prototypes of one :func:`synthetic_study` (~0.6 CPU s each: a minute). Every one of the
+#: seeds 100..199 it then uses by default calibrates at both ends of :data:`SENSOR_SIGMA_RANGE`.
+MAX_SYNTHETIC_SEEDS = 100
+#: Range of the simulated tilt-sensor noise [rad]: 1e-4 deg (0.36 arcsec, finer than any tilt
+#: sensor) to 0.5 deg (a poor MEMS inclinometer). Beyond 0.5 deg the noise swamps the 0.5 deg
+#: assembly errors to be found: at 1 deg the reported uncertainties are no longer honest (mean
+#: chi-square 47 for 14 dof over the seeds 100..199) and 3 of those 100 fits fail.
+SENSOR_SIGMA_RANGE = (math.radians(1e-4), math.radians(0.5))
+#: CPU seconds of one prototype's simulation and 14-parameter fit (measured: 0.45-0.7 s).
+_SECONDS_PER_PROTOTYPE = 0.6
 
 
 def table1_study(model: ExtendedModel | None = None) -> list[CalibrationResult]:
@@ -146,7 +157,7 @@ class SyntheticStudy:
 
 
 def synthetic_study(seeds: int = 5, *, sensor_sigma: float = math.radians(0.05), first_seed: int = 100,
-                    model: ExtendedModel | None = None) -> SyntheticStudy:
+                    model: ExtendedModel | None = None, progress: bool | None = None) -> SyntheticStudy:
     """Calibrate random prototypes of the paper geometry and compare with their known truth.
 
     Each prototype perturbs the paper geometry by uniform random errors (lengths +-0.4 mm,
@@ -155,16 +166,23 @@ def synthetic_study(seeds: int = 5, *, sensor_sigma: float = math.radians(0.05),
     and calibrated with all 14 parameters free. The chi-square of the parameter errors against
     the reported covariance tests that the uncertainties are honest.
 
+    Every sample is reachable by its prototype (the errors are far too small to close the bars'
+    margins at beta = 36.6 deg), and each fit starts at the measured attitudes.
+
     Parameters
     ----------
     seeds : int, optional
-        Number of prototypes, >= 1 (default 5).
+        Number of prototypes, 1 to :data:`MAX_SYNTHETIC_SEEDS` (default 5).
     sensor_sigma : float, optional
-        Tilt-sensor noise standard deviation [rad] (default 0.05 deg), > 0.
+        Tilt-sensor noise standard deviation [rad] (default 0.05 deg), in
+        :data:`SENSOR_SIGMA_RANGE` (1e-4 to 0.5 deg).
     first_seed : int, optional
-        Seed of the first prototype; prototype k uses ``first_seed + k`` (default 100).
+        Seed of the first prototype, >= 0; prototype k uses ``first_seed + k`` (default 100).
     model : ExtendedModel, optional
         The extended model (default: a new one).
+    progress : bool or None, optional
+        Progress over the prototypes; None (default): when they are expected to take more than
+        ~2 s (:func:`~thrustvec_opt.util.resources.progress_bar`).
 
     Returns
     -------
@@ -174,19 +192,30 @@ def synthetic_study(seeds: int = 5, *, sensor_sigma: float = math.radians(0.05),
     Raises
     ------
     InputError
-        If ``seeds`` < 1 or ``sensor_sigma`` is not a positive finite number.
+        If ``seeds`` is not an integer in [1, :data:`MAX_SYNTHETIC_SEEDS`], ``sensor_sigma`` is
+        not a number in :data:`SENSOR_SIGMA_RANGE`, or ``first_seed`` is not an integer >= 0.
+    ConvergenceError
+        If a fit does not converge (not seen for the seeds 0..399 and the noise range's ends
+        on 100..199).
     """
-    if isinstance(seeds, bool) or not isinstance(seeds, (int, np.integer)) or seeds < 1:
-        raise InputError(f"seeds must be an integer >= 1, got {seeds!r}")
-    if not (isinstance(sensor_sigma, (int, float)) and math.isfinite(sensor_sigma) and sensor_sigma > 0):
-        raise InputError(f"sensor_sigma must be a positive number of radians, got {sensor_sigma!r}")
+    if isinstance(seeds, bool) or not isinstance(seeds, (int, np.integer)) or not 1 <= seeds <= MAX_SYNTHETIC_SEEDS:
+        raise InputError(f"seeds must be an integer in [1, {MAX_SYNTHETIC_SEEDS}] (~{_SECONDS_PER_PROTOTYPE:g} s "
+                         f"each), got {seeds!r}")
+    lo, hi = SENSOR_SIGMA_RANGE
+    if (isinstance(sensor_sigma, bool) or not isinstance(sensor_sigma, (int, float, np.floating))
+            or not lo <= sensor_sigma <= hi):
+        raise InputError(f"sensor_sigma must be a number in [{lo:.6g}, {hi:.6g}] rad (1e-4 to 0.5 deg), "
+                         f"got {sensor_sigma!r}")
+    if isinstance(first_seed, bool) or not isinstance(first_seed, (int, np.integer)) or first_seed < 0:
+        raise InputError(f"first_seed must be an integer >= 0, got {first_seed!r}")
     model = model if model is not None else ExtendedModel()
     A, B = np.meshgrid(np.radians(np.arange(0, 360, 30.0)), np.radians([10.0, 22.0, 36.6]))
     atts = np.vstack([[0.0, 0.0], np.stack([A.ravel(), B.ravel()], axis=-1)])
     results, truths, chi2 = [], [], []
     e = SYNTHETIC_ERRORS
-    for k in range(int(seeds)):
-        seed = first_seed + k
+    for k in progress_bar(range(int(seeds)), desc="synthetic prototypes", unit="prototypes", progress=progress,
+                          expected_seconds=seeds * _SECONDS_PER_PROTOTYPE):
+        seed = int(first_seed) + k
         rng = np.random.default_rng(seed)
         p_true = nominal_parameters()
         p_true[:5] += rng.uniform(-e["lengths"], e["lengths"], 5)

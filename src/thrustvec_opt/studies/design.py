@@ -30,12 +30,13 @@ from importlib.metadata import version as _distribution_version
 import numpy as np
 
 from ..analysis.constraints import DeviceLimits, geometry_values
+from ..analysis.device_limits import SCALAR_RANGES, validate_limits
 from ..analysis.singularity import minimum_in_disc
 from ..analysis.strokes import stroke_extreme_on_cone
 from ..analysis.workspace import check_resolution, workspace_boundary
 from ..errors import InputError
 from ..kinematics.mechanism import Mechanism
-from ..model.geometry import Geometry
+from ..model.geometry import Geometry, validate_geometry
 from ..util.fileio import atomic_write
 from ..util.interrupt import received as _interrupts_received
 from ..util.resources import ResourceLimitError, check_memory
@@ -44,8 +45,8 @@ from .grid import Grid
 from .sweep_store import SweepStore, check_disk
 from .sweeps import ERROR_CHARS
 
-__all__ = ["METRICS", "SWEEPABLE", "MAX_SWEEP_POINTS", "check_sweep_size", "evaluate_design", "sweep",
-           "save_table", "load_table", "open_store", "table_dtype"]
+__all__ = ["METRICS", "SWEEPABLE", "MAX_SWEEP_POINTS", "check_sweep_size", "check_sweep_values", "evaluate_design",
+           "sweep", "save_table", "load_table", "open_store", "table_dtype"]
 
 #: Metric fields of a sweep table, in order (SI units, see the module docstring).
 METRICS = ("inscribed_cone", "inscribed_alpha", "solid_angle", "required_stroke", "max_drift",
@@ -191,11 +192,86 @@ def _evaluate_block(context, index: np.ndarray, points: np.ndarray) -> np.ndarra
     return rows
 
 
-def _grid(grid: dict, max_points: int) -> Grid:
+def check_sweep_values(grid: dict, geometry: Geometry | None = None, limits: DeviceLimits | None = None, *,
+                       label=lambda name: f"sweep value {name}", base_label=None,
+                       length_unit: tuple = ("m", 1.0), angle_unit: tuple = ("rad", 1.0)) -> Grid:
+    """The grid of a sweep, its values checked by the rules of Geometry and DeviceLimits.
+
+    Each value must be what :func:`~thrustvec_opt.model.geometry.validate_geometry` or
+    :func:`~thrustvec_opt.analysis.device_limits.validate_limits` accept for its field (a
+    physical range), and every point's stroke range must hold the home stroke 0 (checked at
+    the largest stroke_min and the smallest stroke_max, so nothing is expanded). A point whose
+    bars cannot close at home (``l_i <= |R - r|``: it depends on the combination, and where
+    designs stop being buildable is what a sweep may look for) is a row with its error, as any
+    point that fails. A value given twice would only repeat its rows, and is refused.
+
+    Parameters
+    ----------
+    grid : dict
+        Parameter name (from :data:`SWEEPABLE`) -> values (SI: m, rad, 1).
+    geometry : Geometry, optional
+        Base design, whose values the points do not vary (default ``Geometry.paper()``).
+    limits : DeviceLimits, optional
+        Base constraints (default ``DeviceLimits()``).
+    label : callable, optional
+        ``label(name) -> str``: how a message names a swept parameter (the CLI: ``--vary r``).
+    base_label : callable, optional
+        How a message names a field of the base design (default ``"<name> (base <geometry name>)"``).
+    length_unit, angle_unit : tuple of (str, float)
+        Unit of the messages' lengths and angles and its factor from SI (the CLI: ("mm", 1000),
+        ("deg", 180 / pi)).
+
+    Returns
+    -------
+    Grid
+        The checked grid.
+
+    Raises
+    ------
+    InputError
+        An unknown parameter, empty or non-finite values, or a value given twice.
+    GeometryError
+        A value outside its physical range, or a stroke range without 0 (names the value and
+        the range).
+    DeviceLimitsError
+        A value that DeviceLimits refuses (names it and the range).
+    """
+    geometry = geometry if geometry is not None else Geometry.paper()
+    limits = limits if limits is not None else DeviceLimits()
     for name in grid:
         if name not in SWEEPABLE:
-            raise InputError(f"cannot sweep {name!r}: choose from {SWEEPABLE}")
+            raise InputError(f"cannot sweep {name!r}: choose from {', '.join(SWEEPABLE)}")
     g = Grid.from_dict(grid)
+    units = {n: length_unit for n in SCALAR_RANGES if SCALAR_RANGES[n][3] == "m"}
+    units["cone_limit"] = angle_unit
+    values = dict(zip(g.names, g.values))
+    for name, a in values.items():
+        unit, scale = length_unit if name in _GEOMETRY_FIELDS else units.get(name, ("", 1.0))
+        u, counts = np.unique(a, return_counts=True)
+        if np.any(counts > 1):
+            twice = float(u[counts > 1][0]) * scale
+            raise InputError(f"{label(name)}: the value {twice:g}{' ' + unit if unit else ''} is given more than "
+                             f"once (it would only repeat its rows)")
+        # every rule of a single field bounds an interval: its extreme values decide
+        for v in (float(a.min()), float(a.max())):
+            if name in _GEOMETRY_FIELDS:
+                validate_geometry({name: v}, label=label, unit=length_unit[0], scale=length_unit[1])
+            else:
+                validate_limits({name: v}, label=label, units=units)
+    if base_label is None:
+        def base_label(name):
+            return f"{name} (base {geometry.name})"
+
+    # the stroke range must hold 0 at every point: at the largest stroke_min and smallest stroke_max
+    worst = {"stroke_min": float(np.max(values.get("stroke_min", geometry.stroke_min))),
+             "stroke_max": float(np.min(values.get("stroke_max", geometry.stroke_max)))}
+    validate_geometry(worst, label=lambda n: label(n) if n in values else base_label(n), unit=length_unit[0],
+                      scale=length_unit[1])
+    return g
+
+
+def _grid(grid: dict, max_points: int, geometry: Geometry, limits: DeviceLimits) -> Grid:
+    g = check_sweep_values(grid, geometry, limits)
     check_sweep_size(dict(zip(g.names, g.shape)), max_points)
     return g
 
@@ -236,7 +312,8 @@ def open_store(path, grid: dict, *, geometry: Geometry | None = None, limits: De
     Returns
     -------
     SweepStore
-        The store (its ``done()`` says which points are stored).
+        The store (its ``done()`` says which points are stored), holding the folder's lock until
+        it is closed (``with open_store(...) as store:``, :meth:`SweepStore.close`).
 
     Raises
     ------
@@ -246,11 +323,12 @@ def open_store(path, grid: dict, *, geometry: Geometry | None = None, limits: De
         A grid above ``max_points``.
     SweepStoreError
         The folder holds another sweep (other grid, base design, limits, resolution or
-        version), or ``resume=True`` and there is nothing to resume.
+        version), another run (process) is writing it, or ``resume=True`` and there is nothing
+        to resume.
     """
     geometry = geometry or Geometry.paper()
     limits = limits or DeviceLimits()
-    g = _grid(grid, max_points)
+    g = _grid(grid, max_points, geometry, limits)
     return SweepStore.open(path, key=g.key(_context_text(geometry, limits, resolution)), size=g.size,
                            dtype=_row_dtype(g.names), description=g.describe(), resume=resume)
 
@@ -310,7 +388,8 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
         Unknown parameter, non-finite values, a grid above ``max_points`` or a table that
         would not fit in memory (before anything runs).
     SweepStoreError (a ValueError)
-        ``store`` holds another sweep, or ``resume=True`` without one.
+        ``store`` holds another sweep, another run (process) is writing it, or ``resume=True``
+        without one.
     SweepError
         The executor failed (a worker died, the cluster is gone); rerun to resume.
 
@@ -322,7 +401,7 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
     """
     geometry = geometry or Geometry.paper()
     limits = limits or DeviceLimits()
-    g = _grid(grid, max_points)
+    g = _grid(grid, max_points, geometry, limits)
     check_resolution(resolution)  # every point would refuse it: once, before starting any
     if max_workers is not None and (isinstance(max_workers, bool) or not isinstance(max_workers, int)
                                     or max_workers < 1):
@@ -349,16 +428,16 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
         check_memory(float(g.size) * dtype.itemsize, f"the sweep table ({g.size} points)",
                      lambda budget: f"return_table=False (read the store window by window), or at most "
                                     f"{int(budget // dtype.itemsize)} points")
-    st = open_store(store, grid, geometry=geometry, limits=limits, resolution=resolution, resume=resume,
-                    max_points=max_points)
-    done = st.done()
-    if not st.manifest["chunks"]:
-        check_disk(store, float(g.size) * _row_dtype(g.names).itemsize)
-    todo = np.flatnonzero(~done)
-    sweeps.run(g, _evaluate_block, context, st.append, todo=todo, executor=executor, max_workers=max_workers,
-               points_per_task=points_per_task, max_in_flight=max_in_flight, progress=progress,
-               done_before=int(done.sum()), on_estimate=on_estimate)
-    return st.table() if return_table else None
+    with open_store(store, grid, geometry=geometry, limits=limits, resolution=resolution, resume=resume,
+                    max_points=max_points) as st:
+        done = st.done()
+        if not st.manifest["chunks"]:
+            check_disk(store, float(g.size) * _row_dtype(g.names).itemsize)
+        todo = np.flatnonzero(~done)
+        sweeps.run(g, _evaluate_block, context, st.append, todo=todo, executor=executor, max_workers=max_workers,
+                   points_per_task=points_per_task, max_in_flight=max_in_flight, progress=progress,
+                   done_before=int(done.sum()), on_estimate=on_estimate)
+        return st.table() if return_table else None
 
 
 _UNITS = {"inscribed_cone": "rad", "inscribed_alpha": "rad", "solid_angle": "sr", "required_stroke": "m",

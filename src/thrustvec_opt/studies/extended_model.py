@@ -231,7 +231,9 @@ class ExtendedModel:
                                     [e["closure"], e["strokes"], e["margins"], e["sensor"], e["w0"]])
         self._pose_fn = ca.Function("extended_pose", [u, w, p],
                                     [e["rotation"], e["origin"], e["S"], e["P"], e["slider_z"]])
-        opts = {"abstol": 1e-14, "max_iter": 50, "error_on_fail": True}
+        # A Newton step may leave the bars' closure domain (a sqrt of a negative margin): CasADi then
+        # prints a warning per NaN before the step is cut back, or the failure becomes an error here
+        opts = {"abstol": 1e-14, "max_iter": 50, "error_on_fail": True, "show_eval_warnings": False}
         # IK: (psi, origin) from the closure equations at given u.
         G = ca.Function("G", [w, ca.vertcat(u, p)], [e["closure"]])
         ik_rf = ca.rootfinder("ik_closure", "newton", G, opts)

@@ -13,11 +13,10 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from ..errors import DesignSpaceError, InputError
 from ..model.geometry import Geometry
-from ..util.resources import progress_enabled
+from ..util.resources import progress_bar
 from .executors import abandon, local_pool
 from .optimise import OBJECTIVES, OptimisationResult, check_design_space, optimise_design
 
@@ -111,6 +110,12 @@ class MultistartResult:
         }
 
 
+def _check_seed(seed) -> None:
+    # numpy's own refusal ("expected non-negative integer") names neither the argument nor the value
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"seed must be an integer >= 0, got {seed!r}")
+
+
 def start_points(free: dict, n: int, *, geometry: Geometry | None = None, seed: int = 0) -> list[dict]:
     """``n`` starts of a multistart: the base geometry's free values clipped into the bounds,
     then a seeded Latin hypercube over the bounds (each parameter's range cut into n - 1
@@ -125,15 +130,23 @@ def start_points(free: dict, n: int, *, geometry: Geometry | None = None, seed: 
     geometry : Geometry, optional
         Base design (default ``Geometry.paper()``).
     seed : int
-        Seed of the hypercube (same seed, same starts).
+        Seed of the hypercube (same seed, same starts), >= 0.
 
     Returns
     -------
     list of dict
         Free parameter name -> value [m] of each start (not validated: a start that cannot
         be assembled fails when optimised, and is reported as such).
+
+    Raises
+    ------
+    DesignSpaceError
+        Bad free parameters or bounds.
+    InputError
+        ``seed`` is not an integer >= 0.
     """
     free = check_design_space(free)
+    _check_seed(seed)
     geometry = geometry if geometry is not None else Geometry.paper()
     out = [{k: min(max(getattr(geometry, k), lo), hi) for k, (lo, hi) in free.items()}]
     rng = np.random.default_rng(seed)
@@ -225,7 +238,7 @@ def optimise_multistart(free: dict, *, starts: int = 8, seed: int = 0, geometry:
         Processes of the default pool (default all cores, never more than starts; 1: in this
         process).
     progress : bool, optional
-        tqdm bar over the starts (None: when stderr is a terminal).
+        progress over the starts (None: shown; :func:`~thrustvec_opt.util.resources.progress_bar`).
     value_tol, param_tol : float
         Clustering tolerances (objective unit [rad or sr]; share of each bound width).
     **kwargs
@@ -239,7 +252,7 @@ def optimise_multistart(free: dict, *, starts: int = 8, seed: int = 0, geometry:
     Raises
     ------
     DesignSpaceError, InputError (ValueErrors)
-        Bad free parameters, number of starts or tolerances (before any run).
+        Bad free parameters, number of starts, seed or tolerances (before any run).
     KeyboardInterrupt, SystemExit
         Interrupted: pending runs cancelled, a pool of our own terminated.
     """
@@ -251,6 +264,7 @@ def optimise_multistart(free: dict, *, starts: int = 8, seed: int = 0, geometry:
     if not (value_tol > 0 and param_tol > 0):
         raise InputError(f"clustering tolerances must be > 0, got value_tol={value_tol!r}, param_tol={param_tol!r}")
     free = check_design_space(free)
+    _check_seed(seed)
     geometry = geometry if geometry is not None else Geometry.paper()
     if "progress" in kwargs:
         raise InputError("progress is the multistart's own option")
@@ -265,8 +279,8 @@ def optimise_multistart(free: dict, *, starts: int = 8, seed: int = 0, geometry:
     outcomes: dict = {}
     try:
         futures = {executor.submit(_run_start, (geometry, s, i, free, kwargs)): i for i, s in enumerate(begins)}
-        for fut in tqdm(cf.as_completed(futures), total=starts, desc="multistart", unit="start",
-                        disable=not progress_enabled(progress, 10.0)):
+        for fut in progress_bar(cf.as_completed(futures), total=starts, desc="multistart", unit="start",
+                                expected_seconds=10.0, progress=progress):
             outcomes[futures[fut]] = fut.result()
     except BaseException:
         abandon(executor, futures, own=own)

@@ -47,7 +47,6 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
-from tqdm.auto import tqdm
 
 from ..analysis.constraints import (
     PARAMETER_KEYS,
@@ -61,9 +60,10 @@ from ..analysis.workspace import WorkspaceBoundary, beta_max, check_resolution, 
 from ..errors import DesignSpaceError, GeometryError, InputError, InputTypeError
 from ..model.geometry import Geometry
 from ..util.interrupt import call_solver
-from ..util.resources import progress_enabled
+from ..util.resources import progress_bar
 
 __all__ = [
+    "ALPHA_STEP_RANGE",
     "FREE_PARAMETERS",
     "OBJECTIVES",
     "RINGS",
@@ -76,6 +76,8 @@ __all__ = [
 
 #: Geometry fields that may be free in an optimisation (metres).
 FREE_PARAMETERS = PARAMETER_KEYS
+#: Accepted spacing of the initial precession set [rad]: 0.5 to 60 deg (720 to 6 samples).
+ALPHA_STEP_RANGE = (math.radians(0.5), math.radians(60.0))
 #: Objectives selectable by name (see the module docstring).
 OBJECTIVES = ("cone", "solid_angle")
 #: Fractions of the rim nutation at which the constraints are imposed along every ray.
@@ -434,8 +436,8 @@ def optimise_design(free: dict, *, objective: str = "cone", geometry: Geometry |
     ipopt_options : dict, optional
         Extra IPOPT options (without the ``ipopt.`` prefix).
     progress : bool, optional
-        tqdm bar over the exchange rounds (each an IPOPT solve and a verification, seconds);
-        None: when stderr is a terminal.
+        progress over the exchange rounds (each an IPOPT solve and a verification, seconds);
+        None: shown (:func:`~thrustvec_opt.util.resources.progress_bar`).
 
     Returns
     -------
@@ -460,8 +462,10 @@ def optimise_design(free: dict, *, objective: str = "cone", geometry: Geometry |
     limits = limits if limits is not None else DeviceLimits()
     if not isinstance(limits, DeviceLimits):
         raise InputTypeError(f"limits must be a DeviceLimits, got {type(limits).__name__}")
-    if not math.radians(0.5) <= alpha_step <= math.radians(60.0):
-        raise InputError(f"alpha_step must be in [0.5, 60] deg, got {math.degrees(alpha_step):.6g} deg")
+    lo, hi = ALPHA_STEP_RANGE
+    if not lo <= alpha_step <= hi:
+        raise InputError(f"alpha_step must be in [{math.degrees(lo):g}, {math.degrees(hi):g}] deg, got "
+                         f"{math.degrees(alpha_step):.6g} deg")
     if not tol > 0.0:
         raise InputError(f"tol must be > 0 rad, got {tol!r}")
     if not isinstance(max_rounds, int) or max_rounds < 1:
@@ -488,8 +492,8 @@ def optimise_design(free: dict, *, objective: str = "cone", geometry: Geometry |
     total = 0
     wb = wb0
     problem = sol = None
-    with tqdm(total=max_rounds, disable=not progress_enabled(progress, 5.0), desc="optimise", unit="round",
-              leave=False) as bar:
+    with progress_bar(total=max_rounds, desc="optimise", unit="round", expected_seconds=5.0,
+                      progress=progress) as bar:
         for _ in range(max_rounds):
             problem = _Problem(objective, start, free, limits, alphas, ipopt_options)
             sol = problem.solve(z, extra)

@@ -5,15 +5,28 @@ listed in the manifest, itself replaced atomically; a chunk the manifest does no
 never read. So a sweep stopped at any moment (Ctrl-C, SIGTERM, kill -9, a lost worker) leaves
 a store that says exactly which points are done, and a resumed sweep computes only the others.
 
+One run writes a store at a time: :meth:`SweepStore.open` takes an OS-level lock on the file
+``lock`` in the folder (recording its process id there) and holds it until the store is
+closed or the process ends, so a second run of the same store is refused up front, naming the
+run that holds it, instead of overwriting its chunks. The lock is the operating system's: a
+writer killed with SIGKILL or lost with its machine leaves no lock behind (the file stays, the
+lock does not).
+
 Why NPY chunks and not Parquet: NPY round-trips the float64 metrics bit for bit with numpy
 alone (no pyarrow in the core dependencies), a structured chunk is one ``np.save``, and a
 reader memory-maps any chunk to gather rows in grid order with bounded memory.
 """
 from __future__ import annotations
 
+import errno
 import io
 import json
+import os
 import shutil
+import socket
+import threading
+import warnings
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -24,10 +37,113 @@ from ..util.resources import ResourceLimitError, check_memory
 
 __all__ = ["SweepStore", "SweepStoreError", "check_disk"]
 
+try:
+    import fcntl
+except ImportError:  # not POSIX (Windows): stores are not locked there
+    fcntl = None
+
 _MANIFEST = "manifest.json"
+_LOCK = "lock"
+# POSIX record locks (lockf), not flock: a flock is shared with every process forked while it is
+# held (the sweep's pool workers), which would keep a store locked after its run ended; a record
+# lock belongs to this process alone and dies with it. It is also released when this process
+# closes *any* descriptor of the file, so the file is opened once per process: folder -> [fd,
+# users, the manifest the users share (one writer's view, so that two stores of this process
+# never name the same chunk)].
+_HELD: dict = {}
+_HELD_LOCK = threading.Lock()
 #: A store up to this size [bytes] is read into memory at once; a larger one is memory-mapped.
 _IN_MEMORY_BYTES = 256 * 1024**2
 _FORMAT = "thrustvec-sweep-store"
+
+
+def _read_manifest(path: Path) -> dict:
+    """The manifest of the store at ``path``, refused when it is not one of a sweep store."""
+    try:
+        manifest = json.loads((path / _MANIFEST).read_text())
+    except (OSError, ValueError) as exc:
+        raise SweepStoreError(f"sweep store {str(path)!r}: unreadable manifest ({exc})") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != _FORMAT:
+        found = manifest.get("format") if isinstance(manifest, dict) else None
+        raise SweepStoreError(f"{str(path)!r} is not a sweep store (manifest format {found!r})")
+    return manifest
+
+
+def _check_empty(path: Path) -> None:
+    """Refuse a folder with other files than a lock (a store whose creator died before its manifest)."""
+    if path.exists() and any(p.name != _LOCK for p in path.iterdir()):
+        raise SweepStoreError(f"{str(path)!r} is a folder that is not a sweep store: name another output")
+
+
+def _holder(fd: int) -> str:
+    """Who holds the lock, from what the holder wrote into the lock file ("pid 123" or "pid 123 on host")."""
+    try:
+        pid, _, host = os.pread(fd, 256, 0).decode("utf-8", "replace").strip().partition(" ")
+        pid = int(pid)
+        if not host or host == socket.gethostname():
+            # a holder that has locked but not yet written its pid leaves the last writer's there
+            os.kill(pid, 0)
+            return f"another sweep (pid {pid})"
+    except PermissionError:
+        return f"another sweep (pid {pid})"  # somebody else's live process
+    except (OSError, ValueError):
+        return "another sweep"
+    return f"another sweep (pid {pid} on {host})"
+
+
+def _acquire(path: Path) -> dict:
+    """Hold the lock of the store folder ``path`` for one more user of this process.
+
+    Returns the entry shared by this process's users of the store (``key``, ``manifest``).
+    Refuses with :class:`SweepStoreError` when another process holds it.
+    """
+    key = os.path.realpath(path)
+    with _HELD_LOCK:
+        held = _HELD.get(key)
+        if held is not None:
+            held["users"] += 1
+            return held
+        try:
+            fd = os.open(path / _LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise SweepStoreError(f"sweep store {str(path)!r}: cannot open its lock file "
+                                  f"{str(path / _LOCK)!r} ({exc.strerror})") from None
+        try:
+            if fcntl is not None:
+                try:
+                    fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except OSError as exc:
+                    if exc.errno not in (errno.EACCES, errno.EAGAIN):
+                        raise
+                    raise SweepStoreError(f"sweep store {str(path)!r} is being written by {_holder(fd)}: wait "
+                                          f"for it to finish (then run again to resume it), or name another "
+                                          f"output") from None
+                os.ftruncate(fd, 0)
+                os.pwrite(fd, f"{os.getpid()} {socket.gethostname()}\n".encode(), 0)
+        except OSError as exc:
+            if exc.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL):
+                os.close(fd)
+                raise
+            # a file system without locks (some network and FUSE mounts): the store still works
+            warnings.warn(f"sweep store {str(path)!r}: the file system cannot lock it ({exc.strerror}); make sure "
+                          f"no other sweep writes it at the same time", RuntimeWarning, stacklevel=3)
+        except BaseException:
+            os.close(fd)
+            raise
+        held = _HELD[key] = {"key": key, "fd": fd, "users": 1, "manifest": None}
+        return held
+
+
+def _release(key: str) -> None:
+    """One user of the store's lock fewer; the last one closes the file, which unlocks it."""
+    with _HELD_LOCK:
+        held = _HELD.get(key)
+        if held is None:
+            return
+        held["users"] -= 1
+        if held["users"] <= 0:
+            del _HELD[key]
+            os.close(held["fd"])
 
 
 class SweepStore:
@@ -50,6 +166,22 @@ class SweepStore:
         self.dtype = np.dtype([tuple(f) for f in manifest["dtype"]])
         self._cache: dict = {}  # chunk file -> rows read (a chunk never changes once listed)
         self._headers: dict = {}
+        self._release = None
+
+    def close(self) -> None:
+        """Release this store's hold on the folder's lock (the last holder of the process unlocks it).
+
+        The store can still be read; :meth:`append` refuses. Also called when the store is
+        garbage-collected and when the ``with`` block of the store ends.
+        """
+        if self._release is not None:
+            self._release()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
     @classmethod
     def open(cls, path, *, key: str, size: int, dtype: np.dtype, description: str,
@@ -74,43 +206,58 @@ class SweepStore:
         Raises
         ------
         SweepStoreError
-            The folder holds another sweep (other grid or base design), is not a store, or a
-            listed chunk is missing or damaged.
+            Another run (process) holds the store's lock (its pid named); the folder holds another
+            sweep (other grid or base design), is not a store, or a listed chunk is missing or
+            damaged.
         """
         path = Path(path)
         mpath = path / _MANIFEST
         if path.exists() and not path.is_dir():
             raise SweepStoreError(f"sweep store {str(path)!r} is a file, not a folder")
+        # what can be refused without touching the folder is refused before it gets a lock file
         if mpath.exists():
-            if resume is False:
-                raise SweepStoreError(f"sweep store {str(path)!r} exists: resume it or remove it")
-            try:
-                manifest = json.loads(mpath.read_text())
-            except (OSError, ValueError) as exc:
-                raise SweepStoreError(f"sweep store {str(path)!r}: unreadable manifest ({exc})") from None
-            if manifest.get("format") != _FORMAT:
-                raise SweepStoreError(f"{str(path)!r} is not a sweep store (manifest format "
-                                      f"{manifest.get('format')!r})")
-            if manifest.get("key") != key:
-                theirs = manifest.get("description")
-                what = (f"the same grid ({description}) around another base design, limits, resolution or "
-                        f"package version" if theirs == description else
-                        f"another grid ({theirs}; this one is {description})")
-                raise SweepStoreError(f"sweep store {str(path)!r} holds {what}: remove {str(path)!r} or name "
-                                      f"another output")
-            store = cls(path, manifest)
-            if store.dtype != np.dtype(dtype):
-                raise SweepStoreError(f"sweep store {str(path)!r} has other fields than this sweep: remove it")
-            return store
-        if resume:
-            raise SweepStoreError(f"nothing to resume: {str(path)!r} holds no sweep store")
-        if path.exists() and any(path.iterdir()):
-            raise SweepStoreError(f"{str(path)!r} is a folder that is not a sweep store: name another output")
-        path.mkdir(parents=True, exist_ok=True)
-        manifest = {"format": _FORMAT, "version": 1, "key": key, "size": int(size), "description": description,
-                    "dtype": [list(f) for f in np.dtype(dtype).descr], "chunks": []}
-        store = cls(path, manifest)
-        store._write_manifest()
+            _read_manifest(path)
+        else:
+            if resume:
+                raise SweepStoreError(f"nothing to resume: {str(path)!r} holds no sweep store")
+            _check_empty(path)
+            path.mkdir(parents=True, exist_ok=True)
+        shared = _acquire(path)
+        try:
+            # under the lock: what another run may have written meanwhile is on disk now
+            if shared.get("manifest") is not None:
+                manifest = shared["manifest"]
+            elif mpath.exists():
+                manifest = _read_manifest(path)
+            else:
+                if resume:
+                    raise SweepStoreError(f"nothing to resume: {str(path)!r} holds no sweep store")
+                _check_empty(path)
+                manifest = None
+            if manifest is not None:
+                if resume is False:
+                    raise SweepStoreError(f"sweep store {str(path)!r} exists: resume it or remove it")
+                if manifest.get("key") != key:
+                    theirs = manifest.get("description")
+                    what = (f"the same grid ({description}) around another base design, limits, resolution or "
+                            f"package version" if theirs == description else
+                            f"another grid ({theirs}; this one is {description})")
+                    raise SweepStoreError(f"sweep store {str(path)!r} holds {what}: remove {str(path)!r} or name "
+                                          f"another output")
+                store = cls(path, manifest)
+                if store.dtype != np.dtype(dtype):
+                    raise SweepStoreError(f"sweep store {str(path)!r} has other fields than this sweep: remove it")
+            else:
+                manifest = {"format": _FORMAT, "version": 1, "key": key, "size": int(size),
+                            "description": description, "dtype": [list(f) for f in np.dtype(dtype).descr],
+                            "chunks": []}
+                store = cls(path, manifest)
+                store._write_manifest()
+        except BaseException:
+            _release(shared["key"])
+            raise
+        shared["manifest"] = store.manifest
+        store._release = weakref.finalize(store, _release, shared["key"])
         return store
 
     def _write_manifest(self) -> None:
@@ -128,9 +275,16 @@ class SweepStore:
         ----------
         rows : structured ndarray
             Rows of the store's dtype (with ``index``); nothing is written when empty.
+
+        Raises
+        ------
+        SweepStoreError
+            The store was closed (its lock released: another run may be writing).
         """
         if rows.size == 0:
             return
+        if self._release is None or not self._release.alive:
+            raise SweepStoreError(f"sweep store {str(self.path)!r} was closed: open it again to write to it")
         n = len(self.manifest["chunks"])
         name = f"chunk-{n:06d}.npy"
         with atomic_write(self.path / name, "wb") as fh:

@@ -21,10 +21,10 @@ import sys
 import time
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from ..errors import InputError, SweepError
 from ..util.interrupt import received as _interrupts_received
+from ..util.resources import progress_bar
 from .executors import abandon, local_pool, worker_count
 from .grid import Grid
 
@@ -110,7 +110,8 @@ def run(grid: Grid, task, context, sink, *, todo: np.ndarray, executor: cf.Execu
     computed = 0  # points handed to the sink (a disabled tqdm bar does not count)
     t0 = last_flush = time.monotonic()
     estimated = False
-    bar = tqdm(total=grid.size, initial=done_before, disable=not progress, desc="sweep", unit="pt")
+    bar = progress_bar(total=grid.size, initial=done_before, desc="sweep", unit="pt", expected_seconds=0.0,
+                       progress=bool(progress))
 
     def flush():
         nonlocal buffer, buffered, last_flush, estimated, computed

@@ -52,6 +52,9 @@ def _recording_signals():
     if threading.current_thread() is threading.main_thread():
         def record(signum, _frame):
             got.append(signum)
+            # on record for the call's own checkpoints too (a long loop inside it stops at the
+            # next one even where a library swallowed the exception); taken back at the end
+            received.append(signum)
             raise KeyboardInterrupt
 
         for s in _SIGNALS:
@@ -64,6 +67,9 @@ def _recording_signals():
     finally:
         for s, old in previous.items():
             signal.signal(s, old)
+        for signum in got:   # the delivery below records it again where the caller's handler does
+            with contextlib.suppress(ValueError):
+                received.remove(signum)
 
 
 def _deliver(signum: int, previous) -> None:

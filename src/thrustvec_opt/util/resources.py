@@ -1,17 +1,28 @@
-"""Estimates of what a request will cost, checked before the work starts.
+"""Estimates of what a request will cost, checked before the work starts, and its progress.
 
 A request that cannot fit is refused with a one-line :class:`ResourceLimitError` saying
-what it would need and what would fit, instead of being OOM-killed minutes later.
+what it would need and what would fit, instead of being OOM-killed minutes later. Work that takes
+more than ~2 s shows progress on stderr (:func:`progress_bar`): a bar on a terminal, one plain
+line every 10 s (and at the end) in a log or a pipe; ``TQDM_DISABLE=1`` silences it.
 """
 from __future__ import annotations
 
+import io
 import math
 import os
 import sys
 
+from tqdm import tqdm
+
 from ..errors import ResourceLimitError
 
-__all__ = ["ResourceLimitError", "available_memory", "check_memory", "check_samples", "progress_enabled", "round_up"]
+__all__ = ["ResourceLimitError", "available_memory", "check_memory", "check_samples",
+           "progress_bar", "round_up", "LOG_INTERVAL", "SHOW_AFTER"]
+
+#: Seconds between two progress lines away from a terminal.
+LOG_INTERVAL = 10.0
+#: Seconds of work before a progress bar appears (quick work shows none).
+SHOW_AFTER = 2.0
 
 #: Peak memory per sample of a vectorised CasADi evaluation (kinematics, measures) [bytes]:
 #: measured ~500 B per node for the singularity map in one batch; with slack.
@@ -113,22 +124,63 @@ def _size(n: float) -> str:
     return f"{n:.3g} PB"
 
 
-def progress_enabled(progress, expected_seconds: float) -> bool:
-    """Whether to show a progress bar.
+class _Lines(io.TextIOBase):
+    """tqdm's stream away from a terminal: every refresh a line of its own (no carriage returns
+    piling up in a log)."""
+
+    def __init__(self, stream):
+        self._stream = stream
+        self._last = ""
+
+    def write(self, text: str) -> int:
+        line = text.replace("\r", "").strip()
+        if line and line != self._last:   # the closing refresh repeats the last one
+            self._stream.write(line + "\n")
+            self._stream.flush()
+            self._last = line
+        return len(text)
+
+    def flush(self) -> None:
+        self._stream.flush()
+
+
+def progress_bar(iterable=None, *, total: float | None = None, desc: str, unit: str, expected_seconds: float,
+                 progress: bool | None = None, initial: float = 0):
+    """A progress bar (tqdm) for work that may take more than ~2 s.
 
     Parameters
     ----------
-    progress : bool or None
-        True/False forces it; None decides by ``expected_seconds``.
+    iterable : iterable, optional
+        What to iterate over (as ``tqdm(iterable)``); else update the bar by hand.
+    total : float, optional
+        The number of ``unit`` the work has (default ``len(iterable)`` where it has one).
+    desc : str
+        What the work is, e.g. ``"workspace boundary"``.
+    unit : str
+        What is counted, e.g. ``"alpha"``.
     expected_seconds : float
-        Estimated duration of the work [s].
+        Estimated duration of the work [s] (an estimate can be wrong: the bar appears only once
+        the work has taken :data:`SHOW_AFTER` s, unless ``progress`` forces it).
+    progress : bool, optional
+        True shows the bar from the start, False never; None (default) after :data:`SHOW_AFTER`
+        s of work.
+    initial : float, optional
+        Units already done (a resumed sweep).
 
     Returns
     -------
-    bool
-        ``progress`` if given; else whether the work is expected to take more than ~2 s and
-        stderr is a terminal.
+    tqdm.tqdm
+        On a terminal (stderr is a tty) the usual bar, removed when done; elsewhere a line every
+        :data:`LOG_INTERVAL` s and a last one when done; nothing for work shorter than
+        :data:`SHOW_AFTER` s or with ``progress=False``.
     """
-    if progress is not None:
-        return bool(progress)
-    return expected_seconds > 2.0 and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
+    if progress is False:
+        return tqdm(iterable, total=total, disable=True)
+    # quick work shows nothing: tqdm's delay keeps the bar hidden for its first seconds
+    delay = 0.0 if progress else SHOW_AFTER
+    if hasattr(sys.stderr, "isatty") and sys.stderr.isatty():
+        return tqdm(iterable, total=total, desc=desc, unit=unit, initial=initial, leave=False, delay=delay)
+    return tqdm(iterable, total=total, desc=desc, unit=unit, initial=initial, file=_Lines(sys.stderr), delay=delay,
+                mininterval=LOG_INTERVAL, maxinterval=LOG_INTERVAL, ascii=True, leave=True,
+                bar_format="{desc}: {n_fmt}/{total_fmt} {unit} ({percentage:3.0f} %, {elapsed} elapsed, "
+                           "about {remaining} left)")
