@@ -45,18 +45,21 @@ def _holder(store, script: str) -> subprocess.Popen:
     return proc
 
 
-def _wait_for_first_chunk_of(store, pid, timeout=120.0):
-    """Until the run ``pid`` holds the lock of ``store`` and has stored a chunk (it is mid-sweep)."""
+def _wait_for_the_lock_of(store, pid, timeout=120.0):
+    """Until the run ``pid`` holds the lock of ``store`` and its manifest is written (the run is
+    past the store's creation; its first chunk may or may not be stored yet: with four points a
+    loaded machine or a quick one may store them all in one chunk, so a test that waited for a
+    chunk could find the run finished and the lock free)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         try:
             if ((store / "lock").read_text().split()[:1] == [str(pid)]
-                    and json.loads((store / "manifest.json").read_text())["chunks"]):
+                    and "chunks" in json.loads((store / "manifest.json").read_text())):
                 return
         except (OSError, ValueError, IndexError):
             pass
         time.sleep(0.005)
-    raise AssertionError(f"run {pid} never stored a chunk in {store}")
+    raise AssertionError(f"run {pid} never took the lock of {store}")
 
 
 def test_a_second_sweep_of_the_same_store_is_refused_up_front_and_the_first_finishes(tmp_path):
@@ -65,9 +68,9 @@ def test_a_second_sweep_of_the_same_store_is_refused_up_front_and_the_first_fini
     argv = ["sweep", "--vary", "r=64,67,70,73", "--workers", "1", "--out", str(out)]
     first = subprocess.Popen(_cli(argv), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        _wait_for_first_chunk_of(store, first.pid)
-        # frozen while it holds the store (mid-sweep: ~0.5 CPU s per point, a chunk a second), so
-        # that the second run meets it there however loaded the machine is
+        _wait_for_the_lock_of(store, first.pid)
+        # frozen while it holds the store, so that the second run meets it there however loaded
+        # the machine is
         os.kill(first.pid, signal.SIGSTOP)
         manifest = (store / "manifest.json").read_text()
         t0 = time.monotonic()
