@@ -23,6 +23,10 @@ from .studies import paper
 from .util.docblocks import update_blocks
 from .util.fileio import OutputPathError, atomic_directory, atomic_write, atomic_write_csv, check_writable
 from .util.version import __version__
+from .vehicle import Thruster, Vehicle
+from .vehicle.goals import default_actuator_limits
+from .vehicle.manoeuvre import trim
+from .vehicle.simulate import simulate
 
 #: The manoeuvre of the report: a slew of the thrust direction through the home pose, across the
 #: paper's workspace, under these actuator limits (mm/s, mm/s^2, mm/s^3).
@@ -35,6 +39,14 @@ ANIMATION_DPI = 72
 __all__ = ["write_report", "report_files", "check_report_folder", "docs_blocks", "update_docs",
            "worst_case_attitude"]
 
+
+#: The report's vehicle manoeuvre: the REMUS 100 from a straight run at this speed [m/s], the
+#: device tilted by this much towards starboard [deg] (the planner's point-to-point motion under
+#: the manoeuvre limits) and held for this long [s], simulated at this step [s].
+VEHICLE_SPEED = 1.5
+VEHICLE_TILT_DEG = 10.0
+VEHICLE_DURATION = 30.0
+VEHICLE_DT = 0.02
 
 #: The geometries of the report, by file-name key.
 GEOMETRY_KEYS = ("paper", "table1")
@@ -52,7 +64,7 @@ def report_files() -> tuple[str, ...]:
     per_geometry = ("fig6_beta_vs_alpha_{}.png", "fig7_origin_drift_{}.png", "fig8_stroke_extremes_{}.png",
                     "workspace_{}.csv", "workspace_{}.png", "singularity_{}.png")
     return ("table1.csv", "table1_typos.json", "table1_fit.json", "stroke_convention.png", "manoeuvre.png",
-            "manoeuvre.gif", "mechanism_home.png", "mechanism_worst_case.png",
+            "manoeuvre.gif", "mechanism_home.png", "mechanism_worst_case.png", "vehicle.png", "vehicle.csv",
             "setpoints.csv", "setpoints.json", "setpoints.npz", "summary.md", "summary.json",
             *(f.format(k) for k in GEOMETRY_KEYS for f in per_geometry))
 
@@ -102,7 +114,8 @@ def write_report(out_dir, progress=print) -> dict:
     device constraints), ``singularity_*.png``, ``manoeuvre.png|gif`` and ``setpoints.csv|json|npz``
     (a jerk-limited slew through home, drawn and animated), ``mechanism_home.png`` and
     ``mechanism_worst_case.png`` (the ``table1`` mechanism in 3-D at home and at
-    :func:`worst_case_attitude`), ``summary.md`` and ``summary.json``.
+    :func:`worst_case_attitude`), ``vehicle.png`` and ``vehicle.csv`` (the REMUS 100 turning at a
+    constant device tilt: :data:`VEHICLE_TILT_DEG`), ``summary.md`` and ``summary.json``.
 
     The report is one set: it is written into a temporary sibling folder that then replaces
     ``out_dir`` (:func:`~thrustvec_opt.util.fileio.atomic_directory`), so an interrupted run leaves
@@ -123,8 +136,8 @@ def write_report(out_dir, progress=print) -> dict:
         The summary, as saved in ``summary.json`` (JSON types only): ``version``,
         ``geometries`` (in m, as :meth:`~thrustvec_opt.model.geometry.Geometry.to_dict`),
         ``table1_fit`` (fitted lengths and residuals in mm), ``table1_typos``, ``workspace`` and
-        ``singularity`` per geometry key, ``claims``, ``worst_case_attitude`` and ``manoeuvre``
-        (angles in deg, limits in mm/s, mm/s^2, mm/s^3, durations in s: the units are in the key
+        ``singularity`` per geometry key, ``claims``, ``worst_case_attitude``, ``manoeuvre`` and
+        ``vehicle`` (angles in deg, limits in mm/s, mm/s^2, mm/s^3, durations in s: the units are in the key
         names).
 
     Raises
@@ -224,6 +237,8 @@ def _write_report(out: Path, progress) -> dict:
 
     progress("planned manoeuvre and its animation ...")
     summary["manoeuvre"] = _manoeuvre(mech, out, wb.inscribed_cone)
+    progress("a vehicle manoeuvre: the turning circle at a constant tilt ...")
+    summary["vehicle"] = _vehicle(mechs["paper"], boundaries["paper"], out)
     with atomic_write(out / "summary.json") as fh:
         json.dump(summary, fh, indent=2)
     with atomic_write(out / "summary.md") as fh:
@@ -273,6 +288,29 @@ def _manoeuvre(mech: Mechanism, out: Path, cone: float) -> dict:
             "duration_s": traj.duration, "planned_duration_s": traj.planned_duration,
             "max_limit_ratio": traj.verification.max_ratio, "min_workspace_margin": traj.verification.min_margin,
             "path_deviation_deg": traj.path_deviation_deg, "route": traj.route, "files": files}
+
+
+def _vehicle(mech: Mechanism, wb: WorkspaceBoundary, out: Path) -> dict:
+    """The REMUS 100 turning at a constant device tilt: simulated, drawn and its track written."""
+    vehicle = Vehicle.remus100()
+    thruster = Thruster.for_vehicle(vehicle)
+    start = trim(vehicle, thruster, VEHICLE_SPEED)
+    rpm = min(60.0 * float(start[12]), 60.0 * thruster.n_max)
+    traj = Planner(mech, default_actuator_limits()).point_to_point((0.0, 0.0), (0.5 * math.pi,
+                                                                                math.radians(VEHICLE_TILT_DEG)))
+    run = simulate(vehicle, mech, traj, VEHICLE_DURATION, thruster=thruster, dt=VEHICLE_DT, x0=start, rpm=rpm)
+    U, r = float(np.linalg.norm(run.nu[-1, :3])), float(run.nu[-1, 5])
+    diameter = 2.0 * U / abs(r)
+    title = (f"REMUS 100, device tilt {VEHICLE_TILT_DEG:g} deg to starboard from {VEHICLE_SPEED:g} m/s: "
+             f"turning circle {diameter:.2f} m, yaw rate {math.degrees(r):.2f} deg/s")
+    save(plotting.vehicle_figure(run, mech, wb, title=title), out / "vehicle.png")
+    run.to_csv(out / "vehicle.csv")
+    return {"manoeuvre": "turning circle at a constant device tilt", "geometry": mech.geometry.name,
+            "tilt_deg": VEHICLE_TILT_DEG, "alpha_deg": 90.0, "speed_start_m_s": VEHICLE_SPEED, "rpm": rpm,
+            "duration_s": run.duration, "dt_s": run.dt, "diameter_m": diameter,
+            "diameter_body_lengths": diameter / vehicle.length, "yaw_rate_deg_s": math.degrees(r),
+            "speed_m_s": U, "depth_change_m": float(run.eta[-1, 2] - run.eta[0, 2]),
+            "step_error": run.step_error, "device_motion_s": traj.duration}
 
 
 def _claims_table(claims: list[dict]) -> list[str]:
@@ -357,6 +395,13 @@ def _markdown(summary: dict) -> str:
               f"{lim['v_max']:g} mm/s, {lim['a_max']:g} mm/s^2, {lim['j_max']:g} mm/s^3: {m['duration_s']:.3f} s "
               f"after the ruckig pass at 1 kHz (plan {m['planned_duration_s']:.3f} s); largest limit ratio "
               f"{m['max_limit_ratio']:.6f}; deviation from the geometric path {m['path_deviation_deg']:.2g} deg."]
+    v = summary["vehicle"]
+    lines += ["", "## A vehicle manoeuvre (vehicle.png, vehicle.csv)", "",
+              f"The REMUS 100 (docs/vehicle.md) from a straight run at {v['speed_start_m_s']:g} m/s, the device "
+              f"(`{v['geometry']}`) tilted by {v['tilt_deg']:g} deg towards starboard and held: after "
+              f"{v['duration_s']:g} s a turning circle of {v['diameter_m']:.2f} m ({v['diameter_body_lengths']:.1f} "
+              f"body lengths) at {v['yaw_rate_deg_s']:.2f} deg/s and {v['speed_m_s']:.3f} m/s; depth change "
+              f"{v['depth_change_m']:.2f} m."]
     fit = summary["table1_fit"]
     lines += ["", "## Geometry that reproduces Table 1 (least squares)", ""]
     for f in fit.values():

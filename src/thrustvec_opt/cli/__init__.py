@@ -27,7 +27,7 @@ from ..util.version import __version__
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMANDS = ("report", "ik", "fk", "workspace", "singularity", "plan", "export", "codegen", "sweep", "optimise",
-            "draw", "calibrate", "tolerances", "forces")
+            "draw", "calibrate", "tolerances", "forces", "vehicle")
 
 
 def add_geometry_options(parser: argparse.ArgumentParser) -> None:

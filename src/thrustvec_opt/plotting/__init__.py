@@ -14,6 +14,8 @@ state, never a backend change). Axes speak mm and degrees. Modules:
 - :mod:`.animation`: a planned manoeuvre animated (GIF, MP4 when ffmpeg is present)
 - :mod:`.tolerances`: the tolerance study's error budget and its contributions
 - :mod:`.dynamics`: force maps over the workspace, actuator forces along a manoeuvre
+- :mod:`.vehicle`: a vehicle run (track, attitude, thrust direction in the workspace, strokes,
+  forces) and its animation
 
 Add a module per new concern (statics, sensitivity, ...) and re-export its figures here.
 
@@ -30,10 +32,11 @@ from .planning import trajectory_figure
 from .singularity import measure_map_figure, plot_measure_map
 from .style import DPI, save
 from .tolerances import contributions_figure, error_budget_figure
+from .vehicle import animate_vehicle, vehicle_figure
 from .workspace import plot_workspace, workspace_figure
 
 __all__ = ["figure6_sweep", "figure7_drift", "figure8_stroke_extremes", "stroke_convention_sketch",
            "workspace_figure", "plot_workspace", "measure_map_figure", "plot_measure_map",
            "trajectory_figure", "mechanism_figure", "animate_trajectory", "animation_frames",
            "manoeuvre_figure", "error_budget_figure", "contributions_figure", "force_map_figure",
-           "force_history_figure", "save", "DPI"]
+           "force_history_figure", "vehicle_figure", "animate_vehicle", "save", "DPI"]

@@ -1,0 +1,1209 @@
+"""Manoeuvre planning: minimum-time or minimum-energy optimal control of the vehicle.
+
+:func:`plan_manoeuvre` solves one optimal control problem (OCP) for a goal of
+:mod:`thrustvec_opt.vehicle.goals`, turns its propeller attitude into a verified, exportable
+stroke :class:`~thrustvec_opt.planning.trajectory.Trajectory` with the planner's own machinery,
+and checks it by simulating those stroke setpoints.
+
+The OCP (N intervals, direct collocation: Radau IIA of degree 3, order 5):
+
+* State (20): the vehicle's 12 (x, y, z NED [m], phi, theta, psi [rad], u, v, w [m/s], p, q, r
+  [rad/s]), the propeller rate n [rev/s], the device axis in its non-singular chart
+  u = (n_x, n_y) (:mod:`thrustvec_opt.model.attitude`; beta = 0 is a singularity of the Euler
+  angles, not of the mechanism) with its first and second time derivatives, and the duration T
+  [s] (constant along the horizon: kept as a state so that the problem is a plain stage-wise OCP,
+  the structure FATROP exploits).
+* Controls (3): the chart's third derivative (piecewise constant, so the attitude is a C2
+  piecewise cubic in time) and the propeller rate's derivative n_dot [rev/s^2].
+* Constraints at every node and interval midpoint: the device's workspace, the named
+  constraints g(u) >= margin of :class:`~thrustvec_opt.analysis.constraints.ConstraintSet` (its
+  CasADi expressions, the real workspace boundary, not an inscribed cone; those that bind within
+  3 deg of the boundary, :func:`_binding_constraints` — for the paper geometry the stroke range
+  and the three joint cones — while the acceptance test checks all of them on the emitted
+  ticks); the sliders' stroke velocity, acceleration (node, midpoint) and jerk (both ends,
+  midpoint) through the exact derivatives of the closed-form inverse kinematics (d = IK(u),
+  d_dot = J(u) u_dot, ... by CasADi's AD along the chart's jet) within the planner's limits (the
+  actuators' less ruckig's margins, :func:`~thrustvec_opt.planning.margins.planning_limits`)
+  times ``1 - slack``; the propeller rate and its rate; depth, pitch and roll bounds.
+* Objective: ``"time"``: T (free final time) plus a small jerk regularisation; ``"energy"``: the
+  propeller's shaft energy at fixed T, the integral of 2 pi n Q(n, J) dt (trapezoidal, the
+  open-water torque of :class:`~thrustvec_opt.vehicle.thruster.Thruster`).
+
+Solvers (measured 2026-12-18, the 90 deg turn at 1.5 m/s, N = 50, REMUS 100, paper geometry,
+2 shared cores): IPOPT (MUMPS, exact Hessian of the expanded NLP) converges in 22 iterations;
+the first solve of a new problem takes ~22 s, nearly all of it CasADi's lazy construction of the
+expanded NLP's derivative functions, a re-solve of the built (cached) problem ~3 s; a warm-started
+re-solve at N = 20 (the previous plan's states and multipliers) ~0.9 s in 15 iterations. Far from
+the issue's 1 s / 50 ms targets: the per-iteration cost (~0.14 s) is the Hessian of the stroke-jerk
+and workspace rows and IPOPT's own work, not the vehicle model. FATROP
+(``solver="fatrop"``) is wired, but its structure detection refuses this formulation
+("constraint found depending on a state of the previous interval" on the gap rows, whose vehicle
+part depends on the stage's collocation states only); the solve is refused with a
+:class:`PlanningError` naming the solver.
+
+Actuator forces are not constrained here (not yet: the planner's force model would need the
+real thrust as the propeller load at every node); the trajectory is verified against ``f_max``
+only when the limits carry one (through the planner's acceptance test).
+
+From the OCP to the stroke setpoints (the choice of timing). :meth:`Planner.follow
+<thrustvec_opt.planning.planner.Planner.follow>` re-times a path to the *device's* minimum time,
+which is not the timing the vehicle's motion was planned with: a 90 deg turn of several seconds
+would see its tilt sequence compressed into a fraction of a second, and the simulated track
+would not be the planned one. So the OCP's attitude is given to the planner as a
+*time-parameterised* path (:class:`TimedChartPath`: path parameter s = time [s]) traversed at
+s_dot = 1, and verified exactly as the planner verifies its own plans: the exact stroke v/a/j
+on the dense re-sampling (``dense`` samples per control tick) against the planning and the
+actuators' limits (:func:`~thrustvec_opt.planning.acceptance.dense_ratios`,
+:func:`~thrustvec_opt.planning.acceptance.plan_ratios`), ruckig's certificate of every tick
+transition (:func:`~thrustvec_opt.planning.enforce.certify_ticks`) and the planner's acceptance
+test (workspace margins by scan, tick finite differences, path and tracking deviation;
+:meth:`AcceptanceTest.accept_plan <thrustvec_opt.planning.acceptance.AcceptanceTest.accept_plan>`).
+Where the dense check finds a limit exceeded between the OCP's nodes, the OCP is re-solved with
+more slack (warm-started), up to three times.
+
+The propeller: :func:`~thrustvec_opt.vehicle.simulate.simulate` drives it with one rpm command,
+reached at the rate limit. The minimum-time OCP lets it only spin up and rewards a high rate a
+little, so its optimum is that ramp to rpm_max and the simulation reproduces it; a minimum-energy
+plan varies the rate freely, and its check is refused (``constraint="rpm profile"``) until
+``simulate`` accepts an rpm profile.
+
+Consistency check: the returned trajectory's stroke setpoints are simulated
+(:func:`~thrustvec_opt.vehicle.simulate.simulate`: strokes -> forward kinematics -> thrust axis)
+with the OCP's propeller rate; the simulated position must stay within ``track_tolerance``
+(1 %) of the distance travelled of the OCP's prediction at every node, and the goal must be met
+within 1 deg (heading) and 1 % (depth change, point distance) — otherwise
+:class:`ManoeuvreConsistencyError` names the tolerance and both numbers.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..analysis.constraints import default_constraints
+from ..analysis.workspace import beta_max
+from ..errors import InputError, InputTypeError, PlanningError
+from ..kinematics.mechanism import mechanism_of
+from ..planning.acceptance import CERTIFY_TOLERANCE, dense_ratios, plan_ratios
+from ..planning.enforce import EnforcedSamples, certify_ticks
+from ..planning.jerk import TimeProfile
+from ..planning.path import ChartPath
+from ..planning.planner import Planner
+from ..planning.trajectory import Trajectory
+from .goals import DepthChange, Goal, HeadingChange, Helix, ManoeuvreLimits, ReachPoint, TurningCircle
+from .simulate import VehicleRun, simulate
+from .system import auv_system
+from .thruster import Thruster
+
+__all__ = ["plan_manoeuvre", "ManoeuvrePlan", "SolveStats", "ManoeuvreConsistencyError", "TimedChartPath",
+           "trim", "OBJECTIVES", "SOLVERS", "STATE_NAMES", "CONTROL_NAMES"]
+
+OBJECTIVES = ("time", "energy")
+SOLVERS = ("ipopt", "fatrop")
+#: Names and order of the OCP's state (SI: m, rad, m/s, rad/s, rev/s, chart 1, 1/s, 1/s^2, s).
+STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r", "n",
+               "ux", "uy", "ux_dot", "uy_dot", "ux_ddot", "uy_ddot", "T")
+#: Names and order of the OCP's controls (1/s^3, 1/s^3, rev/s^2).
+CONTROL_NAMES = ("ux_dddot", "uy_dddot", "n_dot")
+_NX, _NU = len(STATE_NAMES), len(CONTROL_NAMES)
+_IU, _IUD, _IUDD, _IT, _IN = slice(13, 15), slice(15, 17), slice(17, 19), 19, 12
+#: Largest |u| component of the chart in the OCP (the workspace ends well inside, |u| < 0.75).
+_CHART_BOX = 0.95
+#: Relative weight of the jerk regularisation of the minimum-time objective: small enough that
+#: the duration moves by well under 1 % (measured), large enough to make the bang-bang tilt unique.
+_REGULARISATION = 1e-4
+#: Slack factors (fraction of each planning limit kept free) of the successive OCP solves when
+#: the dense re-sampling between the nodes finds a limit exceeded.
+_SLACKS = (0.03, 0.08, 0.15, 0.3)
+
+
+class ManoeuvreConsistencyError(PlanningError):
+    """The simulated stroke setpoints do not reproduce the OCP's plan within a tolerance.
+
+    Parameters
+    ----------
+    message : str
+        What failed, with the numbers.
+    constraint : str
+        The tolerance that failed (``"track"``, ``"heading"``, ``"depth"``, ``"point"``).
+    measured, tolerance : float
+        The measured difference and its tolerance (SI: m or rad).
+    """
+
+    def __init__(self, message: str, *, constraint: str, measured: float, tolerance: float):
+        super().__init__(message, constraint=constraint)
+        self.measured = measured
+        self.tolerance = tolerance
+
+
+@dataclass(frozen=True)
+class SolveStats:
+    """How the OCP was solved.
+
+    Parameters
+    ----------
+    solver : str
+        ``"ipopt"`` or ``"fatrop"``.
+    status : str
+        The solver's return status.
+    success : bool
+        Whether the solver reported success.
+    iterations : int
+        Iterations of the last solve.
+    solve_time : float
+        The solver's own wall time in the last solve [s] (``t_wall_total`` of its statistics; see
+        ``constructed``).
+    build_time : float
+        Wall time of declaring the NLP [s] (0 when a cached problem was re-used).
+    total_time : float
+        Wall time of every solve of this plan, construction included (re-solves with more slack
+        included) [s].
+    solves : int
+        Number of solves (1 unless the dense check asked for more slack).
+    slack : float
+        The fraction of each planning limit kept free in the accepted solve.
+    warm : bool
+        Whether the solve was warm-started from a previous plan.
+    constructed : bool
+        Whether ``solve_time`` includes the construction of the NLP's derivative functions (CasADi
+        builds them lazily in the first solve of a new problem; a cached problem's solves do not).
+    """
+
+    solver: str
+    status: str
+    success: bool
+    iterations: int
+    solve_time: float
+    build_time: float
+    total_time: float
+    solves: int
+    slack: float
+    warm: bool
+    constructed: bool = False
+
+
+@dataclass(frozen=True)
+class ManoeuvrePlan:
+    """A planned manoeuvre: the OCP's solution, its stroke trajectory and its simulation.
+
+    Parameters
+    ----------
+    goal : Goal
+        The goal planned for.
+    objective : str
+        ``"time"`` or ``"energy"``.
+    times : ndarray [N+1]
+        Node times [s].
+    states : ndarray [N+1, 20]
+        The OCP's states at the nodes, columns :data:`STATE_NAMES` (SI).
+    controls : ndarray [N, 3]
+        The controls per interval, columns :data:`CONTROL_NAMES`.
+    strokes : ndarray [N+1, 2]
+        The strokes (d2, d3) [m] at the nodes (inverse kinematics of the chart).
+    duration : float
+        T [s].
+    energy : float
+        Shaft energy of the propeller over the manoeuvre [J].
+    trajectory : Trajectory
+        The verified stroke setpoints at the control rate (the exportable result).
+    run : VehicleRun or None
+        The simulation of ``trajectory`` (None with ``check=False``).
+    stats : SolveStats
+        Solver statistics.
+    errors : dict
+        The consistency check's measured errors: ``track`` [m] (largest position difference at
+        the nodes), ``distance`` [m] (the OCP's distance travelled), ``track_ratio`` (their ratio),
+        ``heading`` [rad], ``depth`` [m], ``point`` [m] (those the goal has); empty without a check.
+    start : ndarray [13]
+        The start state (trimmed straight run) the plan and the simulation begin from.
+    notes : tuple of str
+        What the planning did besides the plain solve.
+    """
+
+    goal: Goal
+    objective: str
+    times: np.ndarray
+    states: np.ndarray
+    controls: np.ndarray
+    strokes: np.ndarray
+    duration: float
+    energy: float
+    trajectory: Trajectory
+    run: VehicleRun | None
+    stats: SolveStats
+    errors: dict = field(default_factory=dict)
+    start: np.ndarray = field(default_factory=lambda: np.zeros(13))
+    notes: tuple = ()
+
+    def state(self, name: str) -> np.ndarray:
+        """One column of :attr:`states` by name.
+
+        Parameters
+        ----------
+        name : str
+            One of :data:`STATE_NAMES`.
+
+        Returns
+        -------
+        ndarray [N+1]
+            The state at the nodes (SI).
+
+        Raises
+        ------
+        InputError
+            An unknown name.
+        """
+        if name not in STATE_NAMES:
+            raise InputError(f"unknown state {name!r}; known: {list(STATE_NAMES)}")
+        return self.states[:, STATE_NAMES.index(name)]
+
+    @property
+    def chart(self) -> np.ndarray:
+        """The planned chart points u = (n_x, n_y) at the nodes, [N+1, 2] (dimensionless)."""
+        return self.states[:, _IU]
+
+    def summary(self) -> dict:
+        """JSON-serialisable summary (SI and degrees).
+
+        Returns
+        -------
+        dict
+            Goal, objective, duration [s], energy [J], solve statistics, consistency errors and the
+            trajectory's summary.
+        """
+        return {"goal": self.goal.describe(), "objective": self.objective, "duration_s": self.duration,
+                "energy_J": self.energy, "stats": dataclasses.asdict(self.stats),
+                "errors": {k: float(v) for k, v in self.errors.items()},
+                "trajectory": self.trajectory.summary(), "notes": list(self.notes)}
+
+
+class TimedChartPath(ChartPath):
+    """A C2 piecewise-cubic chart path whose parameter is time: s = t [s].
+
+    The OCP's attitude as the planner's path: node k at s = t_k carries (u, u_dot, u_ddot) and
+    the constant third derivative of its interval, so the path's s-derivatives are the attitude's
+    time derivatives and a traversal at s_dot = 1 keeps the OCP's timing.
+
+    Parameters
+    ----------
+    t : ndarray [N+1]
+        Node times [s], increasing from 0.
+    u, ud, udd : ndarray [N+1, 2]
+        Chart point and its first two time derivatives at the nodes [1, 1/s, 1/s^2].
+    w : ndarray [N, 2]
+        Third derivative per interval [1/s^3].
+    name : str, optional
+        Label.
+
+    Raises
+    ------
+    PlanningError
+        Times that do not increase, or arrays of the wrong shape.
+    """
+
+    def __init__(self, t, u, ud, udd, w, name: str = "vehicle manoeuvre"):
+        t = np.asarray(t, float)
+        u, ud, udd, w = (np.asarray(a, float) for a in (u, ud, udd, w))
+        n = t.size - 1
+        if n < 1 or np.any(np.diff(t) <= 0):
+            raise PlanningError("a timed chart path needs increasing node times", constraint="node times")
+        if u.shape != (n + 1, 2) or ud.shape != (n + 1, 2) or udd.shape != (n + 1, 2) or w.shape != (n, 2):
+            raise PlanningError(f"timed chart path: shapes {u.shape}, {ud.shape}, {udd.shape}, {w.shape} do not "
+                                f"match {n + 1} nodes", constraint="shape")
+        self.knots = t
+        self._coef = (u[:-1], ud[:-1], udd[:-1] / 2.0, w / 6.0)
+        coef = self._coef
+
+        def expression(s):
+            out = None
+            for k in range(n - 1, -1, -1):
+                tau = s - t[k]
+                piece = ca.vertcat(*[coef[0][k, j] + tau * (coef[1][k, j] + tau * (coef[2][k, j] + tau * coef[3][k, j]))
+                                     for j in range(2)])
+                out = piece if out is None else ca.if_else(s < t[k + 1], piece, out)
+            return out
+
+        super().__init__(expression, float(t[-1]), name)
+
+    def jets(self, s):
+        """(u, du/dt, d2u/dt2, d3u/dt3) at times s [s] (the closed form in numpy).
+
+        Parameters
+        ----------
+        s : array_like, shape (M,)
+            Times [s]; not clipped.
+
+        Returns
+        -------
+        u, du, ddu, dddu : numpy.ndarray, shape (M, 2)
+            Chart point and its time derivatives [1/s^k].
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        k = np.clip(np.searchsorted(self.knots, s, side="right") - 1, 0, self.knots.size - 2)
+        tau = (s - self.knots[k])[:, None]
+        c0, c1, c2, c3 = (c[k] for c in self._coef)
+        return (c0 + tau * (c1 + tau * (c2 + tau * c3)), c1 + tau * (2.0 * c2 + 3.0 * tau * c3),
+                2.0 * c2 + 6.0 * tau * c3, 6.0 * c3)
+
+    def describe(self, s: float) -> str:
+        """'path NAME at t=... s (alpha=..., beta=...)': s is time on this path.
+
+        Parameters
+        ----------
+        s : float
+            Time [s].
+
+        Returns
+        -------
+        str
+            For error messages.
+        """
+        return super().describe(s).replace(f"at s={s:.6g} rad", f"at t={s:.6g} s")
+
+
+# ----------------------------------------------------------------------------- the model
+def _system(vehicle, thruster):
+    """The AUV system function and an SX stage dynamics f(X, U) of the OCP's 20 states."""
+    sysf = auv_system(vehicle, thruster)
+    X = ca.SX.sym("X", _NX)
+    U = ca.SX.sym("U", _NU)
+    vc = ca.SX.sym("vc", 3)
+    xdot = sysf(X[:13], X[_IU], X[_IUD], U[2], ca.DM.zeros(2), vc)
+    f = ca.vertcat(xdot, X[_IUD], X[_IUDD], U[:2], 0)
+    return sysf, ca.Function("ocp_rhs", [X, U, vc], [f])
+
+
+def _stage(rhs, substeps: int, N: int) -> ca.Function:
+    """One interval of RK4 (``substeps`` steps of T / (N substeps)): X_k, U_k -> X_{k+1}."""
+    X = ca.SX.sym("X", _NX)
+    U = ca.SX.sym("U", _NU)
+    vc = ca.SX.sym("vc", 3)
+    h = X[_IT] / (N * substeps)
+    x = X
+    for _ in range(substeps):
+        k1 = rhs(x, U, vc)
+        k2 = rhs(x + h / 2 * k1, U, vc)
+        k3 = rhs(x + h / 2 * k2, U, vc)
+        k4 = rhs(x + h * k3, U, vc)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("ocp_stage", [X, U, vc], [x])
+
+
+#: Radau IIA collocation points of degree 3 on [0, 1] (order 5; the last is the interval's end).
+_RADAU = (0.0, *ca.collocation_points(3, "radau"))
+
+
+def _collocation_matrix() -> np.ndarray:
+    """C[r, j] = dL_r/dtau (tau_j): the derivative of the Lagrange basis at the points."""
+    tau = np.asarray(_RADAU)
+    d = tau.size
+    C = np.zeros((d, d))
+    for r in range(d):
+        coeff = np.poly1d([1.0])
+        for m in range(d):
+            if m != r:
+                coeff *= np.poly1d([1.0, -tau[m]]) / (tau[r] - tau[m])
+        der = np.polyder(coeff)
+        C[r] = [der(t) for t in tau]
+    return C
+
+
+def _collocation(rhs13, N: int) -> ca.Function:
+    """One Radau interval: (X_k, U_k, Z_k[13 x 3]) -> (X_{k+1}, collocation residuals [39]).
+
+    The vehicle's 13 states are collocated; the chart's jet is a cubic with constant third
+    derivative and advances exactly (Radau of degree 3 is exact on it).
+    """
+    X = ca.SX.sym("X", _NX)
+    U = ca.SX.sym("U", _NU)
+    Z = ca.SX.sym("Z", 13, 3)
+    vc = ca.SX.sym("vc", 3)
+    T = X[_IT]
+    h = T / N
+    C = _collocation_matrix()
+    pts = [X[:13]] + [Z[:, j] for j in range(3)]
+    u0, ud0, udd0, w = X[_IU], X[_IUD], X[_IUDD], U[:2]
+    res = []
+    for j in range(1, 4):
+        tau = _RADAU[j] * h
+        u = u0 + ud0 * tau + udd0 * tau**2 / 2 + w * tau**3 / 6
+        ud = ud0 + udd0 * tau + w * tau**2 / 2
+        xp = sum(C[r, j] * pts[r] for r in range(4))
+        f = rhs13(pts[j], u, ud, U[2], ca.DM.zeros(2), vc)
+        res.append(xp - h * f)
+    xn = ca.vertcat(Z[:, 2], u0 + ud0 * h + udd0 * h**2 / 2 + w * h**3 / 6, ud0 + udd0 * h + w * h**2 / 2,
+                    udd0 + w * h, T)
+    return ca.Function("ocp_collocation", [X, U, Z, vc], [xn, ca.vertcat(*res)])
+
+
+#: How far beyond the workspace boundary [rad of nutation] a constraint must be violated somewhere
+#: to be kept in the OCP (:func:`_binding_constraints`).
+_BINDING_BAND = math.radians(3.0)
+
+
+def _binding_constraints(constraints) -> list:
+    """Indices of the constraints that bind near the workspace boundary (kept in the OCP).
+
+    The others hold with room everywhere inside the boundary and 3 deg beyond it (sampled on
+    180 rays x 40 nutations): their Hessians would cost more than the rest of the NLP (the
+    capsule clearances and the singularity measure, measured) without ever becoming active.
+    The acceptance test checks every constraint on the emitted ticks regardless.
+    """
+    alpha = np.linspace(0.0, 2 * np.pi, 181)[:-1]
+    bm, _ = beta_max(constraints, alpha)
+    frac = np.linspace(0.0, 1.0, 40)
+    beta = (bm[:, None] + _BINDING_BAND) * frac[None, :]
+    g = constraints.evaluate(np.broadcast_to(alpha[:, None], beta.shape), beta)
+    return [i for i in range(len(constraints.names)) if np.any(g[..., i] < 0.0)]
+
+
+def _stroke_jets(mechanism) -> ca.Function:
+    """(u, u_dot, u_ddot, u_dddot) -> strokes d [m] and their exact time derivatives v, a, j."""
+    u, ud, udd, w = (ca.SX.sym(n, 2) for n in ("u", "ud", "udd", "w"))
+    d = mechanism.functions.ik_chart(u)[0]
+
+    def ddt(e):
+        # the total time derivative along the chart's jet (chain rule through u, u_dot, u_ddot)
+        return ca.jtimes(e, u, ud) + ca.jtimes(e, ud, udd) + ca.jtimes(e, udd, w)
+
+    v = ddt(d)
+    a = ddt(v)
+    j = ddt(a)
+    return ca.Function("stroke_jets", [u, ud, udd, w], [d, v, a, j], ["u", "ud", "udd", "w"], ["d", "v", "a", "j"])
+
+
+def trim(vehicle, thruster=None, speed: float = 1.5, *, rpm_max: float | None = None, system=None) -> np.ndarray:
+    """The straight, steady run at surge ``speed`` with the device at home (a trim by Newton).
+
+    Solves xdot = 0 for the propeller rate, roll, pitch, sway, heave and the body rates (the
+    shaft torque rolls the hull a little; the restoring moments hold it), at x = y = z = psi = 0.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    thruster : Thruster, optional
+        The propulsion (default ``Thruster.for_vehicle(vehicle)``).
+    speed : float
+        Surge speed [m/s].
+    rpm_max : float, optional
+        Largest propeller rate [rpm] (default the thruster's ``n_max``).
+    system : casadi.Function, optional
+        A prebuilt :func:`~thrustvec_opt.vehicle.system.auv_system` of the same vehicle and thruster.
+
+    Returns
+    -------
+    ndarray [13]
+        The state (12 vehicle states, SI, and n [rev/s]).
+
+    Raises
+    ------
+    PlanningError
+        If no trim exists below ``rpm_max`` (the speed is beyond what the propeller can hold:
+        names the rate needed or the limit), or Newton does not converge.
+    """
+    thruster = thruster if thruster is not None else Thruster.for_vehicle(vehicle)
+    sysf = system if system is not None else auv_system(vehicle, thruster)
+    n_max = (rpm_max if rpm_max is not None else _thruster_rpm_max(thruster)) / 60.0
+    z = ca.SX.sym("z", 8)  # n, phi, theta, v, w, p, q, r
+    x = ca.vertcat(0, 0, 0, z[1], z[2], 0, speed, z[3], z[4], z[5], z[6], z[7], z[0])
+    f = sysf(x, ca.DM.zeros(2), ca.DM.zeros(2), 0, ca.DM.zeros(2), ca.DM.zeros(3))
+    res = f[[3, 4, 6, 7, 8, 9, 10, 11]]
+    F = ca.Function("trim", [z], [res, ca.jacobian(res, z)])
+    zk = np.zeros(8)
+    zk[0] = 0.5 * n_max
+    for _ in range(60):
+        r, J = (np.asarray(v, float) for v in F(zk))
+        r = r.ravel()
+        if np.linalg.norm(r) < 1e-11:
+            break
+        step = np.linalg.lstsq(J, -r, rcond=None)[0]
+        lam = 1.0
+        while lam > 1e-4:
+            zn = zk + lam * step
+            if np.linalg.norm(np.asarray(F(zn)[0]).ravel()) < np.linalg.norm(r):
+                break
+            lam /= 2
+        zk = zn
+    else:
+        raise PlanningError(f"no straight steady run at {speed:g} m/s found (trim residual {np.linalg.norm(r):.3g})",
+                            constraint="trim")
+    if not 0.0 < zk[0] <= n_max * (1 + 1e-9):
+        raise PlanningError(f"a straight run at {speed:g} m/s needs {60 * zk[0]:.6g} rpm, beyond rpm_max = "
+                            f"{60 * n_max:.6g} rpm", constraint="rpm_max")
+    return np.asarray(ca.evalf(ca.substitute(x, z, ca.DM(zk)))).ravel()
+
+
+def _thruster_rpm_max(thruster) -> float:
+    """The thruster's largest shaft speed [rpm] (``Thruster.n_max`` is in rev/s)."""
+    return 60.0 * float(thruster.n_max)
+
+
+def _thruster_ndot_max(thruster) -> float:
+    """The thruster's largest shaft acceleration [rev/s^2]."""
+    return float(thruster.ndot_max)
+
+
+def _shaft_power(thruster) -> ca.Function:
+    """(state X of the OCP) -> shaft power 2 pi n Q [W] of the open-water model at the node."""
+    X = ca.SX.sym("X", _NX)
+    a = thruster.axis_body(X[_IU])
+    _, Q = thruster.thrust(X[6:12], X[_IN], a)
+    return ca.Function("shaft_power", [X], [2 * math.pi * X[_IN] * Q])
+
+
+# ----------------------------------------------------------------------------- the problem
+class _Problem:
+    """One built OCP (goal kind, N, objective, solver, limits), parametric in start and goal.
+
+    Every interval's constraints are one SX function of (X_k, U_k, Z_k, X_k+1, parameters),
+    called once per stage: CasADi derives its Jacobian and Hessian once, and the NLP's graph
+    holds N calls (the expanded NLP took 19 s to build its Hessian, the per-call MX graph of the
+    small functions 0.28 s per iteration; measured, N = 50).
+    """
+
+    def __init__(self, vehicle, thruster, mechanism, constraints, limits: ManoeuvreLimits, plan_limits, kind,
+                 N: int, objective: str, solver: str, max_cpu_time: float, warm: bool = False):
+        t0 = _time.perf_counter()
+        self.N, self.kind, self.objective, self.solver = N, kind, objective, solver
+        sysf, rhs = _system(vehicle, thruster)
+        self.system, self.rhs = sysf, rhs
+        colloc = _collocation(sysf, N)
+        jets = _stroke_jets(mechanism)
+        self.jets = jets
+        power = _shaft_power(thruster)
+        self.power = power
+        us = ca.SX.sym("u", 2)
+        rows = _binding_constraints(constraints)
+        self.workspace_names = tuple(constraints.names[i] for i in rows)
+        g_ws = ca.Function("workspace", [us], [constraints.expressions(us)[rows]])
+        vmax = np.asarray(plan_limits.v_max)
+        amax = np.asarray(plan_limits.a_max)
+        jmax = np.asarray(plan_limits.j_max)
+        n_lo, n_hi = limits.rpm_min / 60.0, (limits.rpm_max or _thruster_rpm_max(thruster)) / 60.0
+        ndot = _thruster_ndot_max(thruster)
+        margin = limits.workspace_margin
+
+        # ---- the stage function (scaled variables in, scaled residuals out)
+        Xs_k, Us_k, Xs_n = ca.SX.sym("Xk", _NX), ca.SX.sym("Uk", _NU), ca.SX.sym("Xn", _NX)
+        Zs_k = ca.SX.sym("Zk", 13, 3)
+        sc, usc, prm = ca.SX.sym("scale", _NX), ca.SX.sym("uscale", _NU), ca.SX.sym("prm", 5)  # slack, wsm, v_c
+        keep, wsm, vcs = 1 - prm[0], prm[1], prm[2:5]
+        x, u_k, xn_ = sc * Xs_k, usc * Us_k, sc * Xs_n
+        xn, res = colloc(x, u_k, ca.repmat(sc[:13], 1, 3) * Zs_k, vcs)
+        eq = ca.vertcat(Xs_n - xn / sc, res / ca.repmat(sc[:13], 3, 1))
+        w = u_k[:2]
+        h = x[_IT] / N
+        u_mid = x[_IU] + x[_IUD] * h / 2 + x[_IUDD] * h**2 / 8 + w * h**3 / 48
+        ud_mid = x[_IUD] + x[_IUDD] * h / 2 + w * h**2 / 8
+        udd_mid = x[_IUDD] + w * h / 2
+        _, v0, a0, j0 = jets(x[_IU], x[_IUD], x[_IUDD], w)
+        _, vm, am, jm = jets(u_mid, ud_mid, udd_mid, w)
+        # the interval's end from the exact cubic (= X_k+1's chart by the gap equations): the
+        # stage's constraints then depend on its own variables only (FATROP's stage structure)
+        j1 = jets(xn[_IU], xn[_IUD], xn[_IUDD], w)[3]
+        # the workspace at the node and at the interval's midpoint (the exact cubic there: between
+        # the nodes the attitude rides the curved boundary, measured 3e-3 rad outside otherwise);
+        # v, a at the node and the midpoint, j at both ends and the midpoint (the stroke rates move
+        # with J(u) inside the interval: measured 5 % over a_max, 20 % over j_max, nodes only)
+        ws = ca.vertcat(g_ws(x[_IU]), g_ws(u_mid)) - margin * wsm
+        box = ca.vertcat(v0 / (keep * vmax), a0 / (keep * amax), j0 / (keep * jmax), j1 / (keep * jmax),
+                         vm / (keep * vmax), am / (keep * amax), jm / (keep * jmax))
+        cost_reg = h * ca.sumsqr(Us_k[:2])
+        cost_n = h * x[_IN] / n_hi
+        cost_e = h * (power(x) + power(xn)) / 2
+        F = ca.Function("ocp_interval", [Xs_k, Us_k, Zs_k, Xs_n, sc, usc, prm], [eq, ws, box, cost_reg, cost_n, cost_e])
+        _, vN, aN, _ = jets(xn_[_IU], xn_[_IUD], xn_[_IUDD], ca.DM.zeros(2))
+        FN = ca.Function("ocp_end", [Xs_n, sc, prm], [g_ws(xn_[_IU]) - margin * wsm,
+                                                     ca.vertcat(vN / (keep * vmax), aN / (keep * amax))])
+
+        # ---- the NLP, stage-wise (x_0, u_0, z_0, x_1, ...: the order FATROP's structure detection needs;
+        # the collocation states count as the stage's controls there)
+        opti = ca.Opti()
+        self.opti = opti
+        P = opti.parameter(_NX)  # the start state (T entry unused)
+        goal = opti.parameter(5)  # delta_psi, delta_z, x, y, T_fixed
+        prm_p = opti.parameter(5)  # slack, workspace-margin factor, current
+        scale = opti.parameter(_NX)  # variable scaling (a parameter: one build serves every goal)
+        uscale = opti.parameter(_NU)
+        self.P, self.goal, self.prm, self.scale, self.uscale = P, goal, prm_p, scale, uscale
+        Xs, Us, Zs = [], [], []
+        for k in range(N + 1):
+            Xs.append(opti.variable(_NX))
+            if k < N:
+                Us.append(opti.variable(_NU))
+                Zs.append(opti.variable(13, 3))
+        self.Xs, self.Us, self.Zs = Xs, Us, Zs
+        X = [scale * xk for xk in Xs]
+        U = [uscale * uk for uk in Us]
+        self.X, self.U = X, U
+        z_lo, z_hi = limits.depth
+        reg = thrust_use = energy = 0
+        opti.subject_to(Xs[0][:_IT] == P[:_IT] / scale[:_IT])
+        def state_bounds(xk):
+            opti.subject_to(opti.bounded(n_lo, xk[_IN], n_hi))
+            opti.subject_to(opti.bounded(-limits.pitch_max, xk[4], limits.pitch_max))
+            opti.subject_to(opti.bounded(-limits.roll_max, xk[3], limits.roll_max))
+            opti.subject_to(opti.bounded(-_CHART_BOX, xk[_IU], _CHART_BOX))
+            if math.isfinite(z_lo) or math.isfinite(z_hi):
+                opti.subject_to(opti.bounded(z_lo if math.isfinite(z_lo) else -1e9, xk[2],
+                                             z_hi if math.isfinite(z_hi) else 1e9))
+
+        for k in range(N):
+            if k > 0:
+                state_bounds(X[k])
+            eq_k, ws_k, box_k, c_reg, c_n, c_e = F(Xs[k], Us[k], Zs[k], Xs[k + 1], scale, uscale, prm_p)
+            opti.subject_to(eq_k[_NX:] == 0)  # collocation (a stage constraint)
+            opti.subject_to(ws_k >= 0)
+            opti.subject_to(opti.bounded(-1, box_k, 1))
+            # minimum time: the propeller only spins up (see the objective below)
+            opti.subject_to(opti.bounded(0.0 if objective == "time" else -ndot / uscale[2], Us[k][2],
+                                         ndot / uscale[2]))
+            # the gap X_k+1 = f(X_k, U_k, Z_k), last: FATROP's order; the rows that involve X_k first
+            # (the chart and T), so that its structure detection sees the stage's boundary there
+            opti.subject_to(eq_k[13:_NX] == 0)
+            opti.subject_to(eq_k[:13] == 0)
+            reg, thrust_use, energy = reg + c_reg, thrust_use + c_n, energy + c_e
+        state_bounds(X[N])
+        ws_N, box_N = FN(Xs[N], scale, prm_p)
+        opti.subject_to(ws_N >= 0)
+        opti.subject_to(opti.bounded(-1, box_N, 1))
+        xN = X[N]
+        # the terminal conditions of the goal (relative to the start, whose x, y, z, psi are 0)
+        terms = [xN[_IU], xN[_IUD], xN[_IUDD]]
+        if kind in (HeadingChange, TurningCircle, Helix, ReachPoint):
+            terms += [xN[5] - goal[0], xN[11]]
+        if kind in (DepthChange, Helix):
+            terms += [xN[2] - goal[1], xN[10]]
+        if kind is DepthChange:
+            terms += [xN[4] - P[4]]
+        if kind is ReachPoint:
+            terms += [xN[0] - goal[2], xN[1] - goal[3]]
+        opti.subject_to(ca.vertcat(*terms) == 0)
+        T = X[0][_IT]
+        if objective == "time":
+            opti.subject_to(opti.bounded(0.05, T, 1e4))
+            # the propeller's rate hardly shortens the last moments of a manoeuvre, so the optimum
+            # leaves it free there; rewarding a high rate a little keeps it at the ramp to rpm_max
+            # that the simulation's single rpm command reproduces
+            opti.minimize(T / scale[_IT] + _REGULARISATION * (reg - thrust_use) / scale[_IT])
+        else:
+            opti.subject_to(T == goal[4])
+            # scaled by the energy of the start's cruise over the horizon (the objective ~ 1)
+            opti.minimize(energy / (power(P) * goal[4]) + _REGULARISATION * reg / scale[_IT])
+        if solver == "ipopt":
+            opts = {"print_time": False, "expand": True,
+                    "ipopt": {"print_level": 0, "sb": "yes", "max_cpu_time": max_cpu_time, "tol": 1e-7,
+                              "acceptable_tol": 1e-5, "max_iter": 1000, "mu_strategy": "adaptive"}}
+            if warm:
+                # a re-solve near a previous optimum (an NMPC step): start from its multipliers
+                # with a small barrier parameter instead of IPOPT's cold 0.1
+                opts["ipopt"].update({"warm_start_init_point": "yes", "mu_init": 1e-4, "mu_strategy": "monotone",
+                                      "warm_start_bound_push": 1e-6, "warm_start_bound_frac": 1e-6,
+                                      "warm_start_slack_bound_push": 1e-6, "warm_start_slack_bound_frac": 1e-6,
+                                      "warm_start_mult_bound_push": 1e-6})
+        else:
+            opts = {"print_time": False, "expand": True, "structure_detection": "auto", "debug": False,
+                    "fatrop": {"print_level": 0, "max_iter": 1000, "tol": 1e-7}}
+        self.opts = opts
+        opti.solver(solver, opts)
+        self.build_time = _time.perf_counter() - t0
+
+    def solve(self, start, goal_values, slack, scale, uscale, guess_X, guess_U, current, lam_g=None):
+        opti = self.opti
+        opti.set_value(self.P, np.concatenate([start, [0.0] * (_NX - 13)]))
+        opti.set_value(self.goal, goal_values)
+        opti.set_value(self.prm, np.concatenate([[slack, 1.0 + 100.0 * slack], current]))
+        opti.set_value(self.scale, scale)
+        opti.set_value(self.uscale, uscale)
+        for k in range(self.N + 1):
+            opti.set_initial(self.Xs[k], guess_X[k] / scale)
+            if k < self.N:
+                opti.set_initial(self.Us[k], guess_U[k] / uscale)
+                if True:
+                    # the collocation states on the straight line between the nodes
+                    z = np.stack([guess_X[k, :13] + t * (guess_X[k + 1, :13] - guess_X[k, :13])
+                                  for t in _RADAU[1:]], axis=1)
+                    opti.set_initial(self.Zs[k], z / scale[:13, None])
+        if lam_g is not None and self.solver == "ipopt":
+            opti.set_initial(opti.lam_g, lam_g)
+        t0 = _time.perf_counter()
+        try:
+            sol = opti.solve()
+            ok = True
+        except RuntimeError as exc:
+            try:
+                sol = opti.debug
+                stats = opti.stats()
+            except RuntimeError:
+                raise PlanningError(f"the {self.solver} solve could not start: {str(exc).splitlines()[-1]}",
+                                    constraint=self.solver) from None
+            ok = False
+        elapsed = _time.perf_counter() - t0
+        stats = opti.stats()
+        Xv = np.array([np.asarray(sol.value(self.X[k])).ravel() for k in range(self.N + 1)])
+        Uv = np.array([np.asarray(sol.value(self.U[k])).ravel() for k in range(self.N)])
+        lam = np.asarray(sol.value(opti.lam_g)).ravel() if self.solver == "ipopt" else None
+        status = str(stats.get("return_status", "unknown"))
+        iters = int(stats.get("iter_count", -1))
+        # the solver's own wall time; ``elapsed`` adds the lazy construction of the NLP's
+        # derivative functions on the first solve of a built problem
+        own = float(stats.get("t_wall_total", elapsed))
+        return Xv, Uv, ok and bool(stats.get("success", ok)), status, iters, own, elapsed, lam
+
+
+_PROBLEMS: dict = {}
+
+
+def _problem(key, build):
+    # one NLP per (model, device, limits, goal kind, N, objective, solver): re-solves (a warm NMPC
+    # step, the slack rounds) skip the symbolic build, which costs more than a warm solve
+    prob = _PROBLEMS.get(key)
+    if prob is None:
+        if len(_PROBLEMS) >= 16:
+            _PROBLEMS.pop(next(iter(_PROBLEMS)))
+        prob = _PROBLEMS[key] = build()
+        return prob, False
+    return prob, True
+
+
+# ----------------------------------------------------------------------------- guesses
+def _simulate_chart(stage_map, start, chart, T, N, n_profile=None):
+    """RK4 of the OCP's states under a chart profile chart(t) (callable -> (u, ud, udd, w))."""
+    t = np.linspace(0.0, T, N + 1)
+    X = np.zeros((N + 1, _NX))
+    X[0, :13] = start
+    X[0, _IT] = T
+    U = np.zeros((N, _NU))
+    for k in range(N + 1):
+        u, ud, udd, w = chart(t[k])
+        X[k, _IU], X[k, _IUD], X[k, _IUDD] = u, ud, udd
+        if k < N:
+            U[k, :2] = w
+            X[k + 1] = np.asarray(stage_map(X[k], U[k], np.zeros(3))).ravel()
+            X[k + 1, 13:19] = 0.0  # overwritten by the profile at the next node
+    return t, X, U
+
+
+def _bump(direction, amplitude, T, reverse: bool = False):
+    """A smooth tilt-and-return profile (sin^2, or one period of sin^3 with ``reverse``) and its jet."""
+    d = np.asarray(direction, float)
+
+    def chart(t):
+        x = math.pi * min(max(t / T, 0.0), 1.0)
+        om = math.pi / T
+        if not reverse:
+            # sin^2 x = (1 - cos 2x) / 2
+            f = (1 - math.cos(2 * x)) / 2
+            f1 = om * math.sin(2 * x)
+            f2 = 2 * om**2 * math.cos(2 * x)
+            f3 = -4 * om**3 * math.sin(2 * x)
+        else:
+            f = math.sin(2 * x) / 1.0 * math.sin(x) ** 2
+            # differentiate numerically: only a guess
+            hs = 1e-4 * T
+            vals = [math.sin(2 * math.pi * min(max((t + i * hs) / T, 0.0), 1.0)) *
+                    math.sin(math.pi * min(max((t + i * hs) / T, 0.0), 1.0)) ** 2 for i in (-1, 0, 1)]
+            f1 = (vals[2] - vals[0]) / (2 * hs)
+            f2 = (vals[2] - 2 * vals[1] + vals[0]) / hs**2
+            f3 = 0.0
+        return amplitude * f * d, amplitude * f1 * d, amplitude * f2 * d, amplitude * f3 * d
+    return chart
+
+
+def _steering(rhs, start):
+    """Chart directions of the largest yaw and pitch acceleration at the start (sensitivities)."""
+    X = ca.SX.sym("X", _NX)
+    f = rhs(X, ca.DM.zeros(_NU), ca.DM.zeros(3))
+    J = ca.Function("sens", [X], [ca.jacobian(f[[10, 11]], X[_IU])])
+    x0 = np.concatenate([start, np.zeros(_NX - 13)])
+    S = np.asarray(J(x0))  # rows (q_dot, r_dot), columns (ux, uy)
+    yaw = S[1] / max(np.linalg.norm(S[1]), 1e-12)
+    pitch = S[0] / max(np.linalg.norm(S[0]), 1e-12)
+    return yaw, pitch
+
+
+def _reach(constraints, direction, margin):
+    """|u| of the workspace boundary along a chart direction, less the margin (a ray of beta_max)."""
+    alpha = math.atan2(direction[1], direction[0]) % (2 * math.pi)
+    b, _ = beta_max(constraints, np.array([alpha]))
+    return math.sin(float(b[0])) * (1 - 10 * margin) - 1e-3
+
+
+# ----------------------------------------------------------------------------- the API
+def _check(vehicle, device, goal, objective, N, solver, substeps, duration, max_cpu_time):
+    if not isinstance(goal, Goal):
+        raise InputTypeError(f"goal must be a HeadingChange, DepthChange, Helix, TurningCircle or ReachPoint, "
+                             f"got {type(goal).__name__}")
+    if objective not in OBJECTIVES:
+        raise InputError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    if solver not in SOLVERS:
+        raise InputError(f"solver must be one of {SOLVERS}, got {solver!r}")
+    if solver == "fatrop" and not ca.has_nlpsol("fatrop"):
+        raise InputError("solver 'fatrop' is not available in this CasADi build; use 'ipopt'")
+    for name, val, lo, hi in (("N", N, 5, 1000), ("substeps", substeps, 1, 20)):
+        if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or not lo <= val <= hi:
+            raise InputError(f"{name} must be an integer in [{lo}, {hi}], got {val!r}")
+    if duration is not None:
+        if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not (
+                math.isfinite(duration) and 0.1 <= duration <= 1e4):
+            raise InputError(f"duration must be a number in [0.1, 1e4] s, got {duration!r}")
+        if objective != "energy":
+            raise InputError("duration is the fixed horizon of objective='energy'; the minimum-time plan finds its own")
+    if isinstance(max_cpu_time, bool) or not isinstance(max_cpu_time, (int, float)) or not max_cpu_time > 0:
+        raise InputError(f"max_cpu_time must be a number > 0 s, got {max_cpu_time!r}")
+
+
+def _goal_values(goal, T_fixed):
+    dpsi = getattr(goal, "delta_psi", getattr(goal, "psi", 0.0))
+    dz = getattr(goal, "delta_z", 0.0)
+    return np.array([dpsi, dz, getattr(goal, "x", 0.0), getattr(goal, "y", 0.0), T_fixed or 0.0])
+
+
+def _guess(prob, substeps, constraints, limits, goal, start):
+    """A physical first guess: a smooth tilt towards the goal, its duration by secant on the goal."""
+    yaw_dir, pitch_dir = _steering(prob.rhs, start)
+    N = prob.N
+    dpsi = float(getattr(goal, "delta_psi", 0.0))
+    dz = float(getattr(goal, "delta_z", 0.0))
+    if isinstance(goal, ReachPoint):
+        dpsi = math.atan2(goal.y, goal.x) if goal.x > 0 or goal.y else goal.psi
+    yaw_d = np.sign(dpsi) * yaw_dir if abs(dpsi) > 0 else np.zeros(2)
+    pitch_d = -np.sign(dz) * pitch_dir if abs(dz) > 0 else np.zeros(2)
+    if isinstance(goal, Helix):
+        direction = yaw_d + 0.5 * pitch_d
+    else:
+        direction = yaw_d if abs(dpsi) > 0 else pitch_d
+    direction = direction / max(np.linalg.norm(direction), 1e-12)
+    amp = 0.7 * _reach(constraints, direction, limits.workspace_margin)
+
+    def miss(T):
+        prof = _bump(direction, amp, T, reverse=abs(dpsi) == 0)
+        # RK4 steps of at most 50 ms: the yaw rate answers a tilt within ~0.3 s (measured), so
+        # longer steps of a long guess diverge
+        sub = max(substeps, math.ceil(T / (N * 0.05)))
+        _, X, U = _simulate_chart(_stage(prob.rhs, sub, N), start, prof, T, N)
+        if abs(dpsi) > 0:
+            return X[-1, 5] - dpsi, X, U
+        return X[-1, 2] - dz, X, U
+
+    speed = goal.speed
+    if isinstance(goal, ReachPoint):
+        T = math.hypot(goal.x, goal.y) / speed * 1.2
+    elif abs(dpsi) > 0:
+        # ~0.6 rad/s: the REMUS-class hull's yaw rate at full tilt (measured 0.66 rad/s)
+        T = max(2.0, abs(dpsi) / 0.6)
+    else:
+        T = max(2.0, abs(dz) / (0.3 * speed) * 2)
+    m, X, U = miss(T)
+    # a few secant steps on T: the guess reaches roughly the goal (an exact one is the OCP's job)
+    T_prev, m_prev = T * 1.5, miss(T * 1.5)[0]
+    for _ in range(8):
+        if abs(m) < 0.05 * max(abs(dpsi), abs(dz), 1e-3) or m == m_prev:
+            break
+        Tn = T - m * (T - T_prev) / (m - m_prev)
+        Tn = min(max(Tn, 0.5 * T), 2.0 * T, 600.0)
+        T_prev, m_prev = T, m
+        T = max(Tn, 0.5)
+        m, X, U = miss(T)
+    X[:, _IT] = T
+    U[:, 2] = 0.0
+    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(U))):
+        # a guess that diverged: the straight run at the start, the OCP finds its way from there
+        X = np.tile(np.concatenate([start, np.zeros(_NX - 13)]), (N + 1, 1))
+        X[:, 0] = goal.speed * np.linspace(0.0, T, N + 1)
+        X[:, _IT] = T
+        U = np.zeros((N, _NU))
+    return X, U
+
+
+def _scales(guess_X, start, goal, thruster):
+    span = max(np.abs(guess_X[:, :3]).max(), 1.0)
+    speed = max(goal.speed, 0.1)
+    T = float(guess_X[0, _IT])
+    scale = np.array([span, span, span, 1, 1, 1, speed, speed, speed, 1, 1, 1,
+                      max(abs(start[12]), 1.0), 0.5, 0.5, 1.0, 1.0, 5.0, 5.0, T])
+    uscale = np.array([50.0, 50.0, _thruster_ndot_max(thruster)])
+    return scale, uscale
+
+
+def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: ManoeuvreLimits | None = None,
+                   objective: str = "time", N: int = 50, solver: str = "ipopt", duration: float | None = None,
+                   substeps: int = 2, current=(0.0, 0.0, 0.0), rate: float = 1000.0, check: bool = True,
+                   track_tolerance: float = 0.01, heading_tolerance: float = math.radians(1.0),
+                   goal_tolerance: float = 0.01, sim_dt: float = 0.01, warm_start: ManoeuvrePlan | None = None,
+                   max_cpu_time: float = 20.0) -> ManoeuvrePlan:
+    """Plan a manoeuvre of ``vehicle`` steered by ``device`` (optimal control, then the planner, then a check).
+
+    See the module docstring for the OCP, the timing choice and the consistency check.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle (SI).
+    device : Geometry or Mechanism
+        The thrust-vectoring mechanism.
+    goal : HeadingChange, DepthChange, Helix, TurningCircle or ReachPoint
+        What to do (relative to a straight steady run at ``goal.speed``).
+    thruster : Thruster, optional
+        The propulsion (default ``Thruster.for_vehicle(vehicle)``).
+    limits : ManoeuvreLimits, optional
+        Actuator, device, rpm and vehicle state limits (default :class:`ManoeuvreLimits`).
+    objective : {"time", "energy"}
+        Minimum time (free T), or minimum shaft energy at the fixed ``duration``.
+    N : int
+        Shooting intervals (5 to 1000; default 50).
+    solver : {"ipopt", "fatrop"}
+        The NLP solver (FATROP exploits the stage structure; both give the same optimum).
+    duration : float, optional
+        The horizon of ``objective="energy"`` [s] (default 1.3 times the minimum time, planned first).
+    substeps : int
+        RK4 steps per interval of the initial guess's simulation (default 2).
+    current : (float, float, float)
+        Constant ocean current, NED [m/s] (the OCP and the simulation).
+    rate : float
+        Control rate of the stroke setpoints [Hz] (default 1 kHz).
+    check : bool
+        Simulate the setpoints and check them against the OCP (default True).
+    track_tolerance : float
+        Largest position difference between simulation and OCP at the nodes, as a fraction of the
+        distance travelled (default 1 %).
+    heading_tolerance : float
+        Largest heading error of the simulation at the end [rad] (default 1 deg).
+    goal_tolerance : float
+        Largest depth / point error at the end, as a fraction of the goal's depth change or
+        distance (default 1 %).
+    sim_dt : float
+        Step of the simulation [s].
+    warm_start : ManoeuvrePlan, optional
+        A previous plan: its states and controls (re-sampled onto this N) start the solve, and its
+        multipliers too when the problem is the same (IPOPT).
+    max_cpu_time : float
+        CPU-time cap of each solve [s] (default 20).
+
+    Returns
+    -------
+    ManoeuvrePlan
+        The plan: OCP solution, verified stroke trajectory, simulation, solver statistics.
+
+    Raises
+    ------
+    InputError, InputTypeError
+        Bad arguments (named with the accepted range).
+    PlanningError
+        A goal the vehicle cannot reach under the limits (the speed beyond ``rpm_max``, a depth
+        outside ``limits.depth``), a solve that fails (names the solver's status), a trajectory
+        the planner's acceptance test refuses (names the limit).
+    ManoeuvreConsistencyError
+        The simulated setpoints miss the OCP's prediction (names the tolerance and the numbers).
+    """
+    _check(vehicle, device, goal, objective, N, solver, substeps, duration, max_cpu_time)
+    limits = limits if limits is not None else ManoeuvreLimits()
+    if not isinstance(limits, ManoeuvreLimits):
+        raise InputTypeError(f"limits must be a ManoeuvreLimits, got {type(limits).__name__}")
+    thruster = thruster if thruster is not None else Thruster.for_vehicle(vehicle)
+    current = np.asarray(current, float).reshape(3)
+    if not np.all(np.isfinite(current)):
+        raise InputError(f"current must be finite, got {current.tolist()}")
+    mechanism = mechanism_of(device)
+    constraints = default_constraints(mechanism.geometry, limits.device)
+    if isinstance(goal, (DepthChange, Helix)):
+        lo, hi = limits.depth
+        if not lo <= goal.delta_z <= hi:
+            raise PlanningError(f"{goal.describe()}: the depth change {goal.delta_z:g} m leaves the allowed depth "
+                                f"range [{lo:g}, {hi:g}] m (limits.depth)", constraint="depth")
+    if objective == "energy" and duration is None:
+        fastest = plan_manoeuvre(vehicle, device, goal, thruster=thruster, limits=limits, objective="time", N=N,
+                                 solver=solver, substeps=substeps, current=current, rate=rate, check=False,
+                                 max_cpu_time=max_cpu_time)
+        duration = 1.3 * fastest.duration
+        warm_start = warm_start or fastest
+    planner = Planner(mechanism, limits.actuators, constraints=constraints, rate=rate)
+    rpm_max = limits.rpm_max or _thruster_rpm_max(thruster)
+    key = None
+    try:
+        key = (vehicle, thruster, mechanism.geometry, limits, planner.plan_limits, type(goal), N, objective, solver,
+               float(max_cpu_time), warm_start is not None)
+        hash(key)
+    except TypeError:
+        key = None
+
+    def build():
+        return _Problem(vehicle, thruster, mechanism, constraints, limits, planner.plan_limits, type(goal), N,
+                        objective, solver, max_cpu_time, warm_start is not None)
+
+    prob, cached = _problem(key, build) if key is not None else (build(), False)
+    build_time = 0.0 if cached else prob.build_time
+    start = trim(vehicle, thruster, goal.speed, rpm_max=rpm_max, system=prob.system)
+    notes = []
+    lam = None
+    warm = warm_start is not None
+    if warm:
+        gX, gU = _resample(warm_start, N)
+        if duration is not None:
+            gX[:, _IT] = duration
+        if warm_start.stats.solver == solver and warm_start.states.shape[0] == N + 1:
+            lam = getattr(warm_start, "_lam", None)
+    else:
+        gX, gU = _guess(prob, substeps, constraints, limits, goal, start)
+        if duration is not None:
+            gX[:, _IT] = duration
+    scale, uscale = _scales(gX, start, goal, thruster)
+    gvals = _goal_values(goal, duration)
+    total = 0.0
+    solves = 0
+    last_error = None
+    # coarse grids leave the stroke rates more room between the nodes: start with more slack
+    slacks = _SLACKS if N >= 40 else _SLACKS[1:]
+    if warm and getattr(warm_start.stats, "slack", 0.0) in slacks:
+        slacks = slacks[slacks.index(warm_start.stats.slack):]
+    for slack in slacks:
+        Xv, Uv, ok, status, iters, elapsed, wall, lam_new = prob.solve(start, gvals, slack, scale, uscale, gX, gU,
+                                                                        current, lam)
+        total += wall
+        solves += 1
+        if not ok:
+            raise PlanningError(f"{goal.describe()}: the {solver} solve of the OCP failed ({status}, {iters} "
+                                f"iterations, {elapsed:.3g} s); the goal may be beyond the limits (rpm_max = "
+                                f"{rpm_max:g} rpm, the workspace, v/a/j of the sliders, |pitch| <= "
+                                f"{math.degrees(limits.pitch_max):g} deg)", constraint=f"{solver}: {status}")
+        stats = SolveStats(solver, status, ok, iters, elapsed, build_time, total, solves, slack, warm,
+                           constructed=(solves == 1 and not cached))
+        try:
+            traj, note = _trajectory(planner, Xv, Uv, elapsed)
+        except PlanningError as exc:
+            last_error = exc
+            notes.append(f"slack {slack:g}: {exc}; re-solved with more slack")
+            gX, gU, lam = Xv, Uv, lam_new
+            continue
+        notes.append(note)
+        break
+    else:
+        raise PlanningError(f"{goal.describe()}: the OCP's attitude exceeds a limit between its nodes even with "
+                            f"{slacks[-1]:g} of every limit kept free: {last_error}",
+                            constraint=getattr(last_error, "constraint", None))
+    times = np.linspace(0.0, Xv[0, _IT], N + 1)
+    strokes = np.asarray(prob.jets(Xv[:, _IU].T, Xv[:, _IUD].T, Xv[:, _IUDD].T, np.zeros((2, N + 1)))[0]).T
+    h = Xv[0, _IT] / N
+    pw = np.asarray(prob.power(Xv.T)).ravel()
+    energy = float(h * np.sum((pw[:-1] + pw[1:]) / 2))
+    plan = ManoeuvrePlan(goal=goal, objective=objective, times=times, states=Xv, controls=Uv, strokes=strokes,
+                         duration=float(Xv[0, _IT]), energy=energy, trajectory=traj, run=None, stats=stats,
+                         start=start, notes=tuple(notes))
+    object.__setattr__(plan, "_lam", lam_new)
+    if not check:
+        return plan
+    run, errors = _consistency(vehicle, mechanism, thruster, plan, current, sim_dt, track_tolerance,
+                               heading_tolerance, goal_tolerance)
+    out = dataclasses.replace(plan, run=run, errors=errors)
+    object.__setattr__(out, "_lam", lam_new)
+    return out
+
+
+def _resample(plan: ManoeuvrePlan, N: int):
+    """A previous plan's states and controls on N intervals (linear in normalised time)."""
+    n0 = plan.states.shape[0] - 1
+    s0 = np.linspace(0, 1, n0 + 1)
+    s1 = np.linspace(0, 1, N + 1)
+    X = np.stack([np.interp(s1, s0, plan.states[:, i]) for i in range(_NX)], axis=1)
+    c0 = (np.arange(n0) + 0.5) / n0
+    c1 = (np.arange(N) + 0.5) / N
+    U = np.stack([np.interp(c1, c0, plan.controls[:, i]) for i in range(_NU)], axis=1)
+    return X, U
+
+
+def _trajectory(planner: Planner, X, U, solve_time):
+    """The OCP's attitude as a verified Trajectory at the OCP's timing (see the module docstring)."""
+    N = U.shape[0]
+    T = float(X[0, _IT])
+    t = np.linspace(0.0, T, N + 1)
+    path = TimedChartPath(t, X[:, _IU], X[:, _IUD], X[:, _IUDD], U[:, :2])
+    bound = path.bind(planner.mechanism)
+    profile = TimeProfile(t=t, s=t.copy(), sd=np.ones(N + 1), sdd=np.zeros(N + 1), sigma=np.zeros(N),
+                          solve_time=solve_time, status="vehicle OCP (s = t)")
+    per = dense_ratios(bound, profile, planner.plan_limits, planner.dt, planner.dense)
+    ok, worst, ratios = plan_ratios(per, planner.plan_limits, planner.limits)
+    if not ok:
+        k = max(ratios, key=ratios.get)
+        raise PlanningError(f"the OCP's attitude reaches {worst:.6g} of a planning limit between its nodes "
+                            f"({k}: {ratios[k]:.6g} of the actuators')", constraint=k)
+    dt = planner.dt
+    n = int(math.ceil(T / dt - 1e-9)) + 1
+    ticks = np.minimum(np.arange(n) * dt, T)
+    P = bound.sample(ticks)
+    pos, vel, acc = P.d, P.dd.copy(), P.ddd.copy()
+    cert = certify_ticks(pos, vel, acc, planner.limits, dt)
+    if not cert.ok(CERTIFY_TOLERANCE, planner.limits, dt):
+        raise PlanningError(f"ruckig does not reproduce the OCP's stroke ticks (largest deviation "
+                            f"{cert.position:.3g} m)", constraint="ruckig tracking")
+    vel[-1] = 0.0
+    acc[-1] = 0.0
+    jerk = np.zeros_like(acc)
+    jerk[1:] = np.diff(acc, axis=0) / dt
+    emitted = EnforcedSamples(ticks, pos, vel, acc, jerk, ticks, pos, vel, acc)
+    traj = planner.acceptance.accept_plan(emitted, P.u, ticks, path, planned_duration=T, planned_ratios=ratios,
+                                          solve_time=solve_time, route="vehicle manoeuvre (OCP timing)",
+                                          notes=[f"the OCP's attitude at its own timing (s = t), {N} intervals"])
+    return traj, f"dense check: largest ratio {worst:.4g} of the planning limits"
+
+
+def _consistency(vehicle, mechanism, thruster, plan: ManoeuvrePlan, current, dt, track_tol, heading_tol, goal_tol):
+    """Simulate the plan's stroke setpoints and compare with the OCP (raises on a missed tolerance)."""
+    # simulate's propeller: a constant rpm command reached at the rate limit; the OCP's rate must
+    # be that ramp (the minimum-time plans run up to rpm_max at ndot_max) to be reproduced
+    n = plan.states[:, _IN]
+    target = float(n[-1])
+    ramp = plan.start[12] + np.sign(target - plan.start[12]) * np.minimum(
+        thruster.ndot_max * plan.times, abs(target - plan.start[12]))
+    dev = float(np.abs(n - ramp).max())
+    if dev > 0.005 * thruster.n_max:
+        raise ManoeuvreConsistencyError(
+            f"{plan.goal.describe()}: the OCP's propeller rate differs from a ramp to a constant command by "
+            f"{60 * dev:.4g} rpm (tolerance {60 * 0.005 * thruster.n_max:.4g} rpm): simulate drives the propeller "
+            "with one rpm command, so this plan's rpm profile cannot be checked", constraint="rpm profile",
+            measured=dev, tolerance=0.005 * thruster.n_max)
+    x0 = plan.start.copy()
+    run = simulate(vehicle, mechanism, plan.trajectory, plan.duration, thruster=thruster, current=tuple(current),
+                   dt=dt, x0=x0, rpm=min(60.0 * target, 60.0 * thruster.n_max))
+    pos_sim = np.stack([np.interp(plan.times, run.t, run.eta[:, i]) for i in range(3)], axis=1)
+    pos_ocp = plan.states[:, :3]
+    distance = float(np.sum(np.linalg.norm(np.diff(pos_ocp, axis=0), axis=1)))
+    track = float(np.linalg.norm(pos_sim - pos_ocp, axis=1).max())
+    errors = {"track": track, "distance": distance, "track_ratio": track / max(distance, 1e-12)}
+    g = plan.goal
+    end = run.eta[-1]
+    what = []
+    if errors["track_ratio"] > track_tol:
+        what.append(("track", f"the simulated track is {track:.4g} m from the OCP's prediction, "
+                     f"{100 * errors['track_ratio']:.3g} % of the {distance:.4g} m travelled (tolerance "
+                     f"{100 * track_tol:g} %)", track, track_tol * distance))
+    if isinstance(g, (HeadingChange, TurningCircle, Helix, ReachPoint)):
+        target = g.psi if isinstance(g, ReachPoint) else g.delta_psi
+        err = float(abs(end[5] - target))
+        errors["heading"] = err
+        if err > heading_tol:
+            what.append(("heading", f"the simulated heading misses the goal by {math.degrees(err):.4g} deg "
+                         f"(tolerance {math.degrees(heading_tol):g} deg)", err, heading_tol))
+    if isinstance(g, (DepthChange, Helix)):
+        err = float(abs(end[2] - g.delta_z))
+        errors["depth"] = err
+        if err > goal_tol * abs(g.delta_z):
+            what.append(("depth", f"the simulated depth misses the goal by {err:.4g} m, "
+                         f"{100 * err / abs(g.delta_z):.3g} % of {abs(g.delta_z):g} m (tolerance "
+                         f"{100 * goal_tol:g} %)", err, goal_tol * abs(g.delta_z)))
+    if isinstance(g, ReachPoint):
+        err = float(math.hypot(end[0] - g.x, end[1] - g.y))
+        dist = math.hypot(g.x, g.y)
+        errors["point"] = err
+        if err > goal_tol * dist:
+            what.append(("point", f"the simulated end point misses the goal by {err:.4g} m, {100 * err / dist:.3g} % "
+                         f"of {dist:.4g} m (tolerance {100 * goal_tol:g} %)", err, goal_tol * dist))
+    if what:
+        name, msg, measured, tol = what[0]
+        raise ManoeuvreConsistencyError(f"{g.describe()}: " + "; ".join(w[1] for w in what),
+                                        constraint=name, measured=measured, tolerance=tol)
+    return run, errors

@@ -1,0 +1,232 @@
+"""Manoeuvre planning of the vehicle: the OCP, its stroke trajectory and the consistency check.
+
+Expected values are independent of the planner: the heading and depth goals are the goals'
+numbers; the workspace margins are the ConstraintSet evaluated numerically on a dense
+re-sampling of the emitted chart; the stroke rates are finite differences of the emitted
+strokes against the ActuatorLimits; the reference turn is a plain RK4 of the system with the
+device held at its workspace boundary.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from oracles.reference_turn import reference_turn
+
+from thrustvec_opt.analysis.constraints import default_constraints
+from thrustvec_opt.errors import InputError, InputTypeError, PlanningError
+from thrustvec_opt.model.geometry import Geometry
+from thrustvec_opt.vehicle.goals import DepthChange, HeadingChange, Helix, ManoeuvreLimits, ReachPoint, TurningCircle
+from thrustvec_opt.vehicle.hull import Vehicle
+from thrustvec_opt.vehicle.manoeuvre import (
+    ManoeuvreConsistencyError,
+    TimedChartPath,
+    plan_manoeuvre,
+)
+from thrustvec_opt.vehicle.thruster import Thruster
+
+GEOMETRY = Geometry.paper()
+VEHICLE = Vehicle.remus100()
+
+
+@pytest.fixture(scope="module")
+def turn90():
+    return plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5), N=50)
+
+
+@pytest.fixture(scope="module")
+def turn_minus90():
+    return plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(-90.0), 1.5), N=50)
+
+
+# ----------------------------------------------------------------------------- goals
+@pytest.mark.parametrize("make, field", [
+    (lambda: HeadingChange(float("nan"), 1.5), "delta_psi"),
+    (lambda: HeadingChange(0.0, 1.5), "zero-length"),
+    (lambda: HeadingChange(1.0, 0.0), "speed"),
+    (lambda: HeadingChange(1.0, float("inf")), "speed"),
+    (lambda: DepthChange(0.0), "zero-length"),
+    (lambda: DepthChange(float("nan")), "delta_z"),
+    (lambda: Helix(1.0, 0.0), "Helix.delta_z"),
+    (lambda: TurningCircle(0.0), "turns"),
+    (lambda: ReachPoint(0.0, 0.0), "zero-length"),
+    (lambda: ReachPoint(float("nan"), 1.0), "ReachPoint.x"),
+    (lambda: ManoeuvreLimits(pitch_max=0.0), "pitch_max"),
+    (lambda: ManoeuvreLimits(depth=(5.0, 1.0)), "z_min < z_max"),
+])
+def test_bad_goals_refused_naming_the_limit(make, field):
+    with pytest.raises(InputError, match=field):
+        make()
+
+
+def test_goal_types_refused():
+    with pytest.raises(InputTypeError):
+        HeadingChange("90", 1.5)
+    with pytest.raises(InputTypeError, match="goal must be"):
+        plan_manoeuvre(VEHICLE, GEOMETRY, 1.57)
+
+
+def test_unreachable_goals_name_the_limit():
+    # a speed the propeller cannot hold at its rpm limit
+    with pytest.raises(PlanningError, match="rpm_max"):
+        plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(1.0, 9.0), N=20, check=False)
+    # a depth change outside the allowed depth range
+    with pytest.raises(PlanningError, match="limits.depth"):
+        plan_manoeuvre(VEHICLE, GEOMETRY, DepthChange(5.0), limits=ManoeuvreLimits(depth=(-1.0, 2.0)), N=20)
+
+
+def test_timed_chart_path_is_the_piecewise_cubic():
+    t = np.array([0.0, 1.0, 2.0])
+    u = np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.05]])
+    ud = np.array([[0.0, 0.0], [0.1, 0.02], [0.0, 0.0]])
+    udd = np.zeros((3, 2))
+    w = np.array([[0.3, 0.0], [-0.1, 0.1]])
+    p = TimedChartPath(t, u, ud, udd, w)
+    s = np.array([0.25, 1.5])
+    uu, du, ddu, dddu = p.jets(s)
+    expected = u[0] + ud[0] * 0.25 + w[0] * 0.25**3 / 6
+    assert np.allclose(uu[0], expected)
+    assert np.allclose(dddu, w)
+    # the CasADi expression (exact AD) agrees with the numpy closed form
+    ref = [np.asarray(v).T for v in p._chart_fn(s[None, :])]
+    for a, b in zip((uu, du, ddu, dddu), ref):
+        assert np.allclose(a, b)
+
+
+# ----------------------------------------------------------------------------- the 90 deg turn
+def test_heading_reached_in_ocp_and_simulation(turn90):
+    plan = turn90
+    assert plan.stats.success
+    psi = plan.state("psi")
+    assert abs(psi[-1] - math.radians(90.0)) < math.radians(1e-3)
+    # the simulated stroke setpoints reach the goal heading within 1 deg
+    assert abs(plan.run.eta[-1, 5] - math.radians(90.0)) < math.radians(1.0)
+    assert plan.errors["track_ratio"] < 0.01
+    assert plan.errors["heading"] < math.radians(1.0)
+
+
+def test_constraints_hold_on_dense_resampling(turn90):
+    traj = turn90.trajectory
+    cs = default_constraints(GEOMETRY, ManoeuvreLimits().device)
+    # the emitted ticks (1 kHz) evaluated numerically: every workspace margin >= 0
+    g = cs.evaluate_chart(traj.chart)
+    assert g.min() >= 0.0, cs.names[int(np.argmin(g.min(axis=0)))]
+    # stroke rates by finite differences within the actuators' limits
+    lim = ManoeuvreLimits().actuators
+    dt = 1.0 / traj.rate
+    v = np.diff(traj.strokes, axis=0) / dt
+    a = np.diff(v, axis=0) / dt
+    j = np.diff(a, axis=0) / dt
+    assert np.all(np.abs(v) <= np.asarray(lim.v_max) * (1 + 1e-6))
+    assert np.all(np.abs(a) <= np.asarray(lim.a_max) * (1 + 1e-6))
+    assert np.all(np.abs(j) <= np.asarray(lim.j_max) * (1 + 1e-6))
+    # the OCP's own nodes: rpm and pitch within their bounds
+    rpm = 60 * turn90.state("n")
+    assert rpm.max() <= 1525.0 * (1 + 1e-6)
+    assert np.abs(turn90.state("theta")).max() <= ManoeuvreLimits().pitch_max + 1e-6
+
+
+def test_minimum_time_beats_constant_tilt_reference(turn90):
+    t_ref, run = reference_turn(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5))
+    # the reference does the same task (heading reached, yaw rate stopped, device home) by a
+    # tilt-hold-counter-tilt of ruckig slews, simulated: a feasible manoeuvre the optimum beats
+    assert abs(run.eta[-1, 5] - math.radians(90.0)) < math.radians(0.5)
+    assert abs(run.nu[-1, 5]) < math.radians(0.5)
+    assert turn90.duration <= t_ref
+
+
+def test_mirrored_goals_give_mirrored_plans():
+    # the hull and the mechanism are mirror-symmetric about the vertical plane (the device's
+    # x-z plane maps to the body's x-z plane); the propeller's shaft torque and the spinning
+    # rotor are not, so they are switched off here
+    th = Thruster.for_vehicle(VEHICLE, torque_factor=0.0, rotor_inertia=0.0)
+    a = plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5), thruster=th, N=30, check=False)
+    b = plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(-90.0), 1.5), thruster=th, N=30, check=False)
+    assert abs(a.duration - b.duration) <= 1e-4 * a.duration
+    for name in ("y", "psi", "r", "v", "phi"):
+        sa, sb = a.state(name), b.state(name)
+        assert np.allclose(sa, -sb, atol=1e-3 * max(np.abs(sa).max(), 1e-3)), name
+    for name in ("x", "u", "theta", "n"):
+        sa, sb = a.state(name), b.state(name)
+        assert np.allclose(sa, sb, atol=1e-3 * max(np.abs(sa).max(), 1e-3)), name
+
+
+def test_propeller_torque_breaks_the_symmetry_slightly(turn90, turn_minus90):
+    # with the shaft torque's roll moment the two turns differ, by well under 1 % (measured 0.17 %)
+    assert abs(turn90.duration - turn_minus90.duration) <= 0.01 * turn90.duration
+    assert abs(turn_minus90.run.eta[-1, 5] + math.radians(90.0)) < math.radians(1.0)
+
+
+def test_trajectory_is_exportable(turn90):
+    traj = turn90.trajectory
+    assert traj.verification.ok()
+    assert traj.route.startswith("vehicle manoeuvre")
+    assert abs(traj.duration - turn90.duration) <= 1.0 / traj.rate
+
+
+def test_fatrop_same_optimum_or_refused_by_name(turn90):
+    import casadi as ca
+    if not ca.has_nlpsol("fatrop"):
+        pytest.skip("no fatrop in this CasADi build")
+    try:
+        plan = plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5), N=50, solver="fatrop",
+                              check=False)
+    except PlanningError as exc:
+        # FATROP's structure detection does not accept the collocation formulation (see the
+        # module docstring): the refusal names the solver
+        assert "fatrop" in str(exc)
+        return
+    assert abs(plan.duration - turn90.duration) <= 1e-3 * turn90.duration
+
+
+def test_warm_start_resolve(turn90):
+    cold = plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5), N=20, check=False)
+    goal = HeadingChange(math.radians(88.0), 1.5)
+    warm = plan_manoeuvre(VEHICLE, GEOMETRY, goal, N=20, check=False, warm_start=cold)
+    again = plan_manoeuvre(VEHICLE, GEOMETRY, goal, N=20, check=False)  # the same goal, cold
+    # the warm start reaches the same optimum (IPOPT's warm start saves few iterations here:
+    # measured 15-22 against 17-20 cold, so their numbers are reported, not compared)
+    assert warm.stats.warm and not again.stats.warm
+    assert abs(warm.duration - again.duration) <= 1e-3 * again.duration
+    assert abs(warm.state("psi")[-1] - math.radians(88.0)) < 1e-5
+
+
+def test_depth_change():
+    plan = plan_manoeuvre(VEHICLE, GEOMETRY, DepthChange(3.0, 1.5), N=40)
+    assert abs(plan.run.eta[-1, 2] - 3.0) <= 0.03
+    assert np.abs(plan.state("theta")).max() <= ManoeuvreLimits().pitch_max + 1e-6
+
+
+def test_energy_objective_uses_less_energy():
+    goal = HeadingChange(math.radians(45.0), 1.5)
+    fast = plan_manoeuvre(VEHICLE, GEOMETRY, goal, N=30, check=False)
+    eco = plan_manoeuvre(VEHICLE, GEOMETRY, goal, N=30, objective="energy", duration=1.3 * fast.duration,
+                         check=False)
+    assert eco.energy < fast.energy
+    assert abs(eco.duration - 1.3 * fast.duration) < 1e-6
+
+
+def test_consistency_error_names_tolerance(turn90):
+    with pytest.raises(ManoeuvreConsistencyError, match="tolerance") as info:
+        plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5), N=50, track_tolerance=1e-9,
+                       heading_tolerance=1e-12)
+    assert info.value.constraint in ("track", "heading")
+    assert info.value.measured > info.value.tolerance
+
+
+@pytest.mark.parametrize("goal", [Helix(math.radians(90.0), 3.0, 1.5), TurningCircle(1.0, 1.5),
+                                  ReachPoint(10.0, 10.0, math.radians(90.0), 1.5)], ids=["helix", "circle", "point"])
+def test_other_goals_reached_in_simulation(goal):
+    plan = plan_manoeuvre(VEHICLE, GEOMETRY, goal, N=30)
+    end = plan.run.eta[-1]
+    psi = goal.psi if isinstance(goal, ReachPoint) else goal.delta_psi
+    assert abs(end[5] - psi) < math.radians(1.0)
+    if isinstance(goal, Helix):
+        assert abs(end[2] - goal.delta_z) <= 0.01 * abs(goal.delta_z)
+    if isinstance(goal, ReachPoint):
+        assert math.hypot(end[0] - goal.x, end[1] - goal.y) <= 0.01 * math.hypot(goal.x, goal.y)
+    if isinstance(goal, TurningCircle):
+        # a full circle: the track comes back near the start line, its diameter a few body lengths
+        assert np.ptp(plan.run.eta[:, 1]) < 10 * VEHICLE.length
+    assert plan.errors["track_ratio"] < 0.01
