@@ -102,9 +102,6 @@ def test_turn_plans_and_simulates(tmp_path, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(raises=RuntimeError, strict=False,
-                   reason="plan_manoeuvre(DepthChange) passes a NaN scale to Opti.set_value (vehicle/manoeuvre.py, "
-                          "being written); passes once that is fixed")
 def test_depth_plans_and_simulates(tmp_path, capsys):
     rc = main(["vehicle", "depth", "5", "--intervals", "30", "--dt", "0.02", "--out", str(tmp_path), "--json"])
     assert rc == 0, capsys.readouterr().err

@@ -37,6 +37,7 @@ from .errors import (
     HomeInfeasibleError,
     InputError,
     InputTypeError,
+    ManoeuvreConsistencyError,
     OutputPathError,
     PlanningError,
     ResourceLimitError,
@@ -56,7 +57,7 @@ __all__ = [
     "Geometry", "Mechanism", "Pose", "ForwardResult",
     # every exception class (thrustvec_opt.errors), importable from the top level
     "ThrustvecError", "InputError", "ShapeError", "InputTypeError", "GeometryError", "DeviceLimitsError",
-    "HomeInfeasibleError", "DesignSpaceError", "ActuatorLimitsError", "WorkspaceError", "PlanningError",
+    "HomeInfeasibleError", "DesignSpaceError", "ActuatorLimitsError", "WorkspaceError", "PlanningError", "ManoeuvreConsistencyError",
     "ExportError", "OutputPathError", "ResourceLimitError", "SweepStoreError", "SweepError", "ConvergenceError",
     "BackendError",
     "CompilerError",

@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 import warnings
 
-__all__ = ["ThrustvecError", "InputError", "ShapeError", "InputTypeError", "GeometryError",
+__all__ = ["ManoeuvreConsistencyError", "ThrustvecError", "InputError", "ShapeError", "InputTypeError", "GeometryError",
            "DeviceLimitsError", "HomeInfeasibleError", "DesignSpaceError", "ActuatorLimitsError",
            "WorkspaceError", "PlanningError", "ExportError", "OutputPathError", "ResourceLimitError",
            "SweepStoreError", "SweepError",
@@ -296,3 +296,22 @@ def renamed(module: str, **aliases):
         raise AttributeError(f"module {module!r} has no attribute {name!r}")
 
     return __getattr__
+
+
+class ManoeuvreConsistencyError(PlanningError):
+    """The simulated stroke setpoints do not reproduce the OCP's plan within a tolerance.
+
+    Parameters
+    ----------
+    message : str
+        What failed, with the numbers.
+    constraint : str
+        The tolerance that failed (``"track"``, ``"heading"``, ``"depth"``, ``"point"``).
+    measured, tolerance : float
+        The measured difference and its tolerance (SI: m or rad).
+    """
+
+    def __init__(self, message: str, *, constraint: str, measured: float, tolerance: float):
+        super().__init__(message, constraint=constraint)
+        self.measured = measured
+        self.tolerance = tolerance

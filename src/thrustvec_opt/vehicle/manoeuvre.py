@@ -86,7 +86,7 @@ import numpy as np
 
 from ..analysis.constraints import default_constraints
 from ..analysis.workspace import beta_max
-from ..errors import InputError, InputTypeError, PlanningError
+from ..errors import InputError, InputTypeError, ManoeuvreConsistencyError, PlanningError
 from ..kinematics.mechanism import mechanism_of
 from ..planning.acceptance import CERTIFY_TOLERANCE, dense_ratios, plan_ratios
 from ..planning.enforce import EnforcedSamples, certify_ticks
@@ -119,25 +119,6 @@ _REGULARISATION = 1e-4
 #: Slack factors (fraction of each planning limit kept free) of the successive OCP solves when
 #: the dense re-sampling between the nodes finds a limit exceeded.
 _SLACKS = (0.03, 0.08, 0.15, 0.3)
-
-
-class ManoeuvreConsistencyError(PlanningError):
-    """The simulated stroke setpoints do not reproduce the OCP's plan within a tolerance.
-
-    Parameters
-    ----------
-    message : str
-        What failed, with the numbers.
-    constraint : str
-        The tolerance that failed (``"track"``, ``"heading"``, ``"depth"``, ``"point"``).
-    measured, tolerance : float
-        The measured difference and its tolerance (SI: m or rad).
-    """
-
-    def __init__(self, message: str, *, constraint: str, measured: float, tolerance: float):
-        super().__init__(message, constraint=constraint)
-        self.measured = measured
-        self.tolerance = tolerance
 
 
 @dataclass(frozen=True)
