@@ -57,7 +57,8 @@ __all__ = [
     "Geometry", "Mechanism", "Pose", "ForwardResult",
     # every exception class (thrustvec_opt.errors), importable from the top level
     "ThrustvecError", "InputError", "ShapeError", "InputTypeError", "GeometryError", "DeviceLimitsError",
-    "HomeInfeasibleError", "DesignSpaceError", "ActuatorLimitsError", "WorkspaceError", "PlanningError", "ManoeuvreConsistencyError",
+    "HomeInfeasibleError", "DesignSpaceError", "ActuatorLimitsError", "WorkspaceError", "PlanningError",
+    "ManoeuvreConsistencyError",
     "ExportError", "OutputPathError", "ResourceLimitError", "SweepStoreError", "SweepError", "ConvergenceError",
     "BackendError",
     "CompilerError",
