@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..errors import InputError, ShapeError, WorkspaceError
+from ..errors import InputError, InputTypeError, ShapeError, WorkspaceError
 from ..kinematics.mechanism import Mechanism
 from ..model.geometry import Geometry
 
@@ -41,11 +41,13 @@ def check_number(owner: str, name: str, value, *, minimum: float | None = None, 
 
     Raises
     ------
+    InputTypeError
+        If ``value`` is not a real number (an :class:`InputError` too).
     InputError
-        If ``value`` is not a real number, not finite, or out of range.
+        If it is not finite, or out of range.
     """
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InputError(f"{owner}.{name} must be a real number, got {value!r}")
+        raise InputTypeError(f"{owner}.{name} must be a real number, got {value!r:.60}")
     v = float(value)
     if not math.isfinite(v):
         raise InputError(f"{owner}.{name} must be finite, got {value!r}")

@@ -27,6 +27,7 @@ from ..kinematics.mechanism import mechanism_of
 from ..planning.trajectory import Trajectory
 from ..util.fileio import atomic_write_bytes, atomic_write_csv
 from ..util.resources import check_memory
+from .checks import number
 from .fins import Fins
 from .hull import Vehicle
 from .rk4 import CHUNK_STEPS, roll, roll_library, thrust_samples
@@ -311,9 +312,9 @@ def simulate(vehicle: Vehicle, device, commands, duration: float, *, thruster: T
     thruster = Thruster.for_vehicle(vehicle) if thruster is None else thruster
     if not isinstance(thruster, Thruster):
         raise InputTypeError(f"thruster must be a Thruster, got {type(thruster).__name__}")
-    duration = _positive("duration", duration)
-    dt = _positive("dt", dt)
-    step_tol = _positive("step_tol", step_tol)
+    duration = number("simulate", "duration", duration, positive=True)
+    dt = number("simulate", "dt", dt, positive=True)
+    step_tol = number("simulate", "step_tol", step_tol, positive=True)
     vc = np.asarray(current, float) if not isinstance(current, (str, bytes)) else None
     if vc is None or vc.shape != (3,) or not np.all(np.isfinite(vc)):
         raise InputError(f"current must be a finite (north, east, down) vector [m/s], got {current!r}")
@@ -323,7 +324,7 @@ def simulate(vehicle: Vehicle, device, commands, duration: float, *, thruster: T
                  lambda budget: f"at most {int(budget // (factor * _BYTES_PER_STEP))} steps (a larger dt or "
                                 f"a shorter run)")
     n_max = thruster.n_max
-    target = n_max if rpm is None else _number("rpm", rpm) / 60.0
+    target = n_max if rpm is None else number("simulate", "rpm", rpm) / 60.0
     if abs(target) > n_max * (1 + 1e-12):
         raise InputError(f"rpm = {target * 60:g} rev/min exceeds n_max = {n_max * 60:g} rev/min")
     if x0 is None:
@@ -393,20 +394,4 @@ def simulate(vehicle: Vehicle, device, commands, duration: float, *, thruster: T
     return VehicleRun(t=t, eta=X[:, :6], nu=X[:, 6:12], rpm=nr * 60.0, thrust=thrust,
                       strokes=d_all[grid], chart=u, step_error=step_error, dt=dt,
                       current=tuple(float(c) for c in vc), notes=notes)
-
-
-def _number(name, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InputTypeError(f"{name} must be a real number, got {value!r:.60}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise InputError(f"{name} must be finite, got {value!r}")
-    return v
-
-
-def _positive(name, value) -> float:
-    v = _number(name, value)
-    if not v > 0:
-        raise InputError(f"{name} must be > 0, got {value!r}")
-    return v
 
