@@ -18,6 +18,7 @@ error names the offending value and the limit it violates::
     |-- ActuatorLimitsError (ValueError)   an ActuatorLimits field (v/a/j of the sliders) is non-physical
     |-- WorkspaceError (ValueError)        an attitude or stroke pair cannot be reached
     |-- PlanningError (ValueError)         a planning request is infeasible (names constraint and point)
+    |   `-- ManoeuvreConsistencyError      a vehicle manoeuvre's simulated setpoints miss its plan (names the tolerance)
     |-- ExportError (ValueError)           a setpoint file cannot be written or does not verify
     |-- OutputPathError (ValueError)       an output path cannot be written
     |-- ResourceLimitError (ValueError)    a request would need more memory or work than is available
