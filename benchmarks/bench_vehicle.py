@@ -9,20 +9,32 @@
   errors. The issue's goal: >= 10x, and 0.5 s absolute; with and without the dt/2 step check
   (on by default).
 * The compiled RK4 roll against the same step in the CasADi VM (the fallback without a compiler).
+* The roll library: loading it from the disk cache against building it into an empty one, each in
+  a new Python process (the ``roll_library`` call alone; imports excluded).
+* The roll through ctypes (the package's loop, ``native/csrc/tvv_roll.c``) against CasADi's own
+  loader: ``casadi.external`` of the same generated step under ``mapaccum``, one call of all steps.
 * :func:`manoeuvre_rows`: the manoeuvre OCP (cold solve of a 90 deg heading change at N = 50 with
   IPOPT and FATROP, warm NMPC step at N = 20) through
   :func:`thrustvec_opt.vehicle.manoeuvre.plan_manoeuvre`, when it imports.
 """
 from __future__ import annotations
 
+import json
 import math
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
+import casadi as ca
 import numpy as np
 from common import Row, best_time
 from scipy.integrate import solve_ivp
 
 from thrustvec_opt import Mechanism
+from thrustvec_opt.native.toolchain import CFLAGS, build_library, find_compiler
 from thrustvec_opt.vehicle import Thruster, Vehicle, auv_system, rk4
 from thrustvec_opt.vehicle.simulate import simulate
 
@@ -105,6 +117,8 @@ def simulation_rows(size: str) -> list[Row]:
             f"issue target {TARGET_60S:g} s for 60 s", TARGET_60S * duration / 60.0, goal=1.0 if full else None),
     ]
     rows.append(_roll_row(vehicle, thruster, chart, x0, steps, rep))
+    rows.append(_library_row(vehicle, thruster, size))
+    rows.append(_external_row(vehicle, thruster, chart, x0, steps, rep))
     return rows
 
 
@@ -127,11 +141,90 @@ def _roll_row(vehicle, thruster, chart, x0, steps, rep) -> Row:
                note=f"largest relative difference {diff:.1e}; the VM is the fallback without a compiler")
 
 
+#: Run in a new process: the time of the REMUS 100 roll library's ``roll_library`` call (the cache
+#: directory from THRUSTVEC_CACHE_DIR), printed as JSON.
+_OPEN_LIBRARY = """
+import json, time
+from thrustvec_opt.vehicle import Thruster, Vehicle, rk4
+v = Vehicle.remus100()
+th = Thruster.for_vehicle(v)
+t0 = time.perf_counter()
+lib = rk4.roll_library(v, th, None)
+print(json.dumps({"seconds": time.perf_counter() - t0, "compiled": lib is not None}))
+"""
+
+
+def _open_in_new_process(cache: str) -> float:
+    """Seconds of ``roll_library`` in a fresh interpreter with the cache directory ``cache``."""
+    env = dict(os.environ, THRUSTVEC_CACHE_DIR=cache)
+    out = subprocess.run([sys.executable, "-c", _OPEN_LIBRARY], env=env, capture_output=True, text=True, check=True)
+    data = json.loads(out.stdout.strip().splitlines()[-1])
+    if not data["compiled"]:
+        raise RuntimeError(f"the roll library did not build: {out.stderr.strip()[-300:]}")
+    return data["seconds"]
+
+
+def _library_row(vehicle, thruster, size: str) -> Row:
+    """Build the roll library into an empty cache, then load it from that cache: each in a new
+    process, as a first and a later run of a user's script do."""
+    ops = rk4.step_function(vehicle, thruster, None).n_instructions()
+    case = f"compiled roll library of one vehicle ({ops} operations per RK4 step), each in a new process"
+    if find_compiler() is None:
+        return Row(NAME, "skipped", 0, "roll library load", 0.0, "roll library build", 0.0,
+                   note="no C compiler: simulate runs the CasADi VM")
+    builds, loads = [], []
+    for _ in range(1 if size == "tiny" else 2):
+        with tempfile.TemporaryDirectory(prefix="thrustvec_bench_rk4_") as tmp:
+            builds.append(_open_in_new_process(tmp))
+            loads.extend(_open_in_new_process(tmp) for _ in range(REPEAT[size]))
+    return Row(NAME, case, 1, "load from the disk cache (generate the source for the key, dlopen)", min(loads),
+               "build into an empty cache (generate, compile)", min(builds),
+               note=f"{' '.join(CFLAGS)}; the roll_library call in a fresh interpreter, imports excluded")
+
+
+def _external_row(vehicle, thruster, chart, x0, steps, rep) -> Row:
+    """The roll of ``steps`` steps through ctypes against ``casadi.external`` of the same
+    generated step under ``mapaccum`` (CasADi's loader and loop, numpy arguments), one call."""
+    compiler = find_compiler()
+    if compiler is None:
+        return Row(NAME, "skipped", 0, "compiled C roll (ctypes)", 0.0, "casadi.external + mapaccum", 0.0,
+                   note="no C compiler")
+    lib = rk4.roll_library(vehicle, thruster, None)
+    step = rk4.step_function(vehicle, thruster, None)
+    W = np.zeros((3, steps, 7))
+    W[:, :, 0:2] = chart
+    vc = np.zeros(3)
+    with tempfile.TemporaryDirectory(prefix="thrustvec_bench_ext_") as tmp:
+        cg = ca.CodeGenerator("ext_rk4.c", {"casadi_real": "double"})   # CasADi's defaults: exported symbols
+        cg.add(step)
+        cg.generate(tmp + os.sep)
+        target = Path(tmp) / "ext_rk4.so"
+        build_library({"ext_rk4.c": (Path(tmp) / "ext_rk4.c").read_text()}, compiler, target)
+        rolled = ca.external(step.name(), str(target)).mapaccum("ext_roll", steps)
+
+        def external():
+            res = rolled(x=x0, w0=W[0].T, w1=W[1].T, w2=W[2].T, v_c=np.tile(vc[:, None], (1, steps)),
+                         h=np.full((1, steps), DT))
+            return np.asarray(res["x_next"], float).T
+
+        def ctypes_roll():
+            return rk4.roll(vehicle, thruster, None, DT, x0, W, vc, library=lib)
+
+        ext, own = external(), ctypes_roll()[1:]
+        diff = float(np.max(np.abs(ext - own) / np.maximum(np.abs(own), 1e-300)))
+        t_own = best_time(ctypes_roll, repeat=rep)
+        t_ext = best_time(external, repeat=rep)
+    return Row(NAME, f"RK4 roll of {steps} steps, one call: the package's ctypes loop vs CasADi's loader", 1,
+               "compiled C roll (ctypes)", t_own, "casadi.external of the same step, mapaccum", t_ext,
+               note=f"same generated step, same compiler and flags; largest relative difference {diff:.1e}")
+
+
 def manoeuvre_rows(size: str) -> list[Row]:
     """The manoeuvre OCP rows (issue 27's targets: cold solve <= 1 s, warm NMPC step <= 50 ms).
 
     Through :func:`thrustvec_opt.vehicle.manoeuvre.plan_manoeuvre` when it imports (an empty list
-    otherwise). Cold: a 90 deg heading change at 1.5 m/s, N = 50, IPOPT and
+    otherwise). Cold: a 90 deg heading change at 1.5 m/s, N = 50, IPOPT (stage functions in
+    CasADi's VM, and compiled: the first call compiles them into the cache once, ~45 s) and
     FATROP, each problem's NLP built once first (the first call's time in the note), then timed
     from the trimmed straight run's initial guess; warm: the same goal at N = 20 warm-started
     from its own plan (the NMPC re-solve). ``check=False``: the OCP and the planner pass, without
@@ -152,45 +245,94 @@ def manoeuvre_rows(size: str) -> list[Row]:
     n_cold = 50
     rep = 1 if size == "small" else 2
     rows = []
-    for solver in ("ipopt", "fatrop"):
+    for solver, compiled in (("ipopt", False), ("ipopt", True), ("fatrop", False)):
         t0 = time.perf_counter()
+        what = f"{solver}, compiled kernels" if compiled else solver
         try:
-            first = plan_manoeuvre(vehicle, mech, goal, N=n_cold, solver=solver, check=False)
+            first = plan_manoeuvre(vehicle, mech, goal, N=n_cold, solver=solver, check=False, compiled=compiled)
         except Exception as exc:  # noqa: BLE001 -- a failing solver is a row, not a failed benchmark
-            rows.append(Row(NAME, "skipped", 0, f"plan_manoeuvre ({solver})", 0.0, "issue target 1 s", 1.0,
+            rows.append(Row(NAME, "skipped", 0, f"plan_manoeuvre ({what})", 0.0, "issue target 1 s", 1.0,
                             note=f"cold solve N = {n_cold} failed: {type(exc).__name__}: {str(exc)[:120]}"))
             continue
         t_first = time.perf_counter() - t0
         stats = []
 
-        def cold(solver=solver, stats=stats):
-            stats.append(plan_manoeuvre(vehicle, mech, goal, N=n_cold, solver=solver, check=False).stats)
+        def cold(solver=solver, stats=stats, compiled=compiled):
+            stats.append(plan_manoeuvre(vehicle, mech, goal, N=n_cold, solver=solver, check=False,
+                                        compiled=compiled).stats)
 
         t_cold = best_time(cold, repeat=rep)
         best = min(stats, key=lambda s: s.total_time)
-        rows.append(Row(NAME, f"90 deg heading change at 1.5 m/s, N = {n_cold}, cold start ({solver})", 1,
-                        f"plan_manoeuvre(solver={solver!r}, check=False)", t_cold, "issue target 1 s", 1.0,
+        rows.append(Row(NAME, f"90 deg heading change at 1.5 m/s, N = {n_cold}, cold start ({what})", 1,
+                        f"plan_manoeuvre(solver={solver!r}, compiled={compiled}, check=False)", t_cold,
+                        "issue target 1 s", 1.0,
                         goal=1.0,
                         note=f"T = {first.duration:.3f} s; {best.iterations} iterations, solver "
-                             f"{best.solve_time:.3g} s of the call; first call with the NLP build {t_first:.2f} s"))
+                             f"{best.solve_time:.3g} s of the call; first call with the NLP build "
+                             f"{'(and the kernels compiled or loaded) ' if compiled else ''}{t_first:.2f} s"))
     try:
-        base = plan_manoeuvre(vehicle, mech, goal, N=20, check=False)
+        base = plan_manoeuvre(vehicle, mech, goal, N=20, check=False, compiled=True)
+        plan_manoeuvre(vehicle, mech, goal, N=20, check=False, warm_start=base, compiled=True)  # builds it
         warm_stats = []
 
         def warm():
-            warm_stats.append(plan_manoeuvre(vehicle, mech, goal, N=20, check=False, warm_start=base).stats)
+            warm_stats.append(plan_manoeuvre(vehicle, mech, goal, N=20, check=False, warm_start=base,
+                                             compiled=True).stats)
 
         t_warm = best_time(warm, repeat=rep + 1)
         best = min(warm_stats, key=lambda s: s.total_time)
-        rows.append(Row(NAME, "NMPC step: the same turn at N = 20, warm-started (ipopt)", 1,
-                        "plan_manoeuvre(N=20, warm_start=plan, check=False)", t_warm, "issue target 50 ms", 0.050,
+        rows.append(Row(NAME, "NMPC step: the same turn at N = 20, warm-started (ipopt, compiled kernels)", 1,
+                        "plan_manoeuvre(N=20, warm_start=plan, compiled=True, check=False)", t_warm,
+                        "issue target 50 ms", 0.050,
                         goal=1.0,
                         note=f"{best.iterations} iterations, solver {best.solve_time * 1e3:.3g} ms of the call"))
     except Exception as exc:  # noqa: BLE001
         rows.append(Row(NAME, "skipped", 0, "plan_manoeuvre warm (ipopt)", 0.0, "issue target 50 ms", 0.050,
                         note=f"warm NMPC step failed: {type(exc).__name__}: {str(exc)[:120]}"))
+    rows += closed_loop_rows(size)
     return rows
 
 
+def closed_loop_rows(size: str) -> list[Row]:
+    """The closed loop (issue 27, section 4): the 90 deg turn re-solved at 10 Hz on a disturbed plant.
+
+    The plant: REMUS 100 with 1.1 x added mass and 0.9 x damping in a 0.2 m/s cross current (the
+    controller measures the current, not the model error); the row's time is the median re-solve
+    against the 0.1 s control period (real time at 10 Hz), the note the goal errors and the
+    slowest step. Not at ``tiny`` (about a minute).
+    """
+    from thrustvec_opt.vehicle import track_manoeuvre
+    from thrustvec_opt.vehicle.goals import HeadingChange
+
+    if size == "tiny":
+        return [Row(NAME, "skipped", 0, "track_manoeuvre (re-solves of plan_manoeuvre's OCP)", 0.0,
+                    "control period 0.1 s", 0.1, note="the closed-loop row runs at the small and full sizes")]
+    vehicle, mech = Vehicle.remus100(), Mechanism()
+    try:
+        run = track_manoeuvre(vehicle, mech, HeadingChange(math.radians(90.0), 1.5),
+                              plant=vehicle.perturbed(added_mass=1.1, damping=0.9), current=(0.0, 0.2, 0.0),
+                              progress=False)
+    except Exception as exc:  # noqa: BLE001
+        return [Row(NAME, "skipped", 0, "track_manoeuvre (re-solves of plan_manoeuvre's OCP)", 0.0,
+                    "control period 0.1 s", 0.1, note=f"failed: {type(exc).__name__}: {str(exc)[:160]}")]
+    e, st = run.errors, run.solve_times
+    retries = sum("re-solved cold" in n for n in run.notes)
+    return [Row(NAME, "closed loop: 90 deg turn at 10 Hz, plant 1.1 x added mass, 0.9 x damping, 0.2 m/s cross "
+                      "current (median re-solve, N = 20, compiled)", 1,
+                "track_manoeuvre (re-solves of plan_manoeuvre's OCP)", float(np.median(st)),
+                "control period 0.1 s (real time)", 0.1, goal=1.0,
+                note=f"{st.size} re-solves, median {np.median(run.iterations):.0f} iterations, slowest "
+                     f"{np.max(st):.2f} s, {retries} cold retries; final heading error "
+                     f"{math.degrees(abs(e['heading'])):.3f} deg, |r| {e['yaw_rate']:.1e} rad/s; track "
+                     f"{e['track']:.2f} m off the still-water plan over {e['distance']:.2f} m (the current's "
+                     f"drift); largest stroke rate {e['limit_ratio']:.3f} of the actuators' limit")]
+
+
 def run(size: str) -> list[Row]:
-    return simulation_rows(size) + manoeuvre_rows(size)
+    rows = simulation_rows(size)
+    try:
+        rows += manoeuvre_rows(size)
+    except Exception as exc:  # noqa: BLE001 -- a failing OCP is a row; the simulation rows stand alone
+        rows.append(Row(NAME, "skipped", 0, "plan_manoeuvre", 0.0, "issue targets 1 s / 50 ms", 1.0,
+                        note=f"the manoeuvre rows failed: {type(exc).__name__}: {str(exc)[:160]}"))
+    return rows

@@ -91,10 +91,10 @@ def codegen_block(facts, rows) -> str:
     return "\n".join([_machine_line(facts), "", *_table(picked)])
 
 
-def _noted_block(benchmark: str):
-    """A renderer of every row of one benchmark, with its note."""
+def _noted_block(benchmark: str, keep=None):
+    """A renderer of every row of one benchmark (those ``keep(row)`` accepts), with its note."""
     def render(facts, rows) -> str:
-        picked = [r for r in rows if r["benchmark"] == benchmark]
+        picked = [r for r in rows if r["benchmark"] == benchmark and (keep is None or keep(r))]
         out = [_machine_line(facts), "", "| case | project | baseline | ratio | goal | note |",
                "|---|---|---|---|---|---|"]
         for r in picked:
@@ -111,11 +111,25 @@ def _noted_block(benchmark: str):
 planning_block = _noted_block("planner")
 
 
+def _simulation_row(row: dict[str, str]) -> bool:
+    """A vehicle row of the simulation (not of the manoeuvre OCP, ``plan_manoeuvre``)."""
+    return "plan_manoeuvre" not in row["project"]
+
+
+#: docs/vehicle.md: the simulation rows of the vehicle benchmark (simulate vs solve_ivp, the
+#: compiled roll vs the VM and vs casadi.external, the library's build and load).
+vehicle_block = _noted_block("vehicle", keep=_simulation_row)
+#: docs/vehicle.md: the manoeuvre OCP rows (cold solves IPOPT / compiled / FATROP, the warm step).
+manoeuvre_block = _noted_block("vehicle", keep=lambda row: not _simulation_row(row))
+
+
 #: (file relative to the repository, marker) -> renderer.
 BLOCKS = {("README.md", "bench"): readme_block, ("docs/codegen.md", "bench"): codegen_block,
           ("docs/planning.md", "bench:planner"): planning_block,
           ("docs/design.md", "bench:sweep"): _noted_block("sweep"),
-          ("docs/dynamics.md", "bench:dynamics"): _noted_block("dynamics")}
+          ("docs/dynamics.md", "bench:dynamics"): _noted_block("dynamics"),
+          ("docs/vehicle.md", "bench:vehicle"): vehicle_block,
+          ("docs/vehicle.md", "bench:manoeuvre"): manoeuvre_block}
 
 
 def first_run_block(data: dict) -> str:

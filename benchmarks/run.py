@@ -50,8 +50,9 @@ def table(rows: list[Row]) -> str:
     lines = [head, "|" + "---|" * 10]
     for r in rows:
         goal = f">= {r.goal:g}x" if r.goal is not None else ""
+        note = " ".join(r.note.split())   # one table line: an error message's newlines would end the row
         lines.append(f"| {r.benchmark} | {r.case} | {r.project} | {fmt_time(r.project_s)} | {r.baseline} | "
-                     f"{fmt_time(r.baseline_s)} | {r.speedup:.3g}x | {goal} | {r.met} | {r.note} |")
+                     f"{fmt_time(r.baseline_s)} | {r.speedup:.3g}x | {goal} | {r.met} | {note} |")
     return "\n".join(lines)
 
 

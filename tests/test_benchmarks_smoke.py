@@ -51,7 +51,7 @@ def test_docs_benchmark_blocks_equal_what_results_md_generates():
 
     rendered = docs_tables.blocks((BENCH / "results.md").read_text())
     assert {rel for rel, _ in rendered} == {"README.md", "docs/codegen.md", "docs/planning.md", "docs/design.md",
-                                           "docs/dynamics.md"}
+                                           "docs/dynamics.md", "docs/vehicle.md"}
     for (rel, marker), body in rendered.items():
         assert docs_tables.read_block(BENCH.parent / rel,
                                       marker) == body, f"{rel} is stale: run benchmarks/run.py --docs-only"
@@ -62,7 +62,8 @@ def test_docs_blocks_follow_a_new_results_file(tmp_path):
 
     import docs_tables
 
-    for rel in ("README.md", "docs/codegen.md", "docs/planning.md", "docs/design.md", "docs/dynamics.md"):
+    for rel in ("README.md", "docs/codegen.md", "docs/planning.md", "docs/design.md", "docs/dynamics.md",
+                "docs/vehicle.md"):
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(BENCH.parent / rel, tmp_path / rel)
     text = (BENCH / "results.md").read_text()

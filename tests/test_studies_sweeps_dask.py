@@ -1,6 +1,6 @@
 """Sweeps and multistarts on a Dask cluster: a LocalCluster of two worker processes gives the
 serial table bit for bit, through the API (``client.get_executor()``) and the CLI
-(``--scheduler``), and runs the starts of a multistart."""
+(``--scheduler``), also with a custom metrics object, and runs the starts of a multistart."""
 from __future__ import annotations
 
 import json
@@ -15,6 +15,7 @@ from thrustvec_opt.cli import main
 from thrustvec_opt.studies.design import load_table, open_store, sweep
 from thrustvec_opt.studies.executors import worker_count
 from thrustvec_opt.studies.multistart import optimise_multistart
+from thrustvec_opt.vehicle import VehicleMetrics
 
 GRID = {"l1": [0.06, 0.14], "r": [0.065, 0.0725, 0.08]}  # l1 = 60 mm < |R - r|: three points fail
 
@@ -77,3 +78,15 @@ def test_multistart_runs_its_starts_on_the_cluster(cluster):
     best = ms.best
     assert best.geometry.r == pytest.approx(0.080, abs=1e-9)
     assert best.value == workspace_boundary(best.geometry, resolution=math.radians(0.5)).inscribed_cone
+
+
+def test_a_custom_metrics_sweep_runs_on_the_cluster_unchanged(cluster):
+    # the vehicle's turning circles (no optimal control): the metrics object travels to the
+    # workers with the points; the rows equal the serial run's bit for bit
+    _, client = cluster
+    metrics = VehicleMetrics(turn=False, compare_rudder=False)
+    grid = {"cone_limit": [math.radians(45.0), math.radians(50.0)], "speed": [0.5, 1.5]}
+    table = sweep(grid, metrics=metrics, executor=client.get_executor(), progress=False)
+    serial_table = sweep(grid, metrics=metrics, progress=False, max_workers=1)
+    assert (table["error"] == "").all()
+    assert table.dtype == serial_table.dtype and table.tobytes() == serial_table.tobytes()

@@ -1,7 +1,8 @@
 """The vehicle model (issue 27, section 1): matrices, properties, coefficients, refusals.
 
 Expected values are computed here independently of the package (other formulas of the same
-quantities, or the published numbers), never read back from it.
+quantities, or the published numbers), never read back from it. The mass-matrix and Coriolis
+checks measure through ``tests/vehicle_checks.py`` (docs/vehicle.md quotes the same figures).
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
+import vehicle_checks
 
 from thrustvec_opt.errors import InputError, InputTypeError, ShapeError
 from thrustvec_opt.vehicle import Fins, Thruster, Vehicle, auv_system
@@ -55,21 +57,19 @@ def test_added_mass_imlay_form(remus):
 
 def test_mass_matrix_spd(remus):
     M = remus.mass_matrix
-    assert np.allclose(M, M.T, atol=0)
-    assert np.min(np.linalg.eigvalsh(M)) > 0
+    m = vehicle_checks.mass_matrix()          # quoted in docs/vehicle.md
+    assert m["asymmetry"] <= 1e-12 * m["eig_max"]
+    assert m["eig_min"] > 0
     # the CG offset couples surge-pitch and sway-roll with m z_g (Fossen 2021 eq. 3.44)
     assert M[0, 4] == pytest.approx(remus.mass * 0.02)
     assert M[1, 3] == pytest.approx(-remus.mass * 0.02)
 
 
 @pytest.mark.parametrize("munk", [False, True])
-def test_coriolis_does_no_work(remus, munk):
-    v = dataclasses.replace(remus, munk_moments=munk, damping=False)
-    for _ in range(20):
-        nu = RNG.normal(size=6)
-        cor, damp = (np.asarray(o, float).ravel() for o in v.hydrodynamics(nu))
-        assert abs(nu @ cor) < 1e-12 * (1 + np.abs(cor).max() * np.abs(nu).max())
-        assert np.all(damp == 0)
+def test_coriolis_does_no_work(munk):
+    m = vehicle_checks.coriolis(munk)          # quoted in docs/vehicle.md
+    assert m["work"] < vehicle_checks.TOL["coriolis"]
+    assert m["damping"] == 0
 
 
 def test_damping_dissipates(remus):

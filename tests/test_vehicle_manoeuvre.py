@@ -165,19 +165,38 @@ def test_trajectory_is_exportable(turn90):
     assert abs(traj.duration - turn90.duration) <= 1.0 / traj.rate
 
 
-def test_fatrop_same_optimum_or_refused_by_name(turn90):
+@pytest.fixture(scope="module")
+def turn90_n20():
+    return plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5), N=20, check=False)
+
+
+def test_fatrop_same_optimum(turn90_n20):
+    # the same NLP declared to FATROP's stage structure: a second, independent solver of it
     import casadi as ca
     if not ca.has_nlpsol("fatrop"):
         pytest.skip("no fatrop in this CasADi build")
-    try:
-        plan = plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5), N=50, solver="fatrop",
-                              check=False)
-    except PlanningError as exc:
-        # FATROP's structure detection does not accept the collocation formulation (see the
-        # module docstring): the refusal names the solver
-        assert "fatrop" in str(exc)
-        return
-    assert abs(plan.duration - turn90.duration) <= 1e-3 * turn90.duration
+    plan = plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5), N=20, solver="fatrop",
+                          check=False)
+    assert plan.stats.solver == "fatrop" and plan.stats.success
+    assert abs(plan.duration - turn90_n20.duration) <= 1e-4 * turn90_n20.duration
+    assert np.max(np.abs(plan.states[:, :3] - turn90_n20.states[:, :3])) <= 1e-3 * np.ptp(turn90_n20.states[:, 0])
+
+
+def test_compiled_kernels_same_optimum(turn90_n20):
+    # the stage functions as compiled C evaluate the same expressions as CasADi's VM
+    from thrustvec_opt.native.toolchain import find_compiler
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    plan = plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5), N=20, check=False,
+                          compiled=True)
+    assert plan.stats.iterations == turn90_n20.stats.iterations
+    assert abs(plan.duration - turn90_n20.duration) <= 1e-9 * turn90_n20.duration
+    np.testing.assert_allclose(plan.states, turn90_n20.states, rtol=1e-7, atol=1e-9)
+
+
+def test_compiled_argument_checked():
+    with pytest.raises(InputError, match="compiled"):
+        plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(90.0), 1.5), compiled="yes")
 
 
 def test_warm_start_resolve(turn90):

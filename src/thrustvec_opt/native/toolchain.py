@@ -140,7 +140,7 @@ def compiler_version(compiler: str) -> str:
         return f"unknown ({exc})"
 
 
-def build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
+def build_library(sources: dict[str, str], compiler: str, target: Path, flags: tuple | None = None) -> None:
     """Compile C ``sources`` into the shared library ``target`` atomically.
 
     The build runs in a private directory next to ``target`` (named like
@@ -156,6 +156,9 @@ def build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
         Path or command of the C compiler (run with :data:`CFLAGS` and ``-lm``).
     target : pathlib.Path
         Where the library goes; its folder is created if needed.
+    flags : tuple of str, optional
+        Compiler flags (default :data:`CFLAGS`; large generated code may ask for a lower
+        optimisation level, whose build is several times faster).
 
     Raises
     ------
@@ -165,6 +168,7 @@ def build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
     OSError
         The target folder cannot be created or written.
     """
+    flags = CFLAGS if flags is None else tuple(flags)
     target.parent.mkdir(parents=True, exist_ok=True)
     # named like fileio's temporaries, so that the build folders of killed builds are removed
     remove_stale_temporaries(target)
@@ -175,7 +179,7 @@ def build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
         out = tmp / target.name
         cfiles = [str(tmp / n) for n in sources if n.endswith(".c")]
         try:
-            proc = subprocess.run([compiler, *CFLAGS, "-I", str(tmp), "-o", str(out), *cfiles, "-lm"],
+            proc = subprocess.run([compiler, *flags, "-I", str(tmp), "-o", str(out), *cfiles, "-lm"],
                                   capture_output=True, text=True, timeout=300)
         except (OSError, subprocess.SubprocessError) as exc:
             raise CompilerError(f"cannot run the C compiler {compiler}: {exc}") from None
@@ -187,7 +191,7 @@ def build_library(sources: dict[str, str], compiler: str, target: Path) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def library_key(sources: dict[str, str], compiler: str, parts: Iterable[str] = ()) -> str:
+def library_key(sources: dict[str, str], compiler: str, parts: Iterable[str] = (), flags: tuple | None = None) -> str:
     """Cache key of a compiled library: a digest of everything its binary depends on.
 
     Parameters
@@ -198,6 +202,8 @@ def library_key(sources: dict[str, str], compiler: str, parts: Iterable[str] = (
         Path or command of the C compiler (its ``--version`` text enters the key too).
     parts : iterable of str, optional
         What else the caller baked into the code (e.g. a geometry's parameters).
+    flags : tuple of str, optional
+        The compiler flags (default :data:`CFLAGS`).
 
     Returns
     -------
@@ -205,8 +211,9 @@ def library_key(sources: dict[str, str], compiler: str, parts: Iterable[str] = (
         32 hexadecimal digits of a SHA-256 over ``parts``, the CasADi and package versions, the
         compiler and its version, :data:`CFLAGS`, the machine and platform, and the sources.
     """
+    flags = CFLAGS if flags is None else tuple(flags)
     h = hashlib.sha256()
-    for part in (*parts, ca.__version__, __version__, compiler, compiler_version(compiler), repr(CFLAGS),
+    for part in (*parts, ca.__version__, __version__, compiler, compiler_version(compiler), repr(flags),
                  platform.machine(), sys.platform):
         h.update(str(part).encode())
         h.update(b"\0")
@@ -233,7 +240,8 @@ def _open(path: Path, declare: Callable[[ctypes.CDLL], None]) -> ctypes.CDLL:
 
 
 def load_library(stem: str, sources: dict[str, str], declare: Callable[[ctypes.CDLL], None], *,
-                 compiler: str, cache_dir=None, parts: Iterable[str] = ()) -> tuple[ctypes.CDLL, Path]:
+                 compiler: str, cache_dir=None, parts: Iterable[str] = (),
+                 flags: tuple | None = None) -> tuple[ctypes.CDLL, Path]:
     """The shared library of ``sources``: from the process, the disk cache, or built now.
 
     One lock serialises the builds of a process (processes racing on one cache are safe: a
@@ -255,6 +263,8 @@ def load_library(stem: str, sources: dict[str, str], declare: Callable[[ctypes.C
         Default :func:`cache_directory`.
     parts : iterable of str, optional
         Extra parts of the cache key (:func:`library_key`).
+    flags : tuple of str, optional
+        Compiler flags (default :data:`CFLAGS`; part of the key).
 
     Returns
     -------
@@ -271,7 +281,7 @@ def load_library(stem: str, sources: dict[str, str], declare: Callable[[ctypes.C
         The cache directory cannot be written, or the library does not load after a rebuild.
     """
     cache = Path(cache_dir) if cache_dir is not None else cache_directory()
-    key = library_key(sources, compiler, tuple(parts))
+    key = library_key(sources, compiler, tuple(parts), flags)
     path = cache / f"{stem}_{key}{'.dll' if os.name == 'nt' else '.so'}"
     with _load_lock:
         if str(path) in _loaded:
@@ -281,10 +291,10 @@ def load_library(stem: str, sources: dict[str, str], declare: Callable[[ctypes.C
                 lib = _open(path, declare)
             except OSError:
                 # a library from a foreign machine sharing the home directory, or a damaged file
-                build_library(sources, compiler, path)
+                build_library(sources, compiler, path, flags)
                 lib = _open(path, declare)
         else:
-            build_library(sources, compiler, path)
+            build_library(sources, compiler, path, flags)
             lib = _open(path, declare)
         _loaded[str(path)] = lib
         return lib, path
@@ -292,7 +302,8 @@ def load_library(stem: str, sources: dict[str, str], declare: Callable[[ctypes.C
 
 def open_library(stem: str, sources: Callable[[], dict[str, str]], declare: Callable[[ctypes.CDLL], None], *,
                  what: str, compiler: str | None = None, cache_dir=None,
-                 parts: Iterable[str] = ()) -> tuple[ctypes.CDLL, Path] | None:
+                 parts: Iterable[str] = (), flags: tuple | None = None,
+                 build: bool = True) -> tuple[ctypes.CDLL, Path] | None:
     """:func:`load_library`, or None with the process's one :class:`CompiledFallbackWarning`.
 
     Parameters
@@ -312,6 +323,11 @@ def open_library(stem: str, sources: Callable[[], dict[str, str]], declare: Call
         Default :func:`cache_directory`.
     parts : iterable of str, optional
         Extra parts of the cache key.
+    flags : tuple of str, optional
+        Compiler flags (default :data:`CFLAGS`).
+    build : bool, optional
+        False: only a library already in the process or the disk cache (None, silently, when
+        there is none: the caller goes on without it).
 
     Returns
     -------
@@ -330,7 +346,12 @@ def open_library(stem: str, sources: Callable[[], dict[str, str]], declare: Call
     if memo in _failed:
         return None
     try:
-        return load_library(stem, sources(), declare, compiler=compiler, cache_dir=cache, parts=parts)
+        text = sources()
+        if not build:
+            key = library_key(text, compiler, parts, flags)
+            if not (cache / f"{stem}_{key}{'.dll' if os.name == 'nt' else '.so'}").exists():
+                return None
+        return load_library(stem, text, declare, compiler=compiler, cache_dir=cache, parts=parts, flags=flags)
     except CompilerError as exc:
         reason = f"could not build {what} ({exc})"
         advice = "Check the compiler, or set THRUSTVEC_CC to another one (THRUSTVEC_CC=none silences this)."

@@ -17,6 +17,10 @@ and accept any :class:`concurrent.futures.Executor`, e.g. ``distributed.Client(A
 submitted a few at a time (bounded memory), a failing point is a row with its error, and
 with ``store=`` the results stream into an append-only folder that a stopped sweep resumes
 from (:mod:`thrustvec_opt.studies.sweeps` is the engine; docs/design.md, "Running on a cluster").
+
+``sweep(grid, metrics=M)`` evaluates a caller's metrics object instead of these, and its grid may
+also vary the extra parameters ``M`` declares (:mod:`thrustvec_opt.studies.metrics`; docs/design.md,
+"Custom metrics").
 """
 from __future__ import annotations
 
@@ -42,6 +46,7 @@ from ..util.interrupt import received as _interrupts_received
 from ..util.resources import ResourceLimitError, check_memory
 from . import sweeps
 from .grid import Grid
+from .metrics import MetricSpec, metric_spec
 from .sweep_store import SweepStore, check_disk
 from .sweeps import ERROR_CHARS
 
@@ -144,50 +149,64 @@ def evaluate_design(geometry: Geometry, limits: DeviceLimits | None = None, *,
     }
 
 
-def table_dtype(names) -> np.dtype:
+def table_dtype(names, metrics=None) -> np.dtype:
     """Row dtype of a sweep table.
 
     Parameters
     ----------
     names : sequence of str
         The swept parameters.
+    metrics : SweepMetrics, optional
+        A custom metrics object (:mod:`~thrustvec_opt.studies.metrics`); default the design's
+        :data:`METRICS`.
 
     Returns
     -------
     numpy.dtype
-        The parameters and :data:`METRICS` (float64, SI), then ``error`` (text, empty when
-        the point succeeded).
+        The parameters and the metrics (float64, SI), then ``error`` (text, empty when the
+        point succeeded).
     """
-    return np.dtype([(n, "f8") for n in names] + [(m, "f8") for m in METRICS] + [("error", f"U{ERROR_CHARS}")])
+    spec = metrics if metrics is None or isinstance(metrics, MetricSpec) else metric_spec(metrics, SWEEPABLE)
+    fields = METRICS if spec is None else spec.names
+    return np.dtype([(n, "f8") for n in names] + [(m, "f8") for m in fields] + [("error", f"U{ERROR_CHARS}")])
 
 
-def _row_dtype(names) -> np.dtype:
+def _row_dtype(names, spec: MetricSpec | None = None) -> np.dtype:
     """A stored row: the point's grid ``index`` and the table fields."""
-    return np.dtype([("index", "<i8")] + table_dtype(names).descr)
+    return np.dtype([("index", "<i8")] + table_dtype(names, spec).descr)
 
 
 def _evaluate_block(context, index: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Worker entry (module level, so it pickles): rows of the points ``index`` with values
     ``points`` (n, k). A point whose evaluation raises is a row with NaN metrics and its error
     ("Type: message"): a design that cannot be built or has no workspace, or a solver
-    failure, is a result of the sweep, not a crash of it."""
-    geometry, limits, names, resolution = context
-    rows = np.zeros(index.size, dtype=_row_dtype(names))
+    failure, is a result of the sweep, not a crash of it. With a custom metrics object (the
+    context's fifth entry, a :class:`~thrustvec_opt.studies.metrics.MetricSpec`) the point's
+    extra parameters go to it and its metrics fill the row."""
+    geometry, limits, names, resolution, *custom = context
+    spec = custom[0] if custom else None
+    fields = METRICS if spec is None else spec.names
+    rows = np.zeros(index.size, dtype=_row_dtype(names, spec))
     rows["index"] = index
     for j, n in enumerate(names):
         rows[n] = points[:, j]
     for i in range(index.size):
         try:
-            g, lim = _split(dict(zip(names, points[i].tolist())), geometry, limits)
-            metrics = evaluate_design(g, lim, resolution=resolution)
+            values = dict(zip(names, points[i].tolist()))
+            if spec is None:
+                g, lim = _split(values, geometry, limits)
+                metrics = evaluate_design(g, lim, resolution=resolution)
+            else:
+                g, lim = _split({k: v for k, v in values.items() if k in SWEEPABLE}, geometry, limits)
+                metrics = spec.evaluate(g, lim, {k: v for k, v in values.items() if k not in SWEEPABLE})
         except Exception as exc:  # noqa: BLE001 - every failure of a point is data (its type is kept)
             if _interrupts_received:  # in-process: an interruption a library turned into another error
                 raise KeyboardInterrupt from exc
-            for m in METRICS:
+            for m in fields:
                 rows[m][i] = np.nan
             rows["error"][i] = f"{type(exc).__name__}: {exc}"[:ERROR_CHARS]
             continue
-        for m in METRICS:
+        for m in fields:
             rows[m][i] = metrics[m]
     return rows
 
@@ -270,26 +289,46 @@ def check_sweep_values(grid: dict, geometry: Geometry | None = None, limits: Dev
     return g
 
 
-def _grid(grid: dict, max_points: int, geometry: Geometry, limits: DeviceLimits) -> Grid:
-    g = check_sweep_values(grid, geometry, limits)
+def _grid(grid: dict, max_points: int, geometry: Geometry, limits: DeviceLimits,
+          spec: MetricSpec | None = None) -> Grid:
+    if spec is None:
+        g = check_sweep_values(grid, geometry, limits)
+    else:
+        # the design's parameters by its rules, the metrics' own by theirs; the order is the grid's
+        for name in grid:
+            if name not in SWEEPABLE and name not in spec.parameters:
+                raise InputError(f"cannot sweep {name!r}: choose from {', '.join(SWEEPABLE + spec.parameters)} "
+                                 f"(the design's and those of the metrics {type(spec.metrics).__name__})")
+        g = Grid.from_dict(grid)
+        design_part = {n: grid[n] for n in g.names if n in SWEEPABLE}
+        if design_part:
+            check_sweep_values(design_part, geometry, limits)
+        spec.check_values({n: a for n, a in zip(g.names, g.values) if n in spec.parameters})
     check_sweep_size(dict(zip(g.names, g.shape)), max_points)
     return g
 
 
-def _context_text(geometry: Geometry, limits: DeviceLimits, resolution: float) -> str:
+def _spec(metrics) -> MetricSpec | None:
+    return None if metrics is None else metric_spec(metrics, SWEEPABLE)
+
+
+def _context_text(geometry: Geometry, limits: DeviceLimits, resolution: float,
+                  spec: MetricSpec | None = None) -> str:
     """What fixes a point's result besides its swept values (part of the store's key): another
-    package version may compute other bits, so its store is not resumed."""
+    package version may compute other bits, so its store is not resumed; another metric set
+    (its class and identity) computes other fields."""
     try:
         version = _distribution_version("thrustvec_opt")
     except PackageNotFoundError:
         version = "unknown"
     base = ", ".join(f"{k}={v!r}" for k, v in geometry_values(geometry).items())
-    return f"thrustvec_opt {version}; base {base}; {limits!r}; resolution {resolution!r}; metrics {METRICS}"
+    what = f"metrics {METRICS}" if spec is None else f"custom metrics {spec.names} of {spec.identity}"
+    return f"thrustvec_opt {version}; base {base}; {limits!r}; resolution {resolution!r}; {what}"
 
 
 def open_store(path, grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits | None = None,
                resolution: float = math.radians(1.0), resume: bool | None = None,
-               max_points: int = MAX_SWEEP_POINTS) -> SweepStore:
+               max_points: int = MAX_SWEEP_POINTS, metrics=None) -> SweepStore:
     """Open (create or resume) the sweep store of a sweep.
 
     Parameters
@@ -308,6 +347,8 @@ def open_store(path, grid: dict, *, geometry: Geometry | None = None, limits: De
         True: the store must exist; False: it must not; None: resume it if it exists.
     max_points : int
         Largest grid accepted.
+    metrics : SweepMetrics, optional
+        A custom metrics object, as for :func:`sweep` (its identity is part of the store's key).
 
     Returns
     -------
@@ -318,33 +359,36 @@ def open_store(path, grid: dict, *, geometry: Geometry | None = None, limits: De
     Raises
     ------
     InputError
-        Unknown parameter or bad values.
+        Unknown parameter or bad values, or a metrics object that is not one (as :func:`sweep`).
     ResourceLimitError
         A grid above ``max_points``.
     SweepStoreError
-        The folder holds another sweep (other grid, base design, limits, resolution or
+        The folder holds another sweep (other grid, base design, limits, resolution, metrics or
         version), another run (process) is writing it, or ``resume=True`` and there is nothing
         to resume.
     """
     geometry = geometry or Geometry.paper()
     limits = limits or DeviceLimits()
-    g = _grid(grid, max_points, geometry, limits)
-    return SweepStore.open(path, key=g.key(_context_text(geometry, limits, resolution)), size=g.size,
-                           dtype=_row_dtype(g.names), description=g.describe(), resume=resume)
+    spec = _spec(metrics)
+    g = _grid(grid, max_points, geometry, limits, spec)
+    return SweepStore.open(path, key=g.key(_context_text(geometry, limits, resolution, spec)), size=g.size,
+                           dtype=_row_dtype(g.names, spec), description=g.describe(), resume=resume)
 
 
 def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits | None = None,
           executor: cf.Executor | None = None, progress: bool = True,
           resolution: float = math.radians(1.0), max_workers: int | None = None, store=None,
           resume: bool | None = None, max_points: int = MAX_SWEEP_POINTS, points_per_task: int | None = None,
-          max_in_flight: int | None = None, return_table: bool = True, on_estimate=None) -> np.ndarray | None:
+          max_in_flight: int | None = None, return_table: bool = True, on_estimate=None,
+          metrics=None) -> np.ndarray | None:
     """Evaluate every combination of ``grid`` (name -> values, SI) around a base design.
 
     Parameters
     ----------
     grid : dict
-        Parameters from :data:`SWEEPABLE` and their values (metres, radians), in
-        ``itertools.product`` order (the first name varies slowest).
+        Parameters from :data:`SWEEPABLE` (and, with ``metrics``, the extra parameters it
+        declares) and their values (SI: metres, radians, ...), in ``itertools.product`` order
+        (the first name varies slowest).
     geometry : Geometry, optional
         Base design (default ``Geometry.paper()``).
     limits : DeviceLimits, optional
@@ -374,19 +418,25 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
         False: return None (a large sweep is then read from the store window by window).
     on_estimate : callable, optional
         Called with the estimated total time [s] after the first stored chunk.
+    metrics : SweepMetrics, optional
+        Evaluate this picklable object, ``metrics(geometry, limits, **values) -> dict``, at every
+        point instead of :func:`evaluate_design` (:mod:`thrustvec_opt.studies.metrics`: it declares
+        its ``names``, ``units``, extra ``parameters`` and their units; ``resolution`` then
+        applies to nothing). Default None: the design's :data:`METRICS`, as always.
 
     Returns
     -------
     structured ndarray or None
         One row per design point in grid order (:func:`table_dtype`): the swept parameters,
-        the :data:`METRICS` (NaN where the point failed) and ``error`` ("Type: message" of
-        the failure, empty if none); None with ``return_table=False``.
+        the :data:`METRICS` or the custom metrics' names (NaN where the point failed) and
+        ``error`` ("Type: message" of the failure, empty if none); None with ``return_table=False``.
 
     Raises
     ------
     InputError, ResourceLimitError (ValueErrors)
         Unknown parameter, non-finite values, a grid above ``max_points`` or a table that
-        would not fit in memory (before anything runs).
+        would not fit in memory (before anything runs); a metrics object that is not one
+        (:func:`~thrustvec_opt.studies.metrics.metric_spec`) or grid values it refuses.
     SweepStoreError (a ValueError)
         ``store`` holds another sweep, another run (process) is writing it, or ``resume=True``
         without one.
@@ -401,13 +451,14 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
     """
     geometry = geometry or Geometry.paper()
     limits = limits or DeviceLimits()
-    g = _grid(grid, max_points, geometry, limits)
+    spec = _spec(metrics)
+    g = _grid(grid, max_points, geometry, limits, spec)
     check_resolution(resolution)  # every point would refuse it: once, before starting any
     if max_workers is not None and (isinstance(max_workers, bool) or not isinstance(max_workers, int)
                                     or max_workers < 1):
         raise InputError(f"max_workers must be an integer >= 1, got {max_workers!r}")
-    dtype = table_dtype(g.names)
-    context = (geometry, limits, g.names, resolution)
+    dtype = table_dtype(g.names, spec)
+    context = (geometry, limits, g.names, resolution) + ((spec,) if spec is not None else ())
     if store is None:
         if not return_table:
             raise InputError("return_table=False needs a store (else the results would be lost)")
@@ -429,10 +480,10 @@ def sweep(grid: dict, *, geometry: Geometry | None = None, limits: DeviceLimits 
                      lambda budget: f"return_table=False (read the store window by window), or at most "
                                     f"{int(budget // dtype.itemsize)} points")
     with open_store(store, grid, geometry=geometry, limits=limits, resolution=resolution, resume=resume,
-                    max_points=max_points) as st:
+                    max_points=max_points, metrics=metrics) as st:
         done = st.done()
         if not st.manifest["chunks"]:
-            check_disk(store, float(g.size) * _row_dtype(g.names).itemsize)
+            check_disk(store, float(g.size) * _row_dtype(g.names, spec).itemsize)
         todo = np.flatnonzero(~done)
         sweeps.run(g, _evaluate_block, context, st.append, todo=todo, executor=executor, max_workers=max_workers,
                    points_per_task=points_per_task, max_in_flight=max_in_flight, progress=progress,
@@ -444,7 +495,7 @@ _UNITS = {"inscribed_cone": "rad", "inscribed_alpha": "rad", "solid_angle": "sr"
           "max_drift": "m", "worst_singularity": "1", "cone_limit": "rad", "singularity_margin": "1", "error": ""}
 
 
-def save_table(table, path) -> None:
+def save_table(table, path, *, units: dict | None = None) -> None:
     """Write a sweep table atomically: ``.csv`` (header names the SI units) or ``.npy``.
 
     Parameters
@@ -453,6 +504,9 @@ def save_table(table, path) -> None:
         The table, or a complete store (written window by window: bounded memory).
     path : path-like
         Target ending in ``.csv`` or ``.npy``.
+    units : dict, optional
+        Units of further fields by name, for the CSV header (a custom metrics table:
+        :func:`~thrustvec_opt.studies.metrics.metric_units`); the design's fields have theirs.
 
     Raises
     ------
@@ -477,7 +531,8 @@ def save_table(table, path) -> None:
         return
     with atomic_write(path) as fh:
         w = csv.writer(fh, lineterminator="\n")
-        w.writerow([f"{n} [{_UNITS.get(n, 'm')}]" if _UNITS.get(n, "m") else n for n in dtype.names])
+        unit = {**_UNITS, **(units or {})}
+        w.writerow([f"{n} [{unit.get(n, 'm')}]" if unit.get(n, "m") else n for n in dtype.names])
         for part in windows():
             w.writerows([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row] for row in part)
 

@@ -239,8 +239,8 @@ class SweepStore:
                     raise SweepStoreError(f"sweep store {str(path)!r} exists: resume it or remove it")
                 if manifest.get("key") != key:
                     theirs = manifest.get("description")
-                    what = (f"the same grid ({description}) around another base design, limits, resolution or "
-                            f"package version" if theirs == description else
+                    what = (f"the same grid ({description}) around another base design, limits, resolution, "
+                            f"metrics or package version" if theirs == description else
                             f"another grid ({theirs}; this one is {description})")
                     raise SweepStoreError(f"sweep store {str(path)!r} holds {what}: remove {str(path)!r} or name "
                                           f"another output")

@@ -287,6 +287,38 @@ class Vehicle:
         fields_.setdefault("buoyancy", displaced * number("Vehicle.from_hull", "gravity", g, positive=True))
         return cls(length=L, diameter=D, mass=m, inertia=inertia, r_g=r_g, r_b=r_b, rho=rho, gravity=g, **fields_)
 
+    def perturbed(self, added_mass: float = 1.0, damping: float = 1.0) -> Vehicle:
+        """The same hull with its added mass and damping scaled: a model error for a closed loop.
+
+        Parameters
+        ----------
+        added_mass : float
+            Factor on M_A (every entry), in [0.5, 2].
+        damping : float
+            Factor on the damping: the axial drag and cross-flow coefficients times it, the
+            linear damping's time constants divided by it and its roll/pitch damping ratios
+            times it (so every linear damping coefficient M_ii / T_i, 2 zeta w M_ii scales by
+            it at the nominal added mass), in [0.5, 2]. The hull lift (a geometric law of the
+            planform) is left as it is.
+
+        Returns
+        -------
+        Vehicle
+            The perturbed hull, named ``"<name>+perturbed"``.
+
+        Raises
+        ------
+        InputError
+            A factor outside [0.5, 2] or not a number.
+        """
+        a = number("Vehicle.perturbed", "added_mass", added_mass, minimum=0.5, maximum=2.0)
+        d = number("Vehicle.perturbed", "damping", damping, minimum=0.5, maximum=2.0)
+        return replace(self, added_mass=tuple(tuple(a * x for x in row) for row in self.added_mass),
+                       drag_coefficient=self.drag_coefficient * d, crossflow_cd=self.crossflow_cd * d,
+                       t_surge=self.t_surge / d, t_sway=self.t_sway / d, t_yaw=self.t_yaw / d,
+                       zeta_roll=self.zeta_roll * d, zeta_pitch=self.zeta_pitch * d,
+                       name=f"{self.name}+perturbed")
+
     # ------------------------------------------------------------------ matrices
     @property
     def rigid_body_mass(self) -> np.ndarray:

@@ -29,17 +29,19 @@ The OCP (N intervals, direct collocation: Radau IIA of degree 3, order 5):
   propeller's shaft energy at fixed T, the integral of 2 pi n Q(n, J) dt (trapezoidal, the
   open-water torque of :class:`~thrustvec_opt.vehicle.thruster.Thruster`).
 
-Solvers (measured 2026-12-18, the 90 deg turn at 1.5 m/s, N = 50, REMUS 100, paper geometry,
-2 shared cores): IPOPT (MUMPS, exact Hessian of the expanded NLP) converges in 22 iterations;
-the first solve of a new problem takes ~22 s, nearly all of it CasADi's lazy construction of the
-expanded NLP's derivative functions, a re-solve of the built (cached) problem ~3 s; a warm-started
-re-solve at N = 20 (the previous plan's states and multipliers) ~0.9 s in 15 iterations. Far from
-the issue's 1 s / 50 ms targets: the per-iteration cost (~0.14 s) is the Hessian of the stroke-jerk
-and workspace rows and IPOPT's own work, not the vehicle model. FATROP
-(``solver="fatrop"``) is wired, but its structure detection refuses this formulation
-("constraint found depending on a state of the previous interval" on the gap rows, whose vehicle
-part depends on the stage's collocation states only); the solve is refused with a
-:class:`PlanningError` naming the solver.
+The NLP is assembled by hand from one *stage* (the interval's variables X_k, U_k, Z_k and
+X_k+1): its constraints, its Jacobian and its Lagrangian Hessian are SX functions derived once
+and called N times through ``casadi.Function.map``; X_k+1 enters a stage only through the linear
+gap rows, so the NLP's Hessian is block diagonal and its Jacobian block banded, and the blocks
+are placed in the sparse NLP matrices given to IPOPT (``grad_f``, ``jac_g``, ``hess_lag``).
+This replaced an ``Opti`` build whose expanded Hessian CasADi took ~19 s to construct (N = 50),
+and CasADi's own derivatives of the mapped graph, ~0.2 s per evaluation. With
+``compiled=True`` the stage functions are compiled C (:data:`KERNEL_FLAGS`, the package's
+compiled-library cache), about 10x faster per evaluation than CasADi's virtual machine.
+Solvers: IPOPT (MUMPS, exact Hessian) and FATROP (``solver="fatrop"``: the same stage order
+declared to its Riccati solver, ``structure_detection="manual"``, on CasADi's own derivatives of
+the expanded NLP, since its interface takes no user derivative functions). Both reach the same
+optimum; their times are benchmark rows (``benchmarks/bench_vehicle.py``), not claims here.
 
 Actuator forces are not constrained here (not yet: the planner's force model would need the
 real thrust as the propeller load at every node); the trajectory is verified against ``f_max``
@@ -78,8 +80,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import sys
+import tempfile
 import time as _time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -88,6 +94,7 @@ from ..analysis.constraints import default_constraints
 from ..analysis.workspace import beta_max
 from ..errors import InputError, InputTypeError, ManoeuvreConsistencyError, PlanningError
 from ..kinematics.mechanism import mechanism_of
+from ..native.toolchain import find_compiler, open_library
 from ..planning.acceptance import CERTIFY_TOLERANCE, dense_ratios, plan_ratios
 from ..planning.enforce import EnforcedSamples, certify_ticks
 from ..planning.jerk import TimeProfile
@@ -100,7 +107,8 @@ from .system import auv_system
 from .thruster import Thruster
 
 __all__ = ["plan_manoeuvre", "ManoeuvrePlan", "SolveStats", "ManoeuvreConsistencyError", "TimedChartPath",
-           "trim", "OBJECTIVES", "SOLVERS", "STATE_NAMES", "CONTROL_NAMES"]
+           "trim", "OBJECTIVES", "SOLVERS", "STATE_NAMES", "CONTROL_NAMES", "KERNEL_FLAGS", "ocp_problem",
+           "goal_values", "ocp_dynamics"]
 
 OBJECTIVES = ("time", "energy")
 SOLVERS = ("ipopt", "fatrop")
@@ -541,14 +549,14 @@ def _shaft_power(thruster) -> ca.Function:
 class _Problem:
     """One built OCP (goal kind, N, objective, solver, limits), parametric in start and goal.
 
-    Every interval's constraints are one SX function of (X_k, U_k, Z_k, X_k+1, parameters),
-    called once per stage: CasADi derives its Jacobian and Hessian once, and the NLP's graph
-    holds N calls (the expanded NLP took 19 s to build its Hessian, the per-call MX graph of the
-    small functions 0.28 s per iteration; measured, N = 50).
+    Every interval's constraints are one SX function of (X_k, U_k, Z_k, X_k+1, parameters); its
+    Jacobian and Lagrangian Hessian are derived once and mapped over the N stages (see the
+    module docstring).
     """
 
     def __init__(self, vehicle, thruster, mechanism, constraints, limits: ManoeuvreLimits, plan_limits, kind,
-                 N: int, objective: str, solver: str, max_cpu_time: float, warm: bool = False):
+                 N: int, objective: str, solver: str, max_cpu_time: float, warm: bool = False,
+                 compiled: bool | str = False):
         t0 = _time.perf_counter()
         self.N, self.kind, self.objective, self.solver = N, kind, objective, solver
         sysf, rhs = _system(vehicle, thruster)
@@ -602,82 +610,137 @@ class _Problem:
         FN = ca.Function("ocp_end", [Xs_n, sc, prm], [g_ws(xn_[_IU]) - margin * wsm,
                                                      ca.vertcat(vN / (keep * vmax), aN / (keep * amax))])
 
-        # ---- the NLP, stage-wise (x_0, u_0, z_0, x_1, ...: the order FATROP's structure detection needs;
-        # the collocation states count as the stage's controls there)
-        opti = ca.Opti()
-        self.opti = opti
-        P = opti.parameter(_NX)  # the start state (T entry unused)
-        goal = opti.parameter(5)  # delta_psi, delta_z, x, y, T_fixed
-        prm_p = opti.parameter(5)  # slack, workspace-margin factor, current
-        scale = opti.parameter(_NX)  # variable scaling (a parameter: one build serves every goal)
-        uscale = opti.parameter(_NU)
-        self.P, self.goal, self.prm, self.scale, self.uscale = P, goal, prm_p, scale, uscale
-        Xs, Us, Zs = [], [], []
-        for k in range(N + 1):
-            Xs.append(opti.variable(_NX))
-            if k < N:
-                Us.append(opti.variable(_NU))
-                Zs.append(opti.variable(13, 3))
-        self.Xs, self.Us, self.Zs = Xs, Us, Zs
-        X = [scale * xk for xk in Xs]
-        U = [uscale * uk for uk in Us]
-        self.X, self.U = X, U
-        z_lo, z_hi = limits.depth
-        reg = thrust_use = energy = 0
-        opti.subject_to(Xs[0][:_IT] == P[:_IT] / scale[:_IT])
-        def state_bounds(xk):
-            opti.subject_to(opti.bounded(n_lo, xk[_IN], n_hi))
-            opti.subject_to(opti.bounded(-limits.pitch_max, xk[4], limits.pitch_max))
-            opti.subject_to(opti.bounded(-limits.roll_max, xk[3], limits.roll_max))
-            opti.subject_to(opti.bounded(-_CHART_BOX, xk[_IU], _CHART_BOX))
-            if math.isfinite(z_lo) or math.isfinite(z_hi):
-                opti.subject_to(opti.bounded(z_lo if math.isfinite(z_lo) else -1e9, xk[2],
-                                             z_hi if math.isfinite(z_hi) else 1e9))
-
-        for k in range(N):
-            if k > 0:
-                state_bounds(X[k])
-            eq_k, ws_k, box_k, c_reg, c_n, c_e = F(Xs[k], Us[k], Zs[k], Xs[k + 1], scale, uscale, prm_p)
-            opti.subject_to(eq_k[_NX:] == 0)  # collocation (a stage constraint)
-            opti.subject_to(ws_k >= 0)
-            opti.subject_to(opti.bounded(-1, box_k, 1))
-            # minimum time: the propeller only spins up (see the objective below)
-            opti.subject_to(opti.bounded(0.0 if objective == "time" else -ndot / uscale[2], Us[k][2],
-                                         ndot / uscale[2]))
-            # the gap X_k+1 = f(X_k, U_k, Z_k), last: FATROP's order; the rows that involve X_k first
-            # (the chart and T), so that its structure detection sees the stage's boundary there
-            opti.subject_to(eq_k[13:_NX] == 0)
-            opti.subject_to(eq_k[:13] == 0)
-            reg, thrust_use, energy = reg + c_reg, thrust_use + c_n, energy + c_e
-        state_bounds(X[N])
-        ws_N, box_N = FN(Xs[N], scale, prm_p)
-        opti.subject_to(ws_N >= 0)
-        opti.subject_to(opti.bounded(-1, box_N, 1))
-        xN = X[N]
-        # the terminal conditions of the goal (relative to the start, whose x, y, z, psi are 0)
-        terms = [xN[_IU], xN[_IUD], xN[_IUDD]]
-        if kind in (HeadingChange, TurningCircle, Helix, ReachPoint):
-            terms += [xN[5] - goal[0], xN[11]]
-        if kind in (DepthChange, Helix):
-            terms += [xN[2] - goal[1], xN[10]]
-        if kind is DepthChange:
-            terms += [xN[4] - P[4]]
-        if kind is ReachPoint:
-            terms += [xN[0] - goal[2], xN[1] - goal[3]]
-        opti.subject_to(ca.vertcat(*terms) == 0)
-        T = X[0][_IT]
+        # ---- the NLP, stage-wise: w = (X_0, U_0, Z_0, X_1, U_1, Z_1, ..., X_N), every stage's
+        # variables together (the order FATROP's structure needs; the collocation states count as
+        # the stage's controls there)
+        nv = _NX + _NU + 39
+        self.nv = nv
+        npar = _NX + 5 + 5 + _NX + _NU
+        # one stage in SX: y = (X_k, U_k, Z_k), xn = X_k+1, p = (start, goal, prm, scale, uscale)
+        y, xs_n, ps = ca.SX.sym("y", nv), ca.SX.sym("xn", _NX), ca.SX.sym("p", npar)
+        P_s, goal_s, prm_s = ps[:_NX], ps[_NX:_NX + 5], ps[_NX + 5:_NX + 10]
+        sc_s, usc_s = ps[_NX + 10:2 * _NX + 10], ps[2 * _NX + 10:]
+        eq, ws, box, c_reg, c_n, c_e = F(y[:_NX], y[_NX:_NX + _NU], ca.reshape(y[_NX + _NU:], 13, 3), xs_n, sc_s,
+                                         usc_s, prm_s)
+        # per stage: collocation, workspace, stroke rates, then the gap X_k+1 = f(X_k, U_k, Z_k)
+        # (its chart and T rows first, that involve X_k directly: FATROP's order)
+        if solver == "fatrop":
+            # FATROP's interface: the stage's gap first, then its path constraints
+            gk = ca.vertcat(eq[:_NX], eq[_NX:], ws, box)
+        else:
+            gk = ca.vertcat(eq[_NX:], ws, box, eq[13:_NX], eq[:13])
+        self.stage_rows = (39, ws.shape[0], box.shape[0], _NX)
         if objective == "time":
-            opti.subject_to(opti.bounded(0.05, T, 1e4))
             # the propeller's rate hardly shortens the last moments of a manoeuvre, so the optimum
             # leaves it free there; rewarding a high rate a little keeps it at the ramp to rpm_max
-            # that the simulation's single rpm command reproduces
-            opti.minimize(T / scale[_IT] + _REGULARISATION * (reg - thrust_use) / scale[_IT])
+            # that the simulation's single rpm command reproduces (T itself: w's T entry, below)
+            ck = _REGULARISATION * (c_reg - c_n) / sc_s[_IT]
         else:
-            opti.subject_to(T == goal[4])
             # scaled by the energy of the start's cruise over the horizon (the objective ~ 1)
-            opti.minimize(energy / (power(P) * goal[4]) + _REGULARISATION * reg / scale[_IT])
+            ck = c_e / (power(P_s) * goal_s[4]) + _REGULARISATION * c_reg / sc_s[_IT]
+        lam_k, sigma = ca.SX.sym("lam", gk.shape[0]), ca.SX.sym("sigma")
+        ng_s = gk.shape[0]
+        stage = ca.Function("ocp_stage_g", [y, xs_n, ps], [gk, ck])
+        stage_d = ca.Function("ocp_stage_jac", [y, xs_n, ps], [ca.jacobian(gk, y), ca.jacobian(gk, xs_n)])
+        stage_grad = ca.Function("ocp_stage_grad", [y, ps], [ca.gradient(ck, y)])
+        # the stage's Lagrangian Hessian: X_k+1 enters the stage linearly (the gap rows), so the
+        # NLP's Hessian is block diagonal, one 62 x 62 block per stage
+        stage_h = ca.Function("ocp_stage_hess", [y, xs_n, ps, sigma, lam_k],
+                              [ca.triu(ca.hessian(sigma * ck + ca.dot(lam_k, gk), y)[0])])
+        # the end: workspace, stroke v/a at rest and the goal's terminal conditions
+        xN = sc_s * xs_n
+        terms = [xN[_IU], xN[_IUD], xN[_IUDD]]
+        if kind in (HeadingChange, TurningCircle, Helix, ReachPoint):
+            terms += [xN[5] - goal_s[0], xN[11]]
+        if kind in (DepthChange, Helix):
+            terms += [xN[2] - goal_s[1], xN[10]]
+        if kind is DepthChange:
+            terms += [xN[4] - P_s[4]]
+        if kind is ReachPoint:
+            terms += [xN[0] - goal_s[2], xN[1] - goal_s[3]]
+        ws_N, box_N = FN(xs_n, sc_s, prm_s)
+        gN = ca.vertcat(ws_N, box_N, *terms)
+        lam_N = ca.SX.sym("lam_N", gN.shape[0])
+        end = ca.Function("ocp_end_g", [xs_n, ps], [gN, ca.jacobian(gN, xs_n)])
+        end_h = ca.Function("ocp_end_hess", [xs_n, ps, lam_N], [ca.triu(ca.hessian(ca.dot(lam_N, gN), xs_n)[0])])
+        self.kernels = {f.name(): f for f in (stage, stage_d, stage_grad, stage_h, end, end_h)}
+        lib = _compiled_kernels(self.kernels, build=compiled is True) if compiled and solver == "ipopt" else None
+        self.compiled = lib is not None
+        # the NLP's own f and g stay in CasADi's VM: IPOPT's interface derives its final
+        # multipliers from them by AD, which compiled code has not
+        stage_vm, end_vm = stage, end
+        if lib is not None:
+            stage, stage_d, stage_grad, stage_h, end, end_h = (lib[f.name()] for f in
+                                                                (stage, stage_d, stage_grad, stage_h, end, end_h))
+
+        # ---- the NLP in MX: N mapped calls of the stage functions, their blocks placed in the
+        # NLP's sparse Jacobian and Hessian (CasADi's own derivatives of the mapped graph cost
+        # ~0.2 s per evaluation at N = 50: seeded sweeps through the map; measured)
+        w = ca.MX.sym("w", nv * N + _NX)
+        p = ca.MX.sym("p", npar)
+        V = ca.reshape(w[:nv * N], nv, N)
+        XN = w[nv * N:]
+        Xnext = ca.horzcat(V[:_NX, 1:], XN)
+
+        def objective_and_constraints(stage_fn, end_fn):
+            Gm, Cm = stage_fn.map(N, "serial")(V, Xnext, p)
+            # T/scale_T is w's T entry: the minimum-time objective's linear part
+            return ca.sum2(Cm) + (w[_IT] if objective == "time" else 0), ca.vertcat(ca.vec(Gm), end_fn(XN, p)[0])
+
+        f, g = objective_and_constraints(stage, end)
+        f_vm, g_vm = objective_and_constraints(stage_vm, end_vm)
+        JN = end(XN, p)[1]
+        Jy, Jx = stage_d.map(N, "serial")(V, Xnext, p)
+        gC = stage_grad.map(N, "serial")(V, p)
+        Jy_blocks, Jx_blocks = ca.horzsplit(Jy, nv), ca.horzsplit(Jx, _NX)
+        zero_pad = ca.MX(ng_s, nv - _NX)
+        J_own = ca.horzcat(ca.diagcat(*Jy_blocks), ca.MX(ng_s * N, _NX))
+        J_next = ca.horzcat(ca.MX(ng_s * N, nv),
+                            ca.diagcat(*[ca.horzcat(b, zero_pad) for b in Jx_blocks[:-1]], Jx_blocks[-1]))
+        J = ca.vertcat(J_own + J_next, ca.horzcat(ca.MX(gN.shape[0], nv * N), JN))
+        grad = ca.vertcat(ca.vec(gC), ca.MX(_NX, 1))
+        if objective == "time":
+            grad = grad + ca.DM(ca.Sparsity.triplet(nv * N + _NX, 1, [_IT], [0]), 1.0)
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
+        Hm = stage_h.map(N, "serial")(V, Xnext, p, lam_f, ca.reshape(lam_g[:ng_s * N], ng_s, N))
+        H = ca.diagcat(*ca.horzsplit(Hm, nv), end_h(XN, p, lam_g[ng_s * N:]))
+        # the solver interfaces copy f, g and the gradient as dense vectors: structural zeros
+        # there would leave their entries unwritten (measured: garbage, run-to-run different)
+        f, g, grad = ca.densify(f), ca.densify(g), ca.densify(grad)
+        funcs = {"grad_f": ca.Function("ocp_grad_f", [w, p], [f, grad], ["x", "p"], ["f", "grad_f_x"]),
+                 "jac_g": ca.Function("ocp_jac_g", [w, p], [g, J], ["x", "p"], ["g", "jac_g_x"]),
+                 "hess_lag": ca.Function("ocp_hess_lag", [w, p, lam_f, lam_g], [H],
+                                         ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])}
+        inf = np.inf
+        lo_stage = np.concatenate([np.zeros(39), np.zeros(ws.shape[0]), -np.ones(box.shape[0]), np.zeros(_NX)])
+        hi_stage = np.concatenate([np.zeros(39), np.full(ws.shape[0], inf), np.ones(box.shape[0]), np.zeros(_NX)])
+        if solver == "fatrop":
+            lo_stage, hi_stage = np.roll(lo_stage, _NX), np.roll(hi_stage, _NX)
+        nterm = gN.shape[0] - ws_N.shape[0] - box_N.shape[0]
+        self.lbg = np.concatenate([np.tile(lo_stage, N), np.zeros(ws_N.shape[0]), -np.ones(box_N.shape[0]),
+                                   np.zeros(nterm)])
+        self.ubg = np.concatenate([np.tile(hi_stage, N), np.full(ws_N.shape[0], inf), np.ones(box_N.shape[0]),
+                                   np.zeros(nterm)])
+        # the bounds of the (unscaled) variables; divided by the scale at every solve
+        lo = np.full((nv, N + 1), -inf)
+        hi = np.full((nv, N + 1), inf)
+        lo[_IN, 1:], hi[_IN, 1:] = n_lo, n_hi
+        lo[4, 1:], hi[4, 1:] = -limits.pitch_max, limits.pitch_max
+        lo[3, 1:], hi[3, 1:] = -limits.roll_max, limits.roll_max
+        lo[_IU, 1:], hi[_IU, 1:] = -_CHART_BOX, _CHART_BOX
+        z_lo, z_hi = limits.depth
+        lo[2, 1:], hi[2, 1:] = z_lo, z_hi
+        # minimum time: the propeller only spins up (see the objective)
+        lo[_NX + 2, :N] = 0.0 if objective == "time" else -ndot
+        hi[_NX + 2, :N] = ndot
+        if objective == "time":
+            lo[_IT, 0], hi[_IT, 0] = 0.05, 1e4
+        self.lbx_si = np.concatenate([lo[:, :N].ravel(order="F"), lo[:_NX, N]])
+        self.ubx_si = np.concatenate([hi[:, :N].ravel(order="F"), hi[:_NX, N]])
+        self.nlp = {"x": w, "p": p, "f": f_vm, "g": g_vm}
         if solver == "ipopt":
-            opts = {"print_time": False, "expand": True,
+            # lam_p would need the derivatives of the NLP's graph (the compiled kernels have none)
+            opts = {"print_time": False, **funcs, "calc_lam_p": False,
                     "ipopt": {"print_level": 0, "sb": "yes", "max_cpu_time": max_cpu_time, "tol": 1e-7,
                               "acceptable_tol": 1e-5, "max_iter": 1000, "mu_strategy": "adaptive"}}
             if warm:
@@ -688,53 +751,126 @@ class _Problem:
                                       "warm_start_slack_bound_push": 1e-6, "warm_start_slack_bound_frac": 1e-6,
                                       "warm_start_mult_bound_push": 1e-6})
         else:
-            opts = {"print_time": False, "expand": True, "structure_detection": "auto", "debug": False,
+            nu = _NU + 39
+            ng = [sum(self.stage_rows) - _NX] * N + [gN.shape[0]]
+            opts = {"print_time": False, "expand": True, "structure_detection": "manual", "N": N, "nx": [_NX] * (N + 1),
+                    "nu": [nu] * N + [0], "ng": ng, "debug": False,
                     "fatrop": {"print_level": 0, "max_iter": 1000, "tol": 1e-7}}
         self.opts = opts
-        opti.solver(solver, opts)
+        self.F, self.FN = F, FN
+        self.nlpsolver = ca.nlpsol("ocp", solver, self.nlp, opts)
         self.build_time = _time.perf_counter() - t0
 
-    def solve(self, start, goal_values, slack, scale, uscale, guess_X, guess_U, current, lam_g=None):
-        opti = self.opti
-        opti.set_value(self.P, np.concatenate([start, [0.0] * (_NX - 13)]))
-        opti.set_value(self.goal, goal_values)
-        opti.set_value(self.prm, np.concatenate([[slack, 1.0 + 100.0 * slack], current]))
-        opti.set_value(self.scale, scale)
-        opti.set_value(self.uscale, uscale)
-        for k in range(self.N + 1):
-            opti.set_initial(self.Xs[k], guess_X[k] / scale)
-            if k < self.N:
-                opti.set_initial(self.Us[k], guess_U[k] / uscale)
-                if True:
-                    # the collocation states on the straight line between the nodes
-                    z = np.stack([guess_X[k, :13] + t * (guess_X[k + 1, :13] - guess_X[k, :13])
-                                  for t in _RADAU[1:]], axis=1)
-                    opti.set_initial(self.Zs[k], z / scale[:13, None])
-        if lam_g is not None and self.solver == "ipopt":
-            opti.set_initial(opti.lam_g, lam_g)
+    def solve(self, start, goal_values, slack, scale, uscale, guess_X, guess_U, current, lam=None,
+              measured_start: bool = False, first_box=None):
+        N, nv = self.N, self.nv
+        # the start: the vehicle's 13 states (the chart at rest at u = 0), or all but T (a
+        # closed loop's measured state, the chart's jet included)
+        start = np.asarray(start, float)
+        P = np.concatenate([start, [0.0] * (_NX - start.size)])
+        p = np.concatenate([P, goal_values, [slack, 1.0 + 100.0 * slack], current, scale, uscale])
+        vscale = np.concatenate([scale, uscale, np.tile(scale[:13], 3)])
+        wscale = np.concatenate([np.tile(vscale, N), scale])
+        lbx, ubx = self.lbx_si / wscale, self.ubx_si / wscale
+        # the start state is fixed (its duration entry is free, or the fixed horizon's)
+        lbx[:_IT] = ubx[:_IT] = P[:_IT] / scale[:_IT]
+        if self.objective == "energy":
+            lbx[_IT] = ubx[_IT] = goal_values[4] / scale[_IT]
+        # the collocation states on the straight line between the nodes
+        Zg = np.stack([guess_X[:-1, :13] + t * (guess_X[1:, :13] - guess_X[:-1, :13]) for t in _RADAU[1:]], axis=2)
+        # (the stage's Z is 13 x 3, stored by columns)
+        V0 = np.concatenate([guess_X[:-1], guess_U, Zg.transpose(0, 2, 1).reshape(N, 39)], axis=1) / vscale
+        x0 = np.concatenate([V0.ravel(), guess_X[-1] / scale])
+        lbg, ubg = self.lbg, self.ubg
+        if measured_start:
+            # a measured start (a closed loop) is fixed as it is: it lies between the previous
+            # plan's nodes, where the stroke rates and the workspace may use the slack, so the
+            # rows of the start node alone (its workspace values, stroke v and a: functions of
+            # the fixed X_0 only) are freed; every row the controls move stays (the loop checks
+            # what ran against the actuators' limits)
+            lbg, ubg = lbg.copy(), ubg.copy()
+            n_ws = self.stage_rows[1]
+            off = (_NX if self.solver == "fatrop" else 0) + 39
+            box = off + n_ws
+            rows = np.r_[off:off + n_ws // 2, box:box + 4]
+            lbg[rows], ubg[rows] = -np.inf, np.inf
+            if first_box is not None:
+                # the first interval's stroke-rate rows against other bounds (the closed loop: the
+                # actuators' own limits, which the previous plan kept between its nodes)
+                nb = self.stage_rows[2]
+                ubg[box:box + nb] = first_box
+                lbg[box:box + nb] = -np.asarray(first_box)
+                lbg[rows], ubg[rows] = -np.inf, np.inf
+        args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        if lam is not None and self.solver == "ipopt":
+            args["lam_g0"], args["lam_x0"] = lam[0], lam[1]
+            if lam[4] is not None and lam[4].shape == x0.shape and np.array_equal(lam[2], scale):
+                # the previous solution itself, shifted onto this start where it was re-sampled
+                x0 = np.where(lbx == ubx, x0, lam[4])
+                args["x0"] = x0
         t0 = _time.perf_counter()
-        try:
-            sol = opti.solve()
-            ok = True
-        except RuntimeError as exc:
-            try:
-                sol = opti.debug
-                stats = opti.stats()
-            except RuntimeError:
-                raise PlanningError(f"the {self.solver} solve could not start: {str(exc).splitlines()[-1]}",
-                                    constraint=self.solver) from None
-            ok = False
+        sol = self.nlpsolver(**args)
         elapsed = _time.perf_counter() - t0
-        stats = opti.stats()
-        Xv = np.array([np.asarray(sol.value(self.X[k])).ravel() for k in range(self.N + 1)])
-        Uv = np.array([np.asarray(sol.value(self.U[k])).ravel() for k in range(self.N)])
-        lam = np.asarray(sol.value(opti.lam_g)).ravel() if self.solver == "ipopt" else None
+        stats = self.nlpsolver.stats()
+        wv = np.asarray(sol["x"]).ravel()
+        V = wv[:nv * N].reshape(N, nv) * vscale
+        Xv = np.vstack([V[:, :_NX], wv[nv * N:] * scale])
+        Uv = V[:, _NX:_NX + _NU]
+        # the multipliers belong to this scaling of the variables and rows: kept together
+        # (the primal point too: its collocation states are not in the plan's node states)
+        lam_new = (np.asarray(sol["lam_g"]).ravel(), np.asarray(sol["lam_x"]).ravel(), scale.copy(), uscale.copy(),
+                   wv.copy())
         status = str(stats.get("return_status", "unknown"))
         iters = int(stats.get("iter_count", -1))
+        ok = bool(stats.get("success", False)) and np.all(np.isfinite(wv))
         # the solver's own wall time; ``elapsed`` adds the lazy construction of the NLP's
         # derivative functions on the first solve of a built problem
         own = float(stats.get("t_wall_total", elapsed))
-        return Xv, Uv, ok and bool(stats.get("success", ok)), status, iters, own, elapsed, lam
+        return Xv, Uv, ok, status, iters, own, elapsed, lam_new
+
+
+#: Compiler flags of the OCP's kernels: the stage Hessian is ~280k operations (~9 MB of C);
+#: -O1 builds it in ~45 s and runs it 12x faster than CasADi's virtual machine, -O0 in ~28 s at
+#: half that speed (measured, 2 shared cores), -O3 longer still for little more.
+KERNEL_FLAGS = ("-std=c99", "-O1", "-fno-math-errno", "-fPIC", "-shared")
+
+
+def _kernel_sources(kernels: dict) -> dict:
+    cg = ca.CodeGenerator("tvm_ocp.c", {"with_header": False})
+    for f in kernels.values():
+        cg.add(f)
+    with tempfile.TemporaryDirectory(prefix="thrustvec_ocp_") as tmp:
+        cg.generate(tmp + os.sep)
+        return {"tvm_ocp.c": Path(tmp, "tvm_ocp.c").read_text()}
+
+
+def _compiled_kernels(kernels: dict, build: bool) -> dict | None:
+    """The stage functions as compiled ``casadi.external`` s, from the disk cache or built now.
+
+    ``build=False``: only a library already cached (else None: the caller keeps CasADi's VM).
+    None also without a compiler or when the build fails (the toolchain's one warning says why).
+    """
+    names = list(kernels)
+    sources = {}
+
+    def text():
+        sources.update(_kernel_sources(kernels))
+        return sources
+
+    def declare(lib):
+        for n in names:
+            getattr(lib, n)
+
+    opened = open_library("thrustvec_ocp", text, declare, what="the manoeuvre OCP's kernels", flags=KERNEL_FLAGS,
+                          build=False)
+    if opened is None and build and find_compiler() is not None:
+        print("compiling the manoeuvre OCP's kernels (once per vehicle, device, limits and N; about 45 s on "
+              "2 cores) ...", file=sys.stderr, flush=True)
+        opened = open_library("thrustvec_ocp", lambda: sources or text(), declare,
+                              what="the manoeuvre OCP's kernels", flags=KERNEL_FLAGS)
+    if opened is None:
+        return None
+    return {n: ca.external(n, str(opened[1])) for n in names}
 
 
 _PROBLEMS: dict = {}
@@ -750,6 +886,103 @@ def _problem(key, build):
         prob = _PROBLEMS[key] = build()
         return prob, False
     return prob, True
+
+
+def ocp_problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, kind, N, *, warm: bool,
+                compiled: bool | None, max_cpu_time: float = 20.0, objective: str = "time", solver: str = "ipopt"):
+    """The built minimum-time OCP of a goal kind, for re-solves from a measured state (a closed loop).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's hull model.
+    thruster : Thruster
+        The propulsion.
+    mechanism : Mechanism
+        The device.
+    constraints : ConstraintSet
+        Its workspace constraints (``default_constraints(mechanism.geometry, limits.device)``).
+    limits : ManoeuvreLimits
+        The manoeuvre's limits.
+    plan_limits : ActuatorLimits
+        The planner's limits (``Planner(...).plan_limits``: the actuators' less ruckig's margins).
+    kind : type
+        The goal class (``HeadingChange``, ...).
+    N : int
+        Intervals.
+    warm : bool
+        IPOPT's warm-start settings (small barrier, the previous multipliers) or its cold ones.
+    compiled : bool or None
+        As for :func:`plan_manoeuvre`.
+    max_cpu_time : float
+        CPU-time cap of a solve [s].
+    objective, solver : str
+        As for :func:`plan_manoeuvre`.
+
+    Returns
+    -------
+    object
+        The problem (cached per settings, shared with :func:`plan_manoeuvre`); its ``solve(start,
+        goal_values, slack, scale, uscale, guess_X, guess_U, current, lam, measured_start,
+        first_box)`` returns ``(X [N+1, 20], U [N, 3], ok, status, iterations, solver time [s],
+        wall time [s], multipliers)``; ``jets`` is the strokes' exact (d, v, a, j) along the
+        chart's jet (m, m/s, m/s^2, m/s^3).
+    """
+    return _built_problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, kind, N, objective,
+                          solver, max_cpu_time, warm, compiled)[0]
+
+
+def goal_values(goal, duration: float | None = None) -> np.ndarray:
+    """The OCP's goal parameters of ``goal``.
+
+    Parameters
+    ----------
+    goal : Goal
+        The goal.
+    duration : float, optional
+        The fixed horizon of a minimum-energy plan [s].
+
+    Returns
+    -------
+    ndarray (5,)
+        (delta_psi [rad], delta_z [m], x [m], y [m], fixed T [s] or 0).
+    """
+    return _goal_values(goal, duration)
+
+
+def ocp_dynamics(vehicle, thruster) -> ca.Function:
+    """The OCP's state derivative.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The hull.
+    thruster : Thruster
+        The propulsion.
+
+    Returns
+    -------
+    casadi.Function
+        f(X [20], U [3], v_c [3] NED m/s) -> dX/dt (:data:`STATE_NAMES`, :data:`CONTROL_NAMES`, SI).
+    """
+    return _system(vehicle, thruster)[1]
+
+
+def _built_problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, kind, N, objective, solver,
+                   max_cpu_time, warm, compiled):
+    """The (cached) built OCP of these settings and whether it came from the cache."""
+    key = (vehicle, thruster, mechanism.geometry, limits, plan_limits, kind, N, objective, solver,
+           float(max_cpu_time), bool(warm), compiled)
+    try:
+        hash(key)
+    except TypeError:
+        key = None
+
+    def build():
+        return _Problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, kind, N, objective, solver,
+                        max_cpu_time, warm, compiled if compiled is not None else "cached")
+
+    return _problem(key, build) if key is not None else (build(), False)
 
 
 # ----------------------------------------------------------------------------- guesses
@@ -816,7 +1049,7 @@ def _reach(constraints, direction, margin):
 
 
 # ----------------------------------------------------------------------------- the API
-def _check(vehicle, device, goal, objective, N, solver, substeps, duration, max_cpu_time):
+def _check(vehicle, device, goal, objective, N, solver, substeps, duration, max_cpu_time, compiled=False):
     if not isinstance(goal, Goal):
         raise InputTypeError(f"goal must be a HeadingChange, DepthChange, Helix, TurningCircle or ReachPoint, "
                              f"got {type(goal).__name__}")
@@ -837,6 +1070,8 @@ def _check(vehicle, device, goal, objective, N, solver, substeps, duration, max_
             raise InputError("duration is the fixed horizon of objective='energy'; the minimum-time plan finds its own")
     if isinstance(max_cpu_time, bool) or not isinstance(max_cpu_time, (int, float)) or not max_cpu_time > 0:
         raise InputError(f"max_cpu_time must be a number > 0 s, got {max_cpu_time!r}")
+    if compiled not in (True, False, None):
+        raise InputError(f"compiled must be True, False or None, got {compiled!r}")
 
 
 def _goal_values(goal, T_fixed):
@@ -917,7 +1152,7 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
                    substeps: int = 2, current=(0.0, 0.0, 0.0), rate: float = 1000.0, check: bool = True,
                    track_tolerance: float = 0.01, heading_tolerance: float = math.radians(1.0),
                    goal_tolerance: float = 0.01, sim_dt: float = 0.01, warm_start: ManoeuvrePlan | None = None,
-                   max_cpu_time: float = 20.0) -> ManoeuvrePlan:
+                   max_cpu_time: float = 20.0, compiled: bool | None = False) -> ManoeuvrePlan:
     """Plan a manoeuvre of ``vehicle`` steered by ``device`` (optimal control, then the planner, then a check).
 
     See the module docstring for the OCP, the timing choice and the consistency check.
@@ -965,6 +1200,12 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
         multipliers too when the problem is the same (IPOPT).
     max_cpu_time : float
         CPU-time cap of each solve [s] (default 20).
+    compiled : bool or None
+        The OCP's stage functions as compiled C (:data:`KERNEL_FLAGS`; about 10x faster per
+        iteration than CasADi's virtual machine): True builds them if the disk cache has none
+        (about 45 s, once per vehicle, device, limits, goal kind and N; a line on stderr says
+        so), None uses them only when already cached, False (default) never. Without a
+        compiler (or when the build fails) the virtual machine is used, with one warning.
 
     Returns
     -------
@@ -982,7 +1223,7 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
     ManoeuvreConsistencyError
         The simulated setpoints miss the OCP's prediction (names the tolerance and the numbers).
     """
-    _check(vehicle, device, goal, objective, N, solver, substeps, duration, max_cpu_time)
+    _check(vehicle, device, goal, objective, N, solver, substeps, duration, max_cpu_time, compiled)
     limits = limits if limits is not None else ManoeuvreLimits()
     if not isinstance(limits, ManoeuvreLimits):
         raise InputTypeError(f"limits must be a ManoeuvreLimits, got {type(limits).__name__}")
@@ -1000,24 +1241,13 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
     if objective == "energy" and duration is None:
         fastest = plan_manoeuvre(vehicle, device, goal, thruster=thruster, limits=limits, objective="time", N=N,
                                  solver=solver, substeps=substeps, current=current, rate=rate, check=False,
-                                 max_cpu_time=max_cpu_time)
+                                 max_cpu_time=max_cpu_time, compiled=compiled)
         duration = 1.3 * fastest.duration
         warm_start = warm_start or fastest
     planner = Planner(mechanism, limits.actuators, constraints=constraints, rate=rate)
     rpm_max = limits.rpm_max or _thruster_rpm_max(thruster)
-    key = None
-    try:
-        key = (vehicle, thruster, mechanism.geometry, limits, planner.plan_limits, type(goal), N, objective, solver,
-               float(max_cpu_time), warm_start is not None)
-        hash(key)
-    except TypeError:
-        key = None
-
-    def build():
-        return _Problem(vehicle, thruster, mechanism, constraints, limits, planner.plan_limits, type(goal), N,
-                        objective, solver, max_cpu_time, warm_start is not None)
-
-    prob, cached = _problem(key, build) if key is not None else (build(), False)
+    prob, cached = _built_problem(vehicle, thruster, mechanism, constraints, limits, planner.plan_limits, type(goal),
+                                  N, objective, solver, max_cpu_time, warm_start is not None, compiled)
     build_time = 0.0 if cached else prob.build_time
     start = trim(vehicle, thruster, goal.speed, rpm_max=rpm_max, system=prob.system)
     notes = []
@@ -1033,7 +1263,7 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
         gX, gU = _guess(prob, substeps, constraints, limits, goal, start)
         if duration is not None:
             gX[:, _IT] = duration
-    scale, uscale = _scales(gX, start, goal, thruster)
+    scale, uscale = _scales(gX, start, goal, thruster) if lam is None else (lam[2], lam[3])
     gvals = _goal_values(goal, duration)
     total = 0.0
     solves = 0
