@@ -220,10 +220,16 @@ def test_depth_change():
 def test_energy_objective_uses_less_energy():
     goal = HeadingChange(math.radians(45.0), 1.5)
     fast = plan_manoeuvre(VEHICLE, GEOMETRY, goal, N=30, check=False)
-    eco = plan_manoeuvre(VEHICLE, GEOMETRY, goal, N=30, objective="energy", duration=1.3 * fast.duration,
-                         check=False)
+    eco = plan_manoeuvre(VEHICLE, GEOMETRY, goal, N=30, objective="energy", duration=1.3 * fast.duration)
     assert eco.energy < fast.energy
     assert abs(eco.duration - 1.3 * fast.duration) < 1e-6
+    # the minimum-energy plan varies the shaft speed (it is not the ramp to rpm_max) and its
+    # setpoints, simulated with that rpm profile, reproduce it
+    n = eco.state("n")
+    assert np.ptp(n) > 0.05 * np.max(n)
+    assert eco.run is not None and eco.errors["track_ratio"] <= 0.01
+    assert eco.errors["heading"] <= math.radians(1.0)
+    np.testing.assert_allclose(np.interp(eco.times, eco.run.t, eco.run.rpm), 60.0 * n, rtol=1e-9, atol=1e-9)
 
 
 def test_consistency_error_names_tolerance(turn90):
@@ -249,3 +255,71 @@ def test_other_goals_reached_in_simulation(goal):
         # a full circle: the track comes back near the start line, its diameter a few body lengths
         assert np.ptp(plan.run.eta[:, 1]) < 10 * VEHICLE.length
     assert plan.errors["track_ratio"] < 0.01
+
+
+# ----------------------------------------------------------------------------- force limits
+def _sampled_forces(plan, mechanism, payload, thruster):
+    """Slider forces along the plan by the numeric dynamics API, one propeller load per sample."""
+    from thrustvec_opt.dynamics.forces import actuator_forces_chart
+    from thrustvec_opt.dynamics.loads import PropellerLoad
+
+    X, U = plan.states, plan.controls
+    N = U.shape[0]
+    h = plan.duration / N
+    out = []
+    for k in range(N):
+        for tau in (0.1, 0.35, 0.6, 0.85):
+            s = tau * h
+            w = U[k, :2]
+            u = X[k, 13:15] + X[k, 15:17] * s + X[k, 17:19] * s**2 / 2 + w * s**3 / 6
+            ud = X[k, 15:17] + X[k, 17:19] * s + w * s**2 / 2
+            udd = X[k, 17:19] + w * s
+            x = X[k] * (1 - tau) + X[k + 1] * tau
+            a = np.asarray(thruster.axis_body(u)).ravel()
+            T, Q = (float(v) for v in thruster.thrust(x[6:12], x[12], a))
+            phi, theta = x[3], x[4]
+            g_body = VEHICLE.gravity * np.array([-np.sin(theta), np.sin(phi) * np.cos(theta),
+                                                 np.cos(phi) * np.cos(theta)])
+            load = PropellerLoad(thrust=T, torque=thruster.spin * Q, rotor_inertia=thruster.rotor_inertia,
+                                 spin_rate=thruster.spin * 2 * np.pi * x[12])
+            out.append(actuator_forces_chart(mechanism, payload, load, u, ud, udd,
+                                             gravity=np.asarray(thruster.R_bd).T @ g_body))
+    return np.array(out).reshape(-1, 2)
+
+
+@pytest.fixture(scope="module")
+def force_plans():
+    import dataclasses
+
+    from thrustvec_opt.dynamics.loads import Payload
+    from thrustvec_opt.kinematics.mechanism import Mechanism
+    from thrustvec_opt.vehicle.goals import default_actuator_limits
+    from thrustvec_opt.vehicle.thruster import Thruster
+
+    mech, thruster, payload = Mechanism(), Thruster.for_vehicle(VEHICLE), Payload()
+    goal = HeadingChange(math.radians(90.0), 1.5)
+    free = plan_manoeuvre(VEHICLE, mech, goal, N=30, check=False)
+    peak = float(np.max(np.abs(_sampled_forces(free, mech, payload, thruster))))
+    f_max = 0.85 * peak
+    lim = ManoeuvreLimits(actuators=dataclasses.replace(default_actuator_limits(), f_max=(f_max, f_max)))
+    limited = plan_manoeuvre(VEHICLE, mech, goal, N=30, limits=lim)
+    return free, limited, peak, f_max, _sampled_forces(limited, mech, payload, thruster)
+
+
+def test_force_limit_holds_with_the_real_thrust(force_plans):
+    free, limited, peak, f_max, forces = force_plans
+    # an independent look (the numeric dynamics API, the thrust of the open-water model at each
+    # sample's state, Coulomb friction by the sign of the motion) on other samples than the OCP's
+    assert np.max(np.abs(forces)) <= f_max * (1 + 1e-6)
+    # the limit binds: the free plan needed more, and the limited plan is slower
+    assert peak > f_max
+    assert limited.duration > free.duration
+    assert limited.errors["track_ratio"] <= 0.01
+
+
+def test_force_limit_below_the_friction_refused():
+    import dataclasses
+
+    from thrustvec_opt.vehicle.goals import default_actuator_limits
+    with pytest.raises(InputError, match="Coulomb"):
+        ManoeuvreLimits(actuators=dataclasses.replace(default_actuator_limits(), f_max=(0.5, 0.5)))

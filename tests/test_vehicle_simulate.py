@@ -142,6 +142,30 @@ def test_rpm_ramp_and_current(remus, mech):
     assert drift.eta[-1, 0] == pytest.approx(2.0, rel=1e-9)
 
 
+def test_rpm_profile_equals_the_same_ramp_as_a_command(remus, mech):
+    # the ramp to 600 rpm from rest, given as a profile, is the constant command's own ramp
+    d = mech.inverse_chart([0.05, 0.1])
+    rate = Thruster().ndot_max * 60
+    command = simulate(remus, mech, d, 5.0, rpm=600.0, x0=np.zeros(13))
+    profile = simulate(remus, mech, d, 5.0, rpm=lambda t: np.minimum(rate * t, 600.0), x0=np.zeros(13))
+    np.testing.assert_allclose(profile.rpm, command.rpm, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(profile.eta, command.eta, rtol=0, atol=1e-9)
+
+
+def test_rpm_profile_followed_and_checked(remus, mech):
+    d = mech.inverse_chart([0.0, 0.0])
+    n_max = Thruster().n_max * 60
+    # a slow sine about 80 % of n_max, its rate well below ndot_max: followed at the steps
+    run = simulate(remus, mech, d, 4.0, rpm=lambda t: 0.8 * n_max + 50.0 * np.sin(t))
+    np.testing.assert_allclose(run.rpm, 0.8 * n_max + 50.0 * np.sin(run.t), atol=1e-9)
+    with pytest.raises(InputError, match="ndot_max"):
+        simulate(remus, mech, d, 0.2, rpm=lambda t: 0.5 * n_max + 2000.0 * t)
+    with pytest.raises(InputError, match="n_max"):
+        simulate(remus, mech, d, 2.0, rpm=lambda t: 1.5 * n_max + 0 * t)
+    with pytest.raises(InputError, match="t = 0"):
+        simulate(remus, mech, d, 2.0, rpm=lambda t: 0.5 * n_max + 0 * t, x0=np.zeros(13))
+
+
 @pytest.mark.parametrize("kw, err", [
     (dict(duration=-1.0), InputError), (dict(duration="5"), InputTypeError), (dict(dt=0.0), InputError),
     (dict(rpm=5000.0), InputError), (dict(current=(0, 0)), InputError), (dict(x0=np.zeros(5)), ShapeError),

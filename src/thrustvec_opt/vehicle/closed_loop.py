@@ -273,6 +273,8 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
     fv = _FIRST_INTERVAL * np.asarray(act.v_max) / (keep * np.asarray(pl.v_max))
     fa = _FIRST_INTERVAL * np.asarray(act.a_max) / (keep * np.asarray(pl.a_max))
     first_box = np.concatenate([fv, fa, [1.0] * 4, fv, fa, [1.0] * 2])
+    # (the force rows, with f_max, as planned)
+    first_box = np.concatenate([first_box, np.ones(prob.stage_rows[2] - first_box.size)])
 
     x = np.concatenate([nominal.start, np.zeros(_NX - 13)])
     X, U = nominal.states.copy(), nominal.controls.copy()

@@ -26,6 +26,7 @@ import numbers
 from dataclasses import dataclass, field
 
 from ..analysis.device_limits import DeviceLimits
+from ..dynamics.loads import Payload
 from ..errors import InputError, InputTypeError
 from ..planning.limits import ActuatorLimits
 
@@ -341,6 +342,9 @@ class ManoeuvreLimits:
         Smallest propeller rate [rpm] (default 0: the propeller does not reverse).
     rpm_max : float, optional
         Largest propeller rate [rpm] (default None: the thruster's ``n_max``).
+    payload : Payload, optional
+        The moving parts of the device (masses, inertias, slider friction) of the force model
+        when ``actuators.f_max`` is set (default :class:`~thrustvec_opt.dynamics.Payload`).
 
     Raises
     ------
@@ -358,6 +362,7 @@ class ManoeuvreLimits:
     roll_max: float = math.radians(30.0)
     rpm_min: float = 0.0
     rpm_max: float | None = None
+    payload: Payload | None = None
 
     def __post_init__(self):
         if not isinstance(self.actuators, ActuatorLimits):
@@ -381,6 +386,14 @@ class ManoeuvreLimits:
             if not 0.0 < v <= math.radians(80.0):
                 raise InputError(f"ManoeuvreLimits.{name} must be in (0, 80] deg, got {math.degrees(v):.6g} deg")
             object.__setattr__(self, name, v)
+        if self.payload is not None and not isinstance(self.payload, Payload):
+            raise InputTypeError(f"ManoeuvreLimits.payload must be a Payload, got {type(self.payload).__name__}")
+        if self.actuators.f_max is not None:
+            coulomb = (self.payload or Payload()).coulomb
+            low = min(self.actuators.f_max)
+            if not low > coulomb:
+                raise InputError(f"ManoeuvreLimits: f_max = {low:g} N must exceed the sliders' Coulomb friction "
+                                 f"{coulomb:g} N (payload.coulomb): the friction alone would use it")
         rmin = _real("ManoeuvreLimits", "rpm_min", self.rpm_min)
         if rmin < 0.0:
             raise InputError(f"ManoeuvreLimits.rpm_min must be >= 0 rpm, got {rmin!r}")

@@ -43,9 +43,13 @@ declared to its Riccati solver, ``structure_detection="manual"``, on CasADi's ow
 the expanded NLP, since its interface takes no user derivative functions). Both reach the same
 optimum; their times are benchmark rows (``benchmarks/bench_vehicle.py``), not claims here.
 
-Actuator forces are not constrained here (not yet: the planner's force model would need the
-real thrust as the propeller load at every node); the trajectory is verified against ``f_max``
-only when the limits carry one (through the planner's acceptance test).
+Actuator forces (with ``limits.actuators.f_max``): the sliders' forces of the inverse dynamics
+(:mod:`thrustvec_opt.dynamics.model`) with the *real* propeller load at the state — the
+open-water thrust and torque at the shaft speed and the velocity relative to the water, the
+rotor's spin, gravity from the vehicle's roll and pitch — at every node, interval midpoint and
+the end, |f| <= (1 - slack) (f_max - F_c) (Coulomb friction F_c of either sign; viscous kept),
+then checked again on a dense re-sampling (:data:`FORCE_SAMPLES` per interval,
+:func:`_check_forces`). The planner's own force model (a constant propeller load) is not used.
 
 From the OCP to the stroke setpoints (the choice of timing). :meth:`Planner.follow
 <thrustvec_opt.planning.planner.Planner.follow>` re-times a path to the *device's* minimum time,
@@ -63,11 +67,10 @@ test (workspace margins by scan, tick finite differences, path and tracking devi
 Where the dense check finds a limit exceeded between the OCP's nodes, the OCP is re-solved with
 more slack (warm-started), up to three times.
 
-The propeller: :func:`~thrustvec_opt.vehicle.simulate.simulate` drives it with one rpm command,
-reached at the rate limit. The minimum-time OCP lets it only spin up and rewards a high rate a
-little, so its optimum is that ramp to rpm_max and the simulation reproduces it; a minimum-energy
-plan varies the rate freely, and its check is refused (``constraint="rpm profile"``) until
-``simulate`` accepts an rpm profile.
+The propeller: the consistency check drives it with the OCP's own shaft-speed profile
+(:func:`~thrustvec_opt.vehicle.simulate.simulate` with ``rpm=`` a profile: piecewise linear
+between the nodes, as the piecewise-constant n_dot makes it), so minimum-time and minimum-energy
+plans are checked alike.
 
 Consistency check: the returned trajectory's stroke setpoints are simulated
 (:func:`~thrustvec_opt.vehicle.simulate.simulate`: strokes -> forward kinematics -> thrust axis)
@@ -92,6 +95,8 @@ import numpy as np
 
 from ..analysis.constraints import default_constraints
 from ..analysis.workspace import beta_max
+from ..dynamics.loads import Payload, PropellerLoad
+from ..dynamics.model import dynamics_functions, parameter_vector
 from ..errors import InputError, InputTypeError, ManoeuvreConsistencyError, PlanningError
 from ..kinematics.mechanism import mechanism_of
 from ..native.toolchain import find_compiler, open_library
@@ -465,6 +470,32 @@ def _stroke_jets(mechanism) -> ca.Function:
     return ca.Function("stroke_jets", [u, ud, udd, w], [d, v, a, j], ["u", "ud", "udd", "w"], ["d", "v", "a", "j"])
 
 
+def _actuator_forces(vehicle, thruster, mechanism, payload) -> ca.Function:
+    """(X [20], u, u_dot, u_ddot [chart, 1/s, 1/s^2], v_c [3]) -> slider forces [N], Coulomb friction excluded.
+
+    The inverse dynamics of :mod:`thrustvec_opt.dynamics.model` with the *real* propeller load
+    at the state: the open-water thrust and shaft torque at the shaft speed n and the velocity
+    relative to the water, the rotor's spin 2 pi n, and gravity in the device frame from the
+    vehicle's roll and pitch (the hull taken as an inertial frame, as the model takes it).
+    Coulomb friction F_c sign(d_dot) is non-smooth: the OCP bounds |f| <= f_max - F_c instead,
+    which holds for either sign; viscous friction is kept.
+    """
+    X, vc = ca.SX.sym("X", _NX), ca.SX.sym("vc", 3)
+    u, ud, udd = ca.SX.sym("u", 2), ca.SX.sym("ud", 2), ca.SX.sym("udd", 2)
+    p0 = parameter_vector(payload, PropellerLoad(rotor_inertia=thruster.rotor_inertia), None)
+    p0[23] = 0.0  # Coulomb friction: in the bound, not in the rows
+    a = thruster.axis_body(u)
+    nu_r = vehicle.relative_velocity(X[:12], vc)
+    T, Q = thruster.thrust(nu_r, X[_IN], a)
+    phi, theta = X[3], X[4]
+    g_body = vehicle.gravity * ca.vertcat(-ca.sin(theta), ca.sin(phi) * ca.cos(theta), ca.cos(phi) * ca.cos(theta))
+    g_dev = ca.mtimes(ca.DM(np.asarray(thruster.R_bd)).T, g_body)
+    p = ca.vertcat(ca.DM(p0[:13]), T, thruster.spin * Q, ca.DM(p0[15:17]), thruster.spin * 2 * math.pi * X[_IN],
+                   ca.DM(p0[18:20]), g_dev, ca.DM(p0[23:25]))
+    f = dynamics_functions(mechanism.geometry)["chart"](u, ud, udd, p)[0]
+    return ca.Function("ocp_forces", [X, u, ud, udd, vc], [f], ["X", "u", "ud", "udd", "vc"], ["f"])
+
+
 def trim(vehicle, thruster=None, speed: float = 1.5, *, rpm_max: float | None = None, system=None) -> np.ndarray:
     """The straight, steady run at surge ``speed`` with the device at home (a trim by Newton).
 
@@ -602,13 +633,27 @@ class _Problem:
         ws = ca.vertcat(g_ws(x[_IU]), g_ws(u_mid)) - margin * wsm
         box = ca.vertcat(v0 / (keep * vmax), a0 / (keep * amax), j0 / (keep * jmax), j1 / (keep * jmax),
                          vm / (keep * vmax), am / (keep * amax), jm / (keep * jmax))
+        fmax = limits.actuators.f_max
+        self.forces = None
+        if fmax is not None:
+            # the sliders' forces with the real thrust at the node and the interval's midpoint
+            # (the vehicle's states there: the mean of the interval's ends), against f_max less
+            # the Coulomb friction (see _actuator_forces)
+            payload = limits.payload if limits.payload is not None else Payload()
+            forces = self.forces = _actuator_forces(vehicle, thruster, mechanism, payload)
+            f_eff = np.asarray(fmax) - payload.coulomb
+            f0 = forces(x, x[_IU], x[_IUD], x[_IUDD], vcs)
+            fm = forces((x + xn) / 2, u_mid, ud_mid, udd_mid, vcs)
+            box = ca.vertcat(box, f0 / (keep * f_eff), fm / (keep * f_eff))
         cost_reg = h * ca.sumsqr(Us_k[:2])
         cost_n = h * x[_IN] / n_hi
         cost_e = h * (power(x) + power(xn)) / 2
         F = ca.Function("ocp_interval", [Xs_k, Us_k, Zs_k, Xs_n, sc, usc, prm], [eq, ws, box, cost_reg, cost_n, cost_e])
         _, vN, aN, _ = jets(xn_[_IU], xn_[_IUD], xn_[_IUDD], ca.DM.zeros(2))
-        FN = ca.Function("ocp_end", [Xs_n, sc, prm], [g_ws(xn_[_IU]) - margin * wsm,
-                                                     ca.vertcat(vN / (keep * vmax), aN / (keep * amax))])
+        box_end = ca.vertcat(vN / (keep * vmax), aN / (keep * amax))
+        if fmax is not None:
+            box_end = ca.vertcat(box_end, forces(xn_, xn_[_IU], xn_[_IUD], xn_[_IUDD], vcs) / (keep * f_eff))
+        FN = ca.Function("ocp_end", [Xs_n, sc, prm], [g_ws(xn_[_IU]) - margin * wsm, box_end])
 
         # ---- the NLP, stage-wise: w = (X_0, U_0, Z_0, X_1, U_1, Z_1, ..., X_N), every stage's
         # variables together (the order FATROP's structure needs; the collocation states count as
@@ -742,7 +787,11 @@ class _Problem:
             # lam_p would need the derivatives of the NLP's graph (the compiled kernels have none)
             opts = {"print_time": False, **funcs, "calc_lam_p": False,
                     "ipopt": {"print_level": 0, "sb": "yes", "max_cpu_time": max_cpu_time, "tol": 1e-7,
-                              "acceptable_tol": 1e-5, "max_iter": 1000, "mu_strategy": "adaptive"}}
+                              "acceptable_tol": 1e-5, "max_iter": 1000, "mu_strategy": "adaptive",
+                              # MUMPS's own row/column scaling of the KKT matrix costs ~40 % of
+                              # IPOPT's time here and changes neither the iterations nor the
+                              # optimum (measured, N = 50: 0.95-1.27 s -> 0.65-0.71 s per solve)
+                              "mumps_permuting_scaling": 0, "mumps_scaling": 0}}
             if warm:
                 # a re-solve near a previous optimum (an NMPC step): start from its multipliers
                 # with a small barrier parameter instead of IPOPT's cold 0.1
@@ -1244,7 +1293,10 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
                                  max_cpu_time=max_cpu_time, compiled=compiled)
         duration = 1.3 * fastest.duration
         warm_start = warm_start or fastest
-    planner = Planner(mechanism, limits.actuators, constraints=constraints, rate=rate)
+    # the planner checks v/a/j; the force limit needs the real, varying thrust, which its force
+    # model (a constant propeller load) has not: the OCP's force rows and _check_forces own it
+    planner = Planner(mechanism, dataclasses.replace(limits.actuators, f_max=None), constraints=constraints,
+                      rate=rate)
     rpm_max = limits.rpm_max or _thruster_rpm_max(thruster)
     prob, cached = _built_problem(vehicle, thruster, mechanism, constraints, limits, planner.plan_limits, type(goal),
                                   N, objective, solver, max_cpu_time, warm_start is not None, compiled)
@@ -1278,9 +1330,11 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
         total += wall
         solves += 1
         if not ok:
+            fm = limits.actuators.f_max
+            forces_text = "" if fm is None else f", f_max = ({fm[0]:g}, {fm[1]:g}) N with the real thrust"
             raise PlanningError(f"{goal.describe()}: the {solver} solve of the OCP failed ({status}, {iters} "
                                 f"iterations, {elapsed:.3g} s); the goal may be beyond the limits (rpm_max = "
-                                f"{rpm_max:g} rpm, the workspace, v/a/j of the sliders, |pitch| <= "
+                                f"{rpm_max:g} rpm, the workspace, v/a/j of the sliders{forces_text}, |pitch| <= "
                                 f"{math.degrees(limits.pitch_max):g} deg)", constraint=f"{solver}: {status}")
         stats = SolveStats(solver, status, ok, iters, elapsed, build_time, total, solves, slack, warm,
                            constructed=(solves == 1 and not cached))
@@ -1297,6 +1351,8 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
         raise PlanningError(f"{goal.describe()}: the OCP's attitude exceeds a limit between its nodes even with "
                             f"{slacks[-1]:g} of every limit kept free: {last_error}",
                             constraint=getattr(last_error, "constraint", None))
+    if prob.forces is not None:
+        _check_forces(prob, Xv, Uv, current, limits, goal)
     times = np.linspace(0.0, Xv[0, _IT], N + 1)
     strokes = np.asarray(prob.jets(Xv[:, _IU].T, Xv[:, _IUD].T, Xv[:, _IUDD].T, np.zeros((2, N + 1)))[0]).T
     h = Xv[0, _IT] / N
@@ -1313,6 +1369,42 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
     out = dataclasses.replace(plan, run=run, errors=errors)
     object.__setattr__(out, "_lam", lam_new)
     return out
+
+
+#: Samples per interval of the dense force check (:func:`_check_forces`).
+FORCE_SAMPLES = 8
+
+
+def _check_forces(prob, X, U, current, limits, goal):
+    """The sliders' forces on a dense re-sampling of the plan, with the real thrust, against f_max.
+
+    The chart from its exact cubic in every interval, the vehicle's states linear between the
+    nodes; |f| + F_c (the Coulomb friction, either sign) <= f_max, else a PlanningError naming
+    the time, the slider and the force.
+    """
+    N = U.shape[0]
+    h = X[0, _IT] / N
+    tau = (np.arange(FORCE_SAMPLES) + 0.5) / FORCE_SAMPLES
+    k = np.repeat(np.arange(N), FORCE_SAMPLES)
+    s = np.tile(tau, N) * h
+    w = U[k, :2]
+    u0, ud0, udd0 = X[k][:, _IU], X[k][:, _IUD], X[k][:, _IUDD]
+    u = u0 + ud0 * s[:, None] + udd0 * s[:, None] ** 2 / 2 + w * s[:, None] ** 3 / 6
+    ud = ud0 + udd0 * s[:, None] + w * s[:, None] ** 2 / 2
+    udd = udd0 + w * s[:, None]
+    frac = np.tile(tau, N)[:, None]
+    Xs = X[k] * (1 - frac) + X[k + 1] * frac
+    f = np.asarray(prob.forces.map(len(k))(Xs.T, u.T, ud.T, udd.T, np.asarray(current, float))).T
+    payload = limits.payload if limits.payload is not None else Payload()
+    need = np.abs(f) + payload.coulomb
+    ratio = need / np.asarray(limits.actuators.f_max)
+    worst = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    if not ratio[worst] <= 1.0 + 1e-6:
+        t = (k[worst[0]] + tau[worst[0] % FORCE_SAMPLES]) * h
+        raise PlanningError(f"{goal.describe()}: slider d{worst[1] + 2} needs {need[worst]:.4g} N at t = {t:.3f} s "
+                            f"(with the real thrust and {payload.coulomb:g} N of Coulomb friction), over f_max = "
+                            f"{limits.actuators.f_max[worst[1]]:g} N", constraint=f"f_max[d{worst[1] + 2}]")
+    return float(np.max(ratio))
 
 
 def _resample(plan: ManoeuvrePlan, N: int):
@@ -1364,22 +1456,16 @@ def _trajectory(planner: Planner, X, U, solve_time):
 
 def _consistency(vehicle, mechanism, thruster, plan: ManoeuvrePlan, current, dt, track_tol, heading_tol, goal_tol):
     """Simulate the plan's stroke setpoints and compare with the OCP (raises on a missed tolerance)."""
-    # simulate's propeller: a constant rpm command reached at the rate limit; the OCP's rate must
-    # be that ramp (the minimum-time plans run up to rpm_max at ndot_max) to be reproduced
-    n = plan.states[:, _IN]
-    target = float(n[-1])
-    ramp = plan.start[12] + np.sign(target - plan.start[12]) * np.minimum(
-        thruster.ndot_max * plan.times, abs(target - plan.start[12]))
-    dev = float(np.abs(n - ramp).max())
-    if dev > 0.005 * thruster.n_max:
-        raise ManoeuvreConsistencyError(
-            f"{plan.goal.describe()}: the OCP's propeller rate differs from a ramp to a constant command by "
-            f"{60 * dev:.4g} rpm (tolerance {60 * 0.005 * thruster.n_max:.4g} rpm): simulate drives the propeller "
-            "with one rpm command, so this plan's rpm profile cannot be checked", constraint="rpm profile",
-            measured=dev, tolerance=0.005 * thruster.n_max)
-    x0 = plan.start.copy()
+    # the propeller follows the OCP's own shaft speed: piecewise linear between the nodes (n_dot
+    # is a piecewise-constant control), held after the end
+    # (clipped to n_max: IPOPT meets its bounds to its tolerance, ~1e-8 relative)
+    times, n = plan.times, np.clip(plan.states[:, _IN], -thruster.n_max, thruster.n_max)
+
+    def rpm_profile(t):
+        return 60.0 * np.interp(t, times, n)
+
     run = simulate(vehicle, mechanism, plan.trajectory, plan.duration, thruster=thruster, current=tuple(current),
-                   dt=dt, x0=x0, rpm=min(60.0 * target, 60.0 * thruster.n_max))
+                   dt=dt, x0=plan.start.copy(), rpm=rpm_profile)
     pos_sim = np.stack([np.interp(plan.times, run.t, run.eta[:, i]) for i in range(3)], axis=1)
     pos_ocp = plan.states[:, :3]
     distance = float(np.sum(np.linalg.norm(np.diff(pos_ocp, axis=0), axis=1)))

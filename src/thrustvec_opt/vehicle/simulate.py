@@ -4,7 +4,8 @@ The strokes (d2, d3) -- the very setpoints an export sends -- go through the mec
 forward kinematics (batched, on the home side of every singularity) to the chart point u, and
 through the exact stroke Jacobian to the chart rate u_dot = (dd/du)^-1 d_dot; the thruster maps
 them to its body axis and rate (:mod:`.thruster`). The shaft speed follows a constant rpm
-command at the thruster's rate limit ``ndot_max`` (a linear ramp from the initial rpm).
+command at the thruster's rate limit ``ndot_max`` (a linear ramp from the initial rpm), or a
+given rpm profile.
 
 The integrator is the classical RK4 with the inputs evaluated at the stage times (t, t + h/2,
 t + h), one step rolled over chunks of steps by :mod:`.rk4`: compiled C (CasADi's generator, one
@@ -274,9 +275,13 @@ def simulate(vehicle: Vehicle, device, commands, duration: float, *, thruster: T
         Constant ocean current (north, east, down) [m/s].
     dt : float
         RK4 step [s] (default 0.01); ``duration`` is rounded up to whole steps.
-    rpm : float, optional
+    rpm : float or callable, optional
         Constant shaft speed command [rev/min], |rpm| <= n_max (default n_max); reached from the
-        initial rpm at the rate limit ``ndot_max``.
+        initial rpm at the rate limit ``ndot_max``. Or a shaft speed profile: a callable
+        ``t -> rpm`` (times (M,) [s] -> (M,) [rev/min], continuous), followed exactly (the
+        RK4 steps integrate its mean rate over each step); it must stay within +-n_max and its
+        rate within ``ndot_max`` (checked on the run's quarter-step grid), and the initial shaft
+        speed is its value at t = 0.
     fins : array_like (2,), optional
         Constant (rudder, stern plane) deflections [rad], within +-``Fins.max_deflection``
         (the remus100.m fins of the vehicle); None: no fins.
@@ -324,7 +329,14 @@ def simulate(vehicle: Vehicle, device, commands, duration: float, *, thruster: T
                  lambda budget: f"at most {int(budget // (factor * _BYTES_PER_STEP))} steps (a larger dt or "
                                 f"a shorter run)")
     n_max = thruster.n_max
-    target = n_max if rpm is None else number("simulate", "rpm", rpm) / 60.0
+    profile = rpm if callable(rpm) else None
+    if profile is not None:
+        n0 = np.asarray(profile(np.zeros(1)), float).reshape(-1)
+        if n0.shape != (1,) or not np.isfinite(n0[0]):
+            raise InputError("rpm profile must map times (M,) [s] to finite rpm (M,) [rev/min]")
+        target = float(n0[0]) / 60.0
+    else:
+        target = n_max if rpm is None else number("simulate", "rpm", rpm) / 60.0
     if abs(target) > n_max * (1 + 1e-12):
         raise InputError(f"rpm = {target * 60:g} rev/min exceeds n_max = {n_max * 60:g} rev/min")
     if x0 is None:
@@ -350,7 +362,15 @@ def simulate(vehicle: Vehicle, device, commands, duration: float, *, thruster: T
             raise InputError(f"fin deflection {math.degrees(float(np.max(np.abs(fin_cmd)))):.4g} deg exceeds "
                              f"+-{math.degrees(fin_model.max_deflection):.4g} deg")
     d_of, dd_of, what = _stroke_sampler(commands)
-    n_of = _rpm_profile(float(x0[12]), target, thruster.ndot_max)
+    if profile is None:
+        n_of = _rpm_profile(float(x0[12]), target, thruster.ndot_max)
+    else:
+        if abs(float(x0[12]) - target) > 1e-9 * max(n_max, 1.0):
+            raise InputError(f"x0 shaft speed {x0[12] * 60:g} rev/min differs from the rpm profile's "
+                             f"{target * 60:g} rev/min at t = 0")
+
+        def n_of(t):
+            return np.asarray(profile(np.asarray(t, float)), float).reshape(np.shape(t)) / 60.0
 
     # every stage time of the run at dt (and at dt/2): the quarter-step grid holds them all
     sub = 4 if check_step else 2
@@ -358,6 +378,16 @@ def simulate(vehicle: Vehicle, device, commands, duration: float, *, thruster: T
     d_all = d_of(tq)
     u_all, ud_all = _charts(mech, d_all, dd_of(tq))
     n_all = n_of(tq)
+    if profile is not None:
+        if not np.all(np.isfinite(n_all)) or np.max(np.abs(n_all)) > n_max * (1 + 1e-9):
+            bad = float(np.nanmax(np.abs(n_all))) if np.any(np.isfinite(n_all)) else float("nan")
+            raise InputError(f"the rpm profile reaches {bad * 60:g} rev/min, beyond n_max = {n_max * 60:g} rev/min "
+                             "(or is not finite)")
+        rate = np.abs(np.diff(n_all)) / np.diff(tq)
+        if np.max(rate) > thruster.ndot_max * (1 + 1e-6):
+            k = int(np.argmax(rate))
+            raise InputError(f"the rpm profile changes at {rate[k] * 60:g} rev/min/s at t = {tq[k]:g} s, beyond "
+                             f"ndot_max = {thruster.ndot_max * 60:g} rev/min/s")
     W_all = np.column_stack([u_all, ud_all, np.zeros(len(tq)), np.broadcast_to(fin_cmd, (len(tq), 2))])
 
     def stages(stride):
@@ -390,7 +420,8 @@ def simulate(vehicle: Vehicle, device, commands, duration: float, *, thruster: T
     thrust = thrust_samples(vehicle, thruster, X, u, vc, library=lib)
     notes = (f"commands: {what}", f"RK4, dt = {dt:g} s, {steps} steps, "
              f"{'compiled C' if lib is not None else 'CasADi VM (no compiler)'}",
-             f"rpm command {target * 60:g} rev/min at <= {thruster.ndot_max * 60:g} rev/min/s")
+             f"rpm command {target * 60:g} rev/min at <= {thruster.ndot_max * 60:g} rev/min/s" if profile is None
+             else "rpm: the given profile")
     return VehicleRun(t=t, eta=X[:, :6], nu=X[:, 6:12], rpm=nr * 60.0, thrust=thrust,
                       strokes=d_all[grid], chart=u, step_error=step_error, dt=dt,
                       current=tuple(float(c) for c in vc), notes=notes)
