@@ -229,7 +229,8 @@ def test_energy_objective_uses_less_energy():
     assert np.ptp(n) > 0.05 * np.max(n)
     assert eco.run is not None and eco.errors["track_ratio"] <= 0.01
     assert eco.errors["heading"] <= math.radians(1.0)
-    np.testing.assert_allclose(np.interp(eco.times, eco.run.t, eco.run.rpm), 60.0 * n, rtol=1e-9, atol=1e-9)
+    # at the simulation's steps the shaft speed is the OCP's piecewise-linear profile
+    np.testing.assert_allclose(eco.run.rpm, 60.0 * np.interp(eco.run.t, eco.times, n), rtol=1e-9, atol=1e-6)
 
 
 def test_consistency_error_names_tolerance(turn90):
@@ -323,3 +324,12 @@ def test_force_limit_below_the_friction_refused():
     from thrustvec_opt.vehicle.goals import default_actuator_limits
     with pytest.raises(InputError, match="Coulomb"):
         ManoeuvreLimits(actuators=dataclasses.replace(default_actuator_limits(), f_max=(0.5, 0.5)))
+
+
+def test_warm_start_from_another_goal_kind_uses_only_the_states():
+    # the multipliers of another problem (other rows) are not reused: the solve starts from the
+    # states and plans (it crashed with a CasADi shape error before)
+    turn = plan_manoeuvre(VEHICLE, GEOMETRY, HeadingChange(math.radians(30.0), 1.5), N=10, check=False)
+    dive = plan_manoeuvre(VEHICLE, GEOMETRY, DepthChange(1.0, 1.5), N=10, check=False, warm_start=turn)
+    assert dive.stats.success and dive.stats.warm
+    assert abs(dive.states[-1, 2] - 1.0) <= 1e-6

@@ -40,7 +40,8 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.constraints import default_constraints
-from ..errors import InputError, InputTypeError, PlanningError
+from ..dynamics.loads import Payload
+from ..errors import InputError, InputTypeError, ManoeuvreConsistencyError, PlanningError
 from ..kinematics.mechanism import mechanism_of
 from ..planning.planner import Planner
 from ..util.interrupt import checkpoint
@@ -172,7 +173,7 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
                     rate: float = 10.0, N: int = 20, thruster: Thruster | None = None,
                     limits: ManoeuvreLimits | None = None, compiled: bool | None = True, dt: float = 0.01,
                     settle: float = 1.0, max_cpu_time: float = 5.0, known_current: bool = True,
-                    progress: bool | None = None) -> ClosedLoopRun:
+                    heading_tolerance: float = math.radians(1.0), progress: bool | None = None) -> ClosedLoopRun:
     """Steer ``plant`` to ``goal`` by re-solving the manoeuvre OCP of ``vehicle`` at ``rate`` Hz.
 
     See the module docstring for the loop, its checks and what it reports.
@@ -194,8 +195,7 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
         True (default): the controller's re-solves use the current (as an AUV measures it, by
         its DVL's water track against the bottom track); the nominal plan does not. False: the
         controller plans without it and sees it only through the measured state (its model
-        then explains the drift as sideslip; measured: the re-solves fail within seconds at
-        0.2 m/s).
+        then explains the drift as sideslip, and its re-solves are likely to fail).
     rate : float
         Re-solve rate [Hz], in [1, 100] (default 10).
     N : int
@@ -211,7 +211,9 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
     settle : float
         Simulated time after the last plan's end [s] (chart at rest), for the final errors.
     max_cpu_time : float
-        CPU-time cap of each re-solve [s].
+        CPU-time cap of each re-solve [s] (> 0).
+    heading_tolerance : float
+        Largest final heading error [rad] (default 1 deg): a run that ends farther off raises.
     progress : bool, optional
         Progress bar over the control steps (None: after 2 s).
 
@@ -226,7 +228,10 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
         Bad arguments (named with the accepted range).
     PlanningError
         The nominal plan or a re-solve fails (the step's time and the solver's status), or the
-        executed attitude breaks an actuator limit or leaves the workspace (named).
+        executed attitude breaks an actuator limit (v, a, j; f_max with the real thrust when
+        set) or leaves the workspace (named).
+    ManoeuvreConsistencyError
+        The run ends farther than ``heading_tolerance`` off the goal's heading.
     """
     if not isinstance(goal, GOALS):
         raise InputTypeError(f"track_manoeuvre takes a HeadingChange or TurningCircle goal (terminal conditions "
@@ -234,6 +239,10 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
     if not isinstance(vehicle, Vehicle) or (plant is not None and not isinstance(plant, Vehicle)):
         raise InputTypeError("vehicle and plant must be Vehicle instances")
     rate = number("track_manoeuvre", "rate", rate, minimum=1.0, maximum=100.0)
+    max_cpu_time = number("track_manoeuvre", "max_cpu_time", max_cpu_time, positive=True)
+    heading_tolerance = number("track_manoeuvre", "heading_tolerance", heading_tolerance, positive=True)
+    if not isinstance(known_current, (bool, np.bool_)):
+        raise InputTypeError(f"known_current must be True or False, got {known_current!r}")
     dt = number("track_manoeuvre", "dt", dt, positive=True, maximum=0.5 / rate)
     settle = number("track_manoeuvre", "settle", settle, minimum=0.0, maximum=600.0)
     current = np.asarray(current, float).reshape(3)
@@ -257,10 +266,8 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
     jets = prob.jets
     scale, uscale = lam[2], lam[3]
     gvals = goal_values(goal)
-    # the re-solves keep less of each limit free than the nominal plan: a measured state lies
-    # between the previous plan's nodes, where its attitude used that slack (nearer the
-    # workspace boundary, faster strokes), and must stay feasible from there; what ran is
-    # checked against the actuators' limits and the workspace after the loop
+    # the re-solves keep the nominal plan's slack (a smaller one let the executed rates between
+    # the nodes pass the actuators' limits, measured); what ran is checked after the loop
     slack = _RESOLVE_SLACK * nominal.stats.slack
     period = 1.0 / rate
     seen = current if known_current else np.zeros(3)
@@ -370,8 +377,25 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
     distance = float(np.sum(np.linalg.norm(np.diff(nominal.states[:, :3], axis=0), axis=1)))
     psi_goal = float(gvals[0])
     heading = float((states_a[-1, 5] - psi_goal + math.pi) % (2 * math.pi) - math.pi)
+    if prob.forces is not None:
+        # the sliders' forces of what ran, with the plant's thrust at each step (the OCP's model)
+        Xl = np.zeros((len(jl), _NX))
+        Xl[:, :13] = states_a
+        f = np.asarray(prob.forces.map(len(jl))(Xl.T, jl[:, 0:2].T, jl[:, 2:4].T, jl[:, 4:6].T, current)).T
+        payload = limits.payload if limits.payload is not None else Payload()
+        need = (np.abs(f) + payload.coulomb) / np.asarray(act.f_max)
+        if np.max(need) > 1.0 + 1e-6:
+            k = np.unravel_index(int(np.argmax(need)), need.shape)
+            raise PlanningError(f"{goal.describe()}: the closed loop's executed motion needs {need[k]:.4f} x "
+                                f"f_max of slider d{k[1] + 2} at t = {times_a[k[0]]:.2f} s", constraint="f_max")
+        ratios["f"] = float(np.max(need))
     errors = {"track": track, "distance": distance, "heading": heading, "yaw_rate": float(abs(states_a[-1, 11])),
-              "limit_ratio": float(ratios[worst]), "workspace_margin": margin}
+              "limit_ratio": float(max(ratios.values())), "workspace_margin": margin}
+    if abs(heading) > heading_tolerance:
+        raise ManoeuvreConsistencyError(
+            f"{goal.describe()}: the closed loop ends {math.degrees(abs(heading)):.3g} deg off the goal's heading "
+            f"(tolerance {math.degrees(heading_tolerance):g} deg)", constraint="heading", measured=abs(heading),
+            tolerance=heading_tolerance)
     if not np.any(np.abs(current) > 0) and plant is vehicle:
         notes.append("no disturbance: the plant is the controller's model")
     return ClosedLoopRun(times=times_a, states=states_a, chart=chart_a, strokes=d, nominal=nominal,

@@ -34,10 +34,10 @@ X_k+1): its constraints, its Jacobian and its Lagrangian Hessian are SX function
 and called N times through ``casadi.Function.map``; X_k+1 enters a stage only through the linear
 gap rows, so the NLP's Hessian is block diagonal and its Jacobian block banded, and the blocks
 are placed in the sparse NLP matrices given to IPOPT (``grad_f``, ``jac_g``, ``hess_lag``).
-This replaced an ``Opti`` build whose expanded Hessian CasADi took ~19 s to construct (N = 50),
-and CasADi's own derivatives of the mapped graph, ~0.2 s per evaluation. With
+This replaced an ``Opti`` build whose expanded Hessian took CasADi far longer to construct than
+a solve, and CasADi's own derivatives of the mapped graph (slow seeded sweeps). With
 ``compiled=True`` the stage functions are compiled C (:data:`KERNEL_FLAGS`, the package's
-compiled-library cache), about 10x faster per evaluation than CasADi's virtual machine.
+compiled-library cache), several times faster per evaluation than CasADi's virtual machine.
 Solvers: IPOPT (MUMPS, exact Hessian) and FATROP (``solver="fatrop"``: the same stage order
 declared to its Riccati solver, ``structure_detection="manual"``, on CasADi's own derivatives of
 the expanded NLP, since its interface takes no user derivative functions). Both reach the same
@@ -568,12 +568,15 @@ def _thruster_ndot_max(thruster) -> float:
     return float(thruster.ndot_max)
 
 
-def _shaft_power(thruster) -> ca.Function:
-    """(state X of the OCP) -> shaft power 2 pi n Q [W] of the open-water model at the node."""
-    X = ca.SX.sym("X", _NX)
+def _shaft_power(vehicle, thruster) -> ca.Function:
+    """(state X of the OCP, current v_c [3]) -> shaft power 2 pi n Q [W] of the open-water model.
+
+    The torque at the velocity through the water (as the dynamics and the force rows take it).
+    """
+    X, vc = ca.SX.sym("X", _NX), ca.SX.sym("vc", 3)
     a = thruster.axis_body(X[_IU])
-    _, Q = thruster.thrust(X[6:12], X[_IN], a)
-    return ca.Function("shaft_power", [X], [2 * math.pi * X[_IN] * Q])
+    _, Q = thruster.thrust(vehicle.relative_velocity(X[:12], vc), X[_IN], a)
+    return ca.Function("shaft_power", [X, vc], [2 * math.pi * X[_IN] * Q])
 
 
 # ----------------------------------------------------------------------------- the problem
@@ -595,7 +598,7 @@ class _Problem:
         colloc = _collocation(sysf, N)
         jets = _stroke_jets(mechanism)
         self.jets = jets
-        power = _shaft_power(thruster)
+        power = _shaft_power(vehicle, thruster)
         self.power = power
         us = ca.SX.sym("u", 2)
         rows = _binding_constraints(constraints)
@@ -647,7 +650,7 @@ class _Problem:
             box = ca.vertcat(box, f0 / (keep * f_eff), fm / (keep * f_eff))
         cost_reg = h * ca.sumsqr(Us_k[:2])
         cost_n = h * x[_IN] / n_hi
-        cost_e = h * (power(x) + power(xn)) / 2
+        cost_e = h * (power(x, vcs) + power(xn, vcs)) / 2
         F = ca.Function("ocp_interval", [Xs_k, Us_k, Zs_k, Xs_n, sc, usc, prm], [eq, ws, box, cost_reg, cost_n, cost_e])
         _, vN, aN, _ = jets(xn_[_IU], xn_[_IUD], xn_[_IUDD], ca.DM.zeros(2))
         box_end = ca.vertcat(vN / (keep * vmax), aN / (keep * amax))
@@ -677,12 +680,12 @@ class _Problem:
         self.stage_rows = (39, ws.shape[0], box.shape[0], _NX)
         if objective == "time":
             # the propeller's rate hardly shortens the last moments of a manoeuvre, so the optimum
-            # leaves it free there; rewarding a high rate a little keeps it at the ramp to rpm_max
-            # that the simulation's single rpm command reproduces (T itself: w's T entry, below)
+            # leaves it free there; rewarding a high rate a little makes the minimum-time rpm
+            # profile unique (the ramp to rpm_max; T itself: w's T entry, below)
             ck = _REGULARISATION * (c_reg - c_n) / sc_s[_IT]
         else:
             # scaled by the energy of the start's cruise over the horizon (the objective ~ 1)
-            ck = c_e / (power(P_s) * goal_s[4]) + _REGULARISATION * c_reg / sc_s[_IT]
+            ck = c_e / (power(P_s, prm_s[2:5]) * goal_s[4]) + _REGULARISATION * c_reg / sc_s[_IT]
         lam_k, sigma = ca.SX.sym("lam", gk.shape[0]), ca.SX.sym("sigma")
         ng_s = gk.shape[0]
         stage = ca.Function("ocp_stage_g", [y, xs_n, ps], [gk, ck])
@@ -775,7 +778,7 @@ class _Problem:
         lo[_IU, 1:], hi[_IU, 1:] = -_CHART_BOX, _CHART_BOX
         z_lo, z_hi = limits.depth
         lo[2, 1:], hi[2, 1:] = z_lo, z_hi
-        # minimum time: the propeller only spins up (see the objective)
+        # minimum time: the propeller only spins up (its optimum anyway; it keeps the profile unique)
         lo[_NX + 2, :N] = 0.0 if objective == "time" else -ndot
         hi[_NX + 2, :N] = ndot
         if objective == "time":
@@ -842,6 +845,9 @@ class _Problem:
             off = (_NX if self.solver == "fatrop" else 0) + 39
             box = off + n_ws
             rows = np.r_[off:off + n_ws // 2, box:box + 4]
+            if self.forces is not None:
+                # the start node's forces too (rows 14, 15 of the stroke-rate block: f0)
+                rows = np.r_[rows, box + 14:box + 16]
             lbg[rows], ubg[rows] = -np.inf, np.inf
             if first_box is not None:
                 # the first interval's stroke-rate rows against other bounds (the closed loop: the
@@ -1020,7 +1026,7 @@ def ocp_dynamics(vehicle, thruster) -> ca.Function:
 def _built_problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, kind, N, objective, solver,
                    max_cpu_time, warm, compiled):
     """The (cached) built OCP of these settings and whether it came from the cache."""
-    key = (vehicle, thruster, mechanism.geometry, limits, plan_limits, kind, N, objective, solver,
+    key = (vehicle, thruster, mechanism.geometry, constraints, limits, plan_limits, kind, N, objective, solver,
            float(max_cpu_time), bool(warm), compiled)
     try:
         hash(key)
@@ -1309,8 +1315,13 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
         gX, gU = _resample(warm_start, N)
         if duration is not None:
             gX[:, _IT] = duration
-        if warm_start.stats.solver == solver and warm_start.states.shape[0] == N + 1:
-            lam = getattr(warm_start, "_lam", None)
+        lam = getattr(warm_start, "_lam", None)
+        # the multipliers and primal point belong to one problem: the same rows and variables
+        # (goal kind, objective, force rows, N, solver), else only the states start the solve
+        if lam is not None and not (warm_start.stats.solver == solver and warm_start.objective == objective
+                                    and type(warm_start.goal) is type(goal) and lam[0].size == prob.lbg.size
+                                    and lam[1].size == prob.lbx_si.size):
+            lam = None
     else:
         gX, gU = _guess(prob, substeps, constraints, limits, goal, start)
         if duration is not None:
@@ -1356,7 +1367,7 @@ def plan_manoeuvre(vehicle, device, goal: Goal, *, thruster=None, limits: Manoeu
     times = np.linspace(0.0, Xv[0, _IT], N + 1)
     strokes = np.asarray(prob.jets(Xv[:, _IU].T, Xv[:, _IUD].T, Xv[:, _IUDD].T, np.zeros((2, N + 1)))[0]).T
     h = Xv[0, _IT] / N
-    pw = np.asarray(prob.power(Xv.T)).ravel()
+    pw = np.asarray(prob.power.map(N + 1)(Xv.T, current)).ravel()
     energy = float(h * np.sum((pw[:-1] + pw[1:]) / 2))
     plan = ManoeuvrePlan(goal=goal, objective=objective, times=times, states=Xv, controls=Uv, strokes=strokes,
                          duration=float(Xv[0, _IT]), energy=energy, trajectory=traj, run=None, stats=stats,

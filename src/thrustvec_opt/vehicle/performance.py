@@ -306,7 +306,12 @@ def steady_turn(vehicle: Vehicle, device, *, strokes=None, fins=None, speed: flo
 
 # ----------------------------------------------------------------------------- all metrics
 def _peak_force(device, plan) -> float:
-    """Largest |actuator force| [N] along a plan's setpoints, the run's thrust as the load."""
+    """Largest |actuator force| [N] along a plan's setpoints, the run's thrust as the load.
+
+    A simpler model than the OCP's force rows (``f_max`` in :func:`plan_manoeuvre`): thrust
+    only (no shaft torque, rotor spin or gravity), the default :class:`Payload`; a figure for
+    the sweep, not a check of a force limit.
+    """
     traj, run = plan.trajectory, plan.run
     thrust = np.interp(np.asarray(traj.time, float), run.t, np.linalg.norm(run.thrust, axis=1))
     payload = Payload()
