@@ -7,7 +7,8 @@ controller measures (or, with ``known_current=False``, does not know) — and ev
 re-solves the OCP from the plant's measured state (the 12 vehicle states, the shaft speed, and
 the device chart with its first two time derivatives, which the controller commands itself) to
 the same goal, warm-started from the previous solution shifted by one control period, with the
-multipliers and the variable scaling of the previous step. The first control period of each
+multipliers and the variable scaling of the previous step, to IPOPT's tolerance 1e-5 (an inexact
+optimum: the next re-solve follows a period later; what ran is checked). The first control period of each
 solution (the chart's piecewise-constant third derivative and the shaft's rate) is applied to
 the plant, integrated by RK4 at ``dt`` steps. The horizon shrinks with the manoeuvre (free
 final time); once less than two control periods (and at least 0.5 s, ``_TAIL``) remain, the
@@ -259,7 +260,7 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
     lam = getattr(nominal, "_lam", None)
     planner = Planner(mechanism, limits.actuators, constraints=constraints)
     prob = ocp_problem(vehicle, thruster, mechanism, constraints, limits, planner.plan_limits, type(goal), N,
-                       warm=True, compiled=compiled, max_cpu_time=max_cpu_time)
+                       warm=True, compiled=compiled, max_cpu_time=max_cpu_time, nmpc=True)
     cold = ocp_problem(vehicle, thruster, mechanism, constraints, limits, planner.plan_limits, type(goal), N,
                        warm=False, compiled=compiled, max_cpu_time=max_cpu_time)
     step = _rk4_step(ocp_dynamics(plant, thruster))

@@ -590,7 +590,7 @@ class _Problem:
 
     def __init__(self, vehicle, thruster, mechanism, constraints, limits: ManoeuvreLimits, plan_limits, kind,
                  N: int, objective: str, solver: str, max_cpu_time: float, warm: bool = False,
-                 compiled: bool | str = False):
+                 compiled: bool | str = False, nmpc: bool = False):
         t0 = _time.perf_counter()
         self.N, self.kind, self.objective, self.solver = N, kind, objective, solver
         sysf, rhs = _system(vehicle, thruster)
@@ -802,6 +802,11 @@ class _Problem:
                                       "warm_start_bound_push": 1e-6, "warm_start_bound_frac": 1e-6,
                                       "warm_start_slack_bound_push": 1e-6, "warm_start_slack_bound_frac": 1e-6,
                                       "warm_start_mult_bound_push": 1e-6})
+            if warm and nmpc:
+                # a closed loop's re-solve: the next one follows a control period later, so an
+                # inexact optimum (tol 1e-5) from a smaller barrier serves; what runs is checked
+                # (measured, the disturbed 90 deg turn: median 23 -> 9 iterations, same goal error)
+                opts["ipopt"].update({"tol": 1e-5, "mu_init": 1e-6})
         else:
             nu = _NU + 39
             ng = [sum(self.stage_rows) - _NX] * N + [gN.shape[0]]
@@ -944,7 +949,8 @@ def _problem(key, build):
 
 
 def ocp_problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, kind, N, *, warm: bool,
-                compiled: bool | None, max_cpu_time: float = 20.0, objective: str = "time", solver: str = "ipopt"):
+                compiled: bool | None, max_cpu_time: float = 20.0, objective: str = "time", solver: str = "ipopt",
+                nmpc: bool = False):
     """The built minimum-time OCP of a goal kind, for re-solves from a measured state (a closed loop).
 
     Parameters
@@ -973,6 +979,8 @@ def ocp_problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, 
         CPU-time cap of a solve [s].
     objective, solver : str
         As for :func:`plan_manoeuvre`.
+    nmpc : bool
+        With ``warm``: a closed loop's re-solve settings (IPOPT tol 1e-5, barrier from 1e-6).
 
     Returns
     -------
@@ -984,7 +992,7 @@ def ocp_problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, 
         chart's jet (m, m/s, m/s^2, m/s^3).
     """
     return _built_problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, kind, N, objective,
-                          solver, max_cpu_time, warm, compiled)[0]
+                          solver, max_cpu_time, warm, compiled, nmpc)[0]
 
 
 def goal_values(goal, duration: float | None = None) -> np.ndarray:
@@ -1024,10 +1032,10 @@ def ocp_dynamics(vehicle, thruster) -> ca.Function:
 
 
 def _built_problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, kind, N, objective, solver,
-                   max_cpu_time, warm, compiled):
+                   max_cpu_time, warm, compiled, nmpc=False):
     """The (cached) built OCP of these settings and whether it came from the cache."""
     key = (vehicle, thruster, mechanism.geometry, constraints, limits, plan_limits, kind, N, objective, solver,
-           float(max_cpu_time), bool(warm), compiled)
+           float(max_cpu_time), bool(warm), compiled, bool(nmpc))
     try:
         hash(key)
     except TypeError:
@@ -1035,7 +1043,7 @@ def _built_problem(vehicle, thruster, mechanism, constraints, limits, plan_limit
 
     def build():
         return _Problem(vehicle, thruster, mechanism, constraints, limits, plan_limits, kind, N, objective, solver,
-                        max_cpu_time, warm, compiled if compiled is not None else "cached")
+                        max_cpu_time, warm, compiled if compiled is not None else "cached", nmpc)
 
     return _problem(key, build) if key is not None else (build(), False)
 
