@@ -72,6 +72,14 @@ def _common(p: argparse.ArgumentParser, *, default_speed: float = 1.5) -> None:
     add_geometry_options(p)
 
 
+def _ocp_options(p):
+    # the options of the actions planned by the optimal control problem (turn, depth)
+    p.add_argument("--intervals", type=int, default=30, metavar="N",
+                   help=f"intervals of the optimal control problem, in [{INTERVALS_RANGE[0]}, {INTERVALS_RANGE[1]}] "
+                        "(default 30)")
+    _common(p)
+
+
 def configure(parser):
     sub = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
     p = sub.add_parser("turn", help="heading change (optimal control, then its setpoints simulated)",
@@ -80,20 +88,14 @@ def configure(parser):
                                    "(positive: starboard), speeds in m/s, strokes in mm.")
     p.add_argument("degrees", type=float, metavar="DEG",
                    help=f"heading change [deg], {TURN_RANGE_DEG[0]:g} <= |DEG| <= {TURN_RANGE_DEG[1]:g}")
-    p.add_argument("--intervals", type=int, default=30, metavar="N",
-                   help=f"intervals of the optimal control problem, in [{INTERVALS_RANGE[0]}, {INTERVALS_RANGE[1]}] "
-                        "(default 30)")
-    _common(p)
+    _ocp_options(p)
     p = sub.add_parser("depth", help="depth change (optimal control, then its setpoints simulated)",
                        description="Plan a minimum-time depth change ending level (plan_manoeuvre) and simulate "
                                    "its stroke setpoints. Depth in m (positive: deeper), speeds in m/s, strokes "
                                    "in mm.")
     p.add_argument("metres", type=float, metavar="M",
                    help=f"depth change [m], {DEPTH_RANGE_M[0]:g} <= |M| <= {DEPTH_RANGE_M[1]:g}")
-    p.add_argument("--intervals", type=int, default=30, metavar="N",
-                   help=f"intervals of the optimal control problem, in [{INTERVALS_RANGE[0]}, {INTERVALS_RANGE[1]}] "
-                        "(default 30)")
-    _common(p)
+    _ocp_options(p)
     p = sub.add_parser("circle", help="steady turning circle at a constant device tilt",
                        description="From a straight run at --speed, tilt the thrust by TILT_DEG towards starboard "
                                    "(negative: port) with the planner's jerk-limited point-to-point motion, hold "

@@ -41,7 +41,6 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.constraints import default_constraints
-from ..dynamics.loads import Payload
 from ..errors import InputError, InputTypeError, ManoeuvreConsistencyError, PlanningError
 from ..kinematics.mechanism import mechanism_of
 from ..planning.planner import Planner
@@ -72,8 +71,6 @@ GOALS = (HeadingChange, TurningCircle)
 #: degenerate NLP (measured: IPOPT's iterations grow from ~25 to 60-350 below 0.3 s), and
 #: what is left there is the return of the tilt to rest.
 _TAIL = 0.5
-#: Fraction of the nominal plan's slack the re-solves keep (see :func:`track_manoeuvre`).
-_RESOLVE_SLACK = 1.0
 #: Fraction of the actuators' v and a limits the first interval of a re-solve may use.
 _FIRST_INTERVAL = 0.97
 #: Horizon stretch factors of the cold retries after a failed warm re-solve.
@@ -269,7 +266,7 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
     gvals = goal_values(goal)
     # the re-solves keep the nominal plan's slack (a smaller one let the executed rates between
     # the nodes pass the actuators' limits, measured); what ran is checked after the loop
-    slack = _RESOLVE_SLACK * nominal.stats.slack
+    slack = nominal.stats.slack
     period = 1.0 / rate
     seen = current if known_current else np.zeros(3)
     # the first interval of a re-solve starts between the previous plan's nodes: its stroke
@@ -380,11 +377,7 @@ def track_manoeuvre(vehicle: Vehicle, device, goal, *, plant: Vehicle | None = N
     heading = float((states_a[-1, 5] - psi_goal + math.pi) % (2 * math.pi) - math.pi)
     if prob.forces is not None:
         # the sliders' forces of what ran, with the plant's thrust at each step (the OCP's model)
-        Xl = np.zeros((len(jl), _NX))
-        Xl[:, :13] = states_a
-        f = np.asarray(prob.forces.map(len(jl))(Xl.T, jl[:, 0:2].T, jl[:, 2:4].T, jl[:, 4:6].T, current)).T
-        payload = limits.payload if limits.payload is not None else Payload()
-        need = (np.abs(f) + payload.coulomb) / np.asarray(act.f_max)
+        need = prob.force_need(states_a, jl[:, 0:2], jl[:, 2:4], jl[:, 4:6], current) / np.asarray(act.f_max)
         if np.max(need) > 1.0 + 1e-6:
             k = np.unravel_index(int(np.argmax(need)), need.shape)
             raise PlanningError(f"{goal.describe()}: the closed loop's executed motion needs {need[k]:.4f} x "

@@ -638,11 +638,11 @@ class _Problem:
                          vm / (keep * vmax), am / (keep * amax), jm / (keep * jmax))
         fmax = limits.actuators.f_max
         self.forces = None
+        self.payload = payload = limits.payload if limits.payload is not None else Payload()
         if fmax is not None:
             # the sliders' forces with the real thrust at the node and the interval's midpoint
             # (the vehicle's states there: the mean of the interval's ends), against f_max less
             # the Coulomb friction (see _actuator_forces)
-            payload = limits.payload if limits.payload is not None else Payload()
             forces = self.forces = _actuator_forces(vehicle, thruster, mechanism, payload)
             f_eff = np.asarray(fmax) - payload.coulomb
             f0 = forces(x, x[_IU], x[_IUD], x[_IUDD], vcs)
@@ -814,9 +814,31 @@ class _Problem:
                     "nu": [nu] * N + [0], "ng": ng, "debug": False,
                     "fatrop": {"print_level": 0, "max_iter": 1000, "tol": 1e-7}}
         self.opts = opts
-        self.F, self.FN = F, FN
         self.nlpsolver = ca.nlpsol("ocp", solver, self.nlp, opts)
         self.build_time = _time.perf_counter() - t0
+
+    def force_need(self, X, u, ud, udd, current) -> np.ndarray:
+        """The sliders' force need |f| + F_c [N] at samples, with the real thrust (f_max set).
+
+        Parameters
+        ----------
+        X : ndarray [M, >= 13]
+            The vehicle's states and shaft speed at the samples (the OCP's state order).
+        u, ud, udd : ndarray [M, 2]
+            The chart and its first two time derivatives there.
+        current : array_like (3,)
+            The ocean current (NED) [m/s].
+
+        Returns
+        -------
+        ndarray [M, 2]
+            |f| plus the Coulomb friction (either sign), to compare with ``f_max``.
+        """
+        Xf = np.zeros((len(u), _NX))
+        Xf[:, :min(np.shape(X)[1], _NX)] = np.asarray(X)[:, :_NX]
+        f = np.asarray(self.forces.map(len(u))(Xf.T, np.asarray(u).T, np.asarray(ud).T, np.asarray(udd).T,
+                                               np.asarray(current, float))).T
+        return np.abs(f) + self.payload.coulomb
 
     def solve(self, start, goal_values, slack, scale, uscale, guess_X, guess_U, current, lam=None,
               measured_start: bool = False, first_box=None):
@@ -1413,9 +1435,8 @@ def _check_forces(prob, X, U, current, limits, goal):
     udd = udd0 + w * s[:, None]
     frac = np.tile(tau, N)[:, None]
     Xs = X[k] * (1 - frac) + X[k + 1] * frac
-    f = np.asarray(prob.forces.map(len(k))(Xs.T, u.T, ud.T, udd.T, np.asarray(current, float))).T
-    payload = limits.payload if limits.payload is not None else Payload()
-    need = np.abs(f) + payload.coulomb
+    need = prob.force_need(Xs, u, ud, udd, current)
+    payload = prob.payload
     ratio = need / np.asarray(limits.actuators.f_max)
     worst = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
     if not ratio[worst] <= 1.0 + 1e-6:
