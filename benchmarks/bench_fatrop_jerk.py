@@ -338,10 +338,11 @@ def solve_fatrop_core(jets, limits, warm, *, length, n, sd_start, sdd_start, sca
 
 
 def solve_jerk_fatrop(jets, limits, warm, *, length, n, sd_start, sdd_start, scales, previous, recentre,
-                      near=False):
+                      near=False, force_model=None):
     """Drop-in for ``jerk._solve_jerk_structured``: a warm re-solve only from a FATROP profile (from an
-    IPOPT fallback's profile IPOPT re-solves warm, as with the structured solver)."""
-    if previous is not None and not isinstance(previous.structured, FatropState):
+    IPOPT fallback's profile IPOPT re-solves warm, as with the structured solver). This NLP has no
+    force rows: with ``force_model`` it declines (None: IPOPT solves)."""
+    if force_model is not None or (previous is not None and not isinstance(previous.structured, FatropState)):
         return None
     return solve_fatrop_core(jets, limits, warm, length=length, n=n, sd_start=sd_start, sdd_start=sdd_start,
                              scales=scales, previous=previous, recentre=recentre, near=near)

@@ -5,10 +5,13 @@ per-tick kinematics calls of an online loop.
 TOPP-RA gets the very same geometric path (a ``toppra`` path object that calls the planner's
 exact stroke derivatives) and the same grid, with the matching discretisation scheme, so a
 duration difference is the solver's and a time difference is the algorithm's. Our v/a time
-includes binding the path to the mechanism and sampling its derivatives.
+includes binding the path to the mechanism and sampling its derivatives; a second row per path and
+scheme times the whole call ``Planner.parameterise(path, jerk=False)`` (workspace check, binding,
+solve and the refinement between the nodes) against the same TOPP-RA solve.
 """
 from __future__ import annotations
 
+import copy
 import math
 import statistics
 import time
@@ -126,7 +129,37 @@ def _va_rows(size) -> list[Row]:
             rows.append(Row(NAME, f"{path.name}: v/a stage ({scheme}), {grid} segments, incl. path binding", 1,
                             "reachability (solve_topp)", t_ours, f"toppra.TOPPRA ({scheme})", t_theirs, goal=10.0,
                             note=note))
+            rows.append(_parameterise_row(mech, path, grid, scheme, rep, theirs, d_theirs))
     return rows
+
+
+def _parameterise_row(mech, path, grid, scheme, rep, theirs, d_theirs) -> Row:
+    """The whole v/a call, ``Planner.parameterise(path, jerk=False)``, against TOPP-RA's solve on the same grid.
+
+    End to end: the workspace check of the path (waypoints and ``grid * dense + 1`` points),
+    binding and sampling it, the v/a solve, and the refinement that holds v_max and a_max
+    between the nodes (re-solves included). TOPP-RA checks none of that: its time is its solve
+    alone. The three are timed in turn, ``rep`` times, and each keeps its best (on the shared
+    machine a load that comes and goes would otherwise decide the ratio).
+    """
+    planner = Planner(mech, LIMITS, grid=grid, scheme=scheme)
+    plan = planner.parameterise(path, jerk=False)  # opens the compiled kernels (once per process)
+    # a new path object per call: nothing of an earlier call's is kept for it (the workspace scan
+    # and the check points' derivatives are kept per path object, for the same path planned again)
+    fresh = iter([copy.copy(path) for _ in range(5 * max(rep, 1))])
+    t_cold = t_call = t_theirs = float("inf")
+    for _ in range(max(rep, 1)):
+        t_cold = min(t_cold, best_time(lambda: planner.parameterise(next(fresh), jerk=False), repeat=1, number=5))
+        t_call = min(t_call, best_time(lambda: planner.parameterise(path, jerk=False), repeat=1, number=5))
+        t_theirs = min(t_theirs, best_time(theirs, repeat=1, number=2))
+    note = (f"a new path object each call {t_cold * 1e3:.2f} ms ({t_theirs / t_cold:.1f}x); the same path "
+            f"object again {t_call * 1e3:.2f} ms ({t_theirs / t_call:.1f}x); plan {plan.duration:.6f} s after "
+            f"{plan.refinements} refinement(s) (ratios v {plan.ratios['v_max']:.9f}, a {plan.ratios['a_max']:.9f} "
+            f"at 8 points per segment), v/a optimum {plan.va.duration:.6f} s, TOPP-RA {d_theirs:.6f} s "
+            "(limits at the nodes only)")
+    return Row(NAME, f"{path.name}: parameterise(jerk=False) ({scheme}), {grid} segments, end to end, new path", 1,
+               "Planner.parameterise(jerk=False)", t_cold, f"toppra.TOPPRA ({scheme}, solve only)", t_theirs,
+               goal=10.0, note=note)
 
 
 def _follow_rows(size) -> list[Row]:

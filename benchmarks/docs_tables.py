@@ -126,6 +126,7 @@ manoeuvre_block = _noted_block("vehicle", keep=lambda row: not _simulation_row(r
 #: (file relative to the repository, marker) -> renderer.
 BLOCKS = {("README.md", "bench"): readme_block, ("docs/codegen.md", "bench"): codegen_block,
           ("docs/planning.md", "bench:planner"): planning_block,
+          ("docs/planning.md", "bench:campaign"): _noted_block("campaign"),
           ("docs/design.md", "bench:sweep"): _noted_block("sweep"),
           ("docs/dynamics.md", "bench:dynamics"): _noted_block("dynamics"),
           ("docs/vehicle.md", "bench:vehicle"): vehicle_block,

@@ -46,7 +46,8 @@ def test_the_report_scores_and_the_docs_block():
                mutation.Result(c, "timeout", 1.0, "timeout"), mutation.Result(eq, "equivalent", 1.0, "3 passed")]
     assert mutation.scores(results) == {"planning/enforce.py": (2, 1, 1, 4)}
     text = mutation.render(results, 12.0, "python benchmarks/mutation.py")
-    assert "| `planning/enforce.py` | `test_planning_enforce.py` | 4 | 2 | 1 | 1 | 67 % |" in text
+    files = ", ".join(f"`{p.rsplit('/', 1)[-1]}`" for p in mutation.MODULE_TESTS["planning/enforce.py"])
+    assert f"| `planning/enforce.py` | {files} | 4 | 2 | 1 | 1 | 67 % |" in text
     assert f"Surviving: `{b.id}`." in text and "same outputs" in text
     block = docs_tables.mutation_block(text)
     assert block.startswith("Command: `python benchmarks/mutation.py`") and "| module |" in block

@@ -146,3 +146,24 @@ def test_a_cone_too_small_to_move_the_strokes_is_one_line_and_exit_2(tmp_path, c
     assert rc == 2 and err.count("\n") == 1
     assert "zero-length path has nothing to plan" in err and "beta=1e-13 deg" in err
     assert not (tmp_path / "plan.csv").exists()
+
+
+def test_plan_solve_budget_is_checked_and_reaches_the_planner(tmp_path, capsys, monkeypatch):
+    """``--solve-budget S`` (issue 26): a negative one is a one-line error naming the range; 0 is
+    no budget (None) and a value is handed to the Planner in seconds."""
+    rc = main(["plan", "--cone", "20", "--solve-budget", "-1", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--solve-budget must be in [0, 3600] s (0: none), got -1 s" in err and err.count("\n") == 1
+    import thrustvec_opt.cli.manoeuvre as manoeuvre
+
+    seen = []
+
+    class Spy(manoeuvre.Planner):
+        def __init__(self, *a, **kw):
+            seen.append(kw.get("solve_budget"))
+            super().__init__(*a, **kw)
+
+    monkeypatch.setattr(manoeuvre, "Planner", Spy)
+    for budget, expected in (("0", None), ("2.5", 2.5)):
+        assert main(["plan", "--cone", "20", "--sweep", "45", "--solve-budget", budget, "--out", str(tmp_path)]) == 0
+        assert seen[-1] == expected

@@ -132,3 +132,24 @@ def test_f_max_validation():
     with pytest.raises(ActuatorLimitsError, match=r"f_max\[d3\]"):
         ActuatorLimits(0.1, 1.0, 10.0, f_max=(20.0, -1.0))
     assert ActuatorLimits(0.1, 1.0, 10.0, f_max=(5, 6)).as_dict()["f_max"] == [5.0, 6.0]
+
+
+def test_the_structured_solver_with_force_rows_reaches_ipopts_optimum(plans, monkeypatch):
+    """Issue 26, item 5: the force rows in the structured C solver. The same force-limited path
+    planned with the structured solver and with IPOPT (``jerk.STRUCTURED = False``: the other
+    solver of the same NLP) reaches the same duration to 1e-6; the structured plan binds f_max
+    (by the dynamics' own per-sample forces, not the planner's coefficients)."""
+    import thrustvec_opt.planning.jerk as jerk_module
+
+    mech, _, _, lim = plans
+    pl = Planner(mech, lim, payload=PAYLOAD, load=LOAD)
+    structured = pl.parameterise(PATH)
+    assert structured.profile.status == "structured: converged"
+    monkeypatch.setattr(jerk_module, "STRUCTURED", False)
+    ipopt = Planner(mech, lim, payload=PAYLOAD, load=LOAD).parameterise(PATH)
+    assert ipopt.profile.status == "Solve_Succeeded"
+    assert structured.duration == pytest.approx(ipopt.duration, rel=1e-6)
+    monkeypatch.setattr(jerk_module, "STRUCTURED", True)
+    traj = pl.follow(PATH)
+    ratio = np.abs(actuator_forces(mech, PAYLOAD, LOAD, traj)).max(axis=0) / np.asarray(lim.f_max)
+    assert 0.99 < ratio.max() <= 1 + 1e-6, ratio

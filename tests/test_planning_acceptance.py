@@ -16,6 +16,7 @@ import pytest
 from thrustvec_opt import Geometry, Mechanism
 from thrustvec_opt.dynamics import Payload, PropellerLoad
 from thrustvec_opt.model import attitude
+from thrustvec_opt.native import native_available
 from thrustvec_opt.planning import ActuatorLimits, ConingPath, Planner, PlanningError
 from thrustvec_opt.planning.acceptance import (
     LIMIT_TOLERANCE,
@@ -316,7 +317,8 @@ def test_the_plan_tolerances_are_the_contracts_numbers():
 
 
 class _Recording:
-    """A bound path that records the path parameters it is sampled at."""
+    """A bound path that records the path parameters it is sampled at: by ``sample`` (the numpy
+    re-sampling) or by ``jets`` (the compiled one, which takes only the path's jet)."""
 
     def __init__(self, bound):
         self.bound, self.s = bound, []
@@ -324,6 +326,10 @@ class _Recording:
     def sample(self, s):
         self.s.append(np.array(s, float))
         return self.bound.sample(s)
+
+    def jets(self, s):
+        self.s.append(np.array(s, float))
+        return self.bound.jets(s)
 
     def __getattr__(self, name):
         return getattr(self.bound, name)
@@ -493,3 +499,36 @@ def test_the_dense_check_stops_at_a_recorded_signal_between_its_blocks(planned):
             dense_ratios(plan.bound, plan.profile, LIM, pl.dt, 10)
     finally:
         interrupt.received.clear()
+
+
+# ----------------------------------------------------------------------------- the compiled re-sampling
+needs_native = pytest.mark.skipif(not native_available(), reason="no C compiler: only the numpy re-sampling exists")
+
+
+@needs_native
+@pytest.mark.parametrize("kind, threads", [("cone", 1), ("spline", 1), ("cone", 3)])
+def test_the_compiled_re_sampling_is_the_numpy_one_bit_for_bit(mech, planned, kind, threads, monkeypatch):
+    # the compiled path (native.dense) and the numpy code it replaces (kept for machines without
+    # a compiler) on the same plan, with block boundaries inside intervals (and, on three threads,
+    # thread boundaries inside blocks): the same samples, the same formulas, the same numbers; the
+    # numpy code is the one the finite differences above check
+    from thrustvec_opt.native import dense as native_dense
+    from thrustvec_opt.planning import WaypointPath, acceptance
+
+    if kind == "cone":
+        pl, _, plan = planned
+    else:
+        pl = Planner(mech, LIM)
+        plan = pl.parameterise(WaypointPath([(r(10), r(20)), (r(100), r(30)), (r(200), r(10))]))
+    monkeypatch.setattr(acceptance, "DENSE_THREADS", threads)
+    monkeypatch.setattr(acceptance, "DENSE_THREAD_SAMPLES", 97)
+    monkeypatch.setattr(acceptance, "DENSE_BLOCK", 1009)
+    compiled = dense_ratios(plan.bound, plan.profile, LIM, pl.dt, 10)
+    quick_c = dense_ratios(plan.bound, plan.profile, LIM, pl.dt, 10, per_interval=16)
+    monkeypatch.setattr(native_dense, "dense_available", lambda: False)
+    reference = dense_ratios(plan.bound, plan.profile, LIM, pl.dt, 10)
+    quick_np = dense_ratios(plan.bound, plan.profile, LIM, pl.dt, 10, per_interval=16)
+    for name in ("v_max", "a_max", "j_max"):
+        np.testing.assert_array_equal(compiled[name], reference[name])
+        np.testing.assert_array_equal(quick_c[name], quick_np[name])
+    assert float(compiled["j_max"].max()) > 0.5

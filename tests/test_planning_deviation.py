@@ -66,3 +66,31 @@ def test_a_zero_window_measures_at_the_guess_itself():
     s = np.array([0.1, 0.4])
     at_guess = attitude.angle_between(axes, attitude.chart_to_axis(path.jets(s)[0]))
     np.testing.assert_array_equal(path_deviation(path, axes, s, window=0.0), at_guess)
+
+
+def test_points_that_stop_early_are_measured_at_least_as_far_as_a_fine_scan_says():
+    # the projection stops a point once its Newton step is below STOP_STEP; the reference is a
+    # brute-force scan of the path on a 1e-7 rad grid around each foot point (the smallest angle
+    # over it is within (1e-7)^2 of the true distance: it bounds the answer above, to that)
+    from thrustvec_opt.planning.deviation import STOP_STEP
+
+    beta0 = r(30)
+    path = ConingPath(beta0, alpha0=r(5), sweep=r(200))
+    rng = np.random.default_rng(11)
+    s_true = rng.uniform(0.1, path.length - 0.1, 40)
+    u, du, _, _ = path.jets(s_true)
+    n = attitude.chart_to_axis(u)
+    # off the path by 1e-9 .. 1e-3 rad across it, and guessed at, near or away from the foot point
+    side = np.cross(n, attitude.chart_to_axis(u + 1e-6 * du) - n)
+    side /= np.linalg.norm(side, axis=1)[:, None]
+    off = 10.0 ** rng.uniform(-9, -3, 40)
+    axes = np.cos(off)[:, None] * n + np.sin(off)[:, None] * side
+    guess = s_true + rng.choice([0.0, 1e-13, 1e-8, 1e-3], 40)
+    got = path_deviation(path, axes, guess)
+    for k in range(40):
+        grid = s_true[k] + np.linspace(-2e-5, 2e-5, 401)
+        scan = attitude.angle_between(np.repeat(axes[k:k + 1], grid.size, 0),
+                                      attitude.chart_to_axis(path.jets(grid)[0])).min()
+        assert got[k] <= scan + 1e-14
+        assert got[k] >= off[k] * (1 - 1e-6) - 1e-14   # never below the true distance
+    assert STOP_STEP <= 1e-12

@@ -209,3 +209,4 @@ def test_an_interrupt_during_a_solve_is_an_interrupt_not_infeasibility(mech):
             pl.follow(ConingPath(r(25), sweep=4 * math.pi))
     finally:
         timer.cancel()
+

@@ -78,7 +78,7 @@ from .singularity_measure import measure_expression
 __all__ = [
     "Capsule", "DeviceLimits", "ConstraintSet", "default_constraints", "constraint_names",
     "DeviceLimitsError", "HomeInfeasibleError", "GROUPS", "DEFAULT_BODIES", "PARAMETER_KEYS", "geometry_values",
-    "home_bar_directions_expression", "parametric_expressions",
+    "home_bar_directions_expression", "parametric_expressions", "margins_function", "MARGIN_PARAMETERS",
 ]
 
 
@@ -167,6 +167,26 @@ def _build_expressions(u, geometry, limits: DeviceLimits, home_dirs=None) -> dic
     missing = [k for k in PARAMETER_KEYS if k not in values]
     if missing:
         raise InputError(f"geometry parameters missing: {missing}; need {list(PARAMETER_KEYS)}")
+    if limits.joint_axes is not None:
+        axes = [ca.DM(a) for a in limits.joint_axes]
+    elif home_dirs is not None:
+        axes = [ca.DM(a) for a in home_dirs]
+    else:
+        axes = None
+    bodies = [(b.name, ca.DM(b.start), ca.DM(b.end), b.radius) for b in limits.bodies]
+    return _expressions(u, values, limits.assembly_margin, math.cos(limits.cone_limit), math.sin(limits.cone_limit),
+                        axes, bodies, limits.bar_radius, limits.clearance, limits.singularity_margin)
+
+
+def _expressions(u, values, assembly_margin, cos_cone, sin_cone, axes, bodies, bar_radius, clearance,
+                 singularity_margin) -> dict:
+    """The constraint expressions of :func:`_build_expressions` from its numbers, each a float or SX.
+
+    The one construction of the constraints: numeric (:class:`ConstraintSet`) or with every
+    number an input (:func:`margins_function`, the compiled workspace check). ``axes``: three
+    3x1 housing axes or None (the home bar directions of ``values``); ``bodies``: (name,
+    start 3x1, end 3x1, radius) per platform body [m].
+    """
     params = tuple(values[k] for k in ("l1", "l2", "l3", "r", "R"))
     lengths = params[:3]
     nx, ny, nz = chart_axis(u)
@@ -176,40 +196,80 @@ def _build_expressions(u, geometry, limits: DeviceLimits, home_dirs=None) -> dic
     n = ex["axis"]
     g = {}
     for i in range(3):
-        g[f"assembly_bar{i + 1}"] = m[i] / (2 * lengths[i]) - limits.assembly_margin
+        g[f"assembly_bar{i + 1}"] = m[i] / (2 * lengths[i]) - assembly_margin
     for k, di in enumerate(AXES):
         g[f"stroke_min_{di}"] = d[k] - values["stroke_min"]
         g[f"stroke_max_{di}"] = values["stroke_max"] - d[k]
-    if limits.joint_axes is not None:
-        axes = [ca.DM(a) for a in limits.joint_axes]
-    elif home_dirs is not None:
-        axes = [ca.DM(a) for a in home_dirs]
-    else:
+    if axes is None:
         axes = home_bar_directions_expression(params)
-    cL, sL = math.cos(limits.cone_limit), math.sin(limits.cone_limit)
     bars = []
     for i in range(3):
         bar = Rj[:, i] - S[:, i]  # S_i -> R_i, length l_i exactly
         bars.append((S[:, i], Rj[:, i]))
         housing = ca.mtimes(T, axes[i])
         cos_theta = ca.dot(bar, housing) / lengths[i]
-        g[f"cone_S{i + 1}"] = (cos_theta - cL) / sL
+        g[f"cone_S{i + 1}"] = (cos_theta - cos_cone) / sin_cone
     for i in range(3):
-        for body in limits.bodies:
-            p = ca.mtimes(T, ca.DM(body.start)) + origin
-            q = ca.mtimes(T, ca.DM(body.end)) + origin
+        for name, start, end, radius in bodies:
+            p = ca.mtimes(T, start) + origin
+            q = ca.mtimes(T, end) + origin
             dist = _segment_distance(bars[i][0], bars[i][1], p, q)
-            g[f"clearance_bar{i + 1}_{body.name}"] = dist - (limits.bar_radius + body.radius + limits.clearance)
+            g[f"clearance_bar{i + 1}_{name}"] = dist - (bar_radius + radius + clearance)
     for i, j in ((0, 1), (0, 2), (1, 2)):
         dist = _segment_distance(bars[i][0], bars[i][1], bars[j][0], bars[j][1])
-        g[f"clearance_bar{i + 1}_bar{j + 1}"] = dist - (2 * limits.bar_radius + limits.clearance)
-    g["singularity"] = measure_expression(u, params) - limits.singularity_margin
+        g[f"clearance_bar{i + 1}_bar{j + 1}"] = dist - (2 * bar_radius + clearance)
+    g["singularity"] = measure_expression(u, params) - singularity_margin
     bar1 = Rj[:, 0] - S[:, 0]
     c1 = bar1[2] / lengths[0]
     g["paper_s5"] = (nz - c1) / ca.sqrt(1 - c1**2)
     cn = ca.dot(bar1, n) / lengths[0]
     g["paper_s5_spindle"] = (nz - cn) / ca.sqrt(1 - cn**2)
     return g
+
+
+#: Leading entries of the parameter vector of :func:`margins_function` (then 7 per body:
+#: start (3), end (3), radius [m]).
+MARGIN_PARAMETERS = (*PARAMETER_KEYS, "assembly_margin", "cos_cone_limit", "sin_cone_limit",
+                     *(f"axis{i}_{c}" for i in (1, 2, 3) for c in "xyz"), "bar_radius", "clearance",
+                     "singularity_margin")
+
+
+@functools.lru_cache(maxsize=4)
+def margins_function(bodies: int) -> ca.Function:
+    """Every constraint of :func:`constraint_names` (``include_disabled``) with all its numbers as inputs.
+
+    The kernel of the compiled workspace check (:mod:`thrustvec_opt.planning.workspace`): the
+    expressions of :class:`ConstraintSet`, with the geometry and the :class:`DeviceLimits`
+    numbers an input instead of constants, so that one compiled library serves every geometry
+    and every set of limits with the same number of platform bodies.
+
+    Parameters
+    ----------
+    bodies : int
+        Number of platform bodies (``len(DeviceLimits.bodies)``), >= 0.
+
+    Returns
+    -------
+    casadi.Function
+        ``margins(u, q) -> (m, d, g)``: u the chart point (2x1, dimensionless), q the numbers of
+        :data:`MARGIN_PARAMETERS` then 7 per body (:meth:`ConstraintSet.margin_parameters`);
+        m the closure margins of the three bars [m^2], d the strokes (d2, d3) [m], g every
+        constraint in the order of ``constraint_names(limits, include_disabled=True)`` (units
+        per name: see the module docstring; NaN where the kinematics are undefined).
+    """
+    u = ca.SX.sym("u", 2)
+    nq = len(MARGIN_PARAMETERS) + 7 * int(bodies)
+    q = ca.SX.sym("q", nq)
+    values = {k: q[i] for i, k in enumerate(PARAMETER_KEYS)}
+    b0 = len(MARGIN_PARAMETERS)
+    axes = [q[10 + 3 * i:13 + 3 * i] for i in range(3)]
+    bods = [(f"body{j}", q[b0 + 7 * j:b0 + 7 * j + 3], q[b0 + 7 * j + 3:b0 + 7 * j + 6], q[b0 + 7 * j + 6])
+            for j in range(int(bodies))]
+    g = _expressions(u, values, q[7], q[8], q[9], axes, bods, q[19], q[20], q[21])
+    params = [q[i] for i in range(5)]
+    ex = axis_expressions(*chart_axis(u), params)
+    return ca.Function("margins", [u, q], [ex["margins"], ex["strokes"], ca.vertcat(*g.values())],
+                       ["u", "q"], ["m", "d", "g"], {"cse": True})
 
 
 def parametric_expressions(u, values, limits: DeviceLimits | None = None) -> ca.SX:
@@ -315,6 +375,27 @@ class ConstraintSet:
 
     def __repr__(self) -> str:
         return f"ConstraintSet({self.geometry.name}, {len(self.names)} constraints)"
+
+    def margin_parameters(self) -> np.ndarray:
+        """The numbers of this set as the parameter vector of :func:`margins_function`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (22 + 7 * len(limits.bodies),)
+            :data:`MARGIN_PARAMETERS` (geometry [m], assembly margin [m], cosine and sine of the
+            cone limit, housing axes, bar radius [m], clearance [m], singularity margin), then per
+            body its start and end [m] and radius [m].
+        """
+        lim, gv = self.limits, geometry_values(self.geometry)
+        axes = lim.joint_axes if lim.joint_axes is not None else self._home_dirs
+        q = [gv[k] for k in PARAMETER_KEYS]
+        q += [lim.assembly_margin, math.cos(lim.cone_limit), math.sin(lim.cone_limit)]
+        q += [float(c) for a in axes for c in np.asarray(a, dtype=float).ravel()]
+        q += [lim.bar_radius, lim.clearance, lim.singularity_margin]
+        for b in lim.bodies:
+            q += [*b.start, *b.end, b.radius]
+        return np.asarray(q, dtype=float)
+
 
     def __reduce__(self):
         # CasADi SX graphs do not pickle on their own; the set is rebuilt from its two inputs

@@ -19,6 +19,7 @@ from ..kinematics.arrays import ALPHA_LIMIT
 from ..kinematics.mechanism import Mechanism
 from ..planning import ActuatorLimits, ConingPath, GreatCirclePath, Planner, WaypointPath
 from ..planning.limits import LIMIT_RANGES
+from ..planning.planner import SOLVE_BUDGET
 from . import add_geometry_options, geometry_from_args, unreachable
 
 __all__ = ["add_manoeuvre_options", "check_manoeuvre_values", "build_trajectory"]
@@ -62,6 +63,9 @@ def add_manoeuvre_options(parser, *, mode_required: bool = True) -> None:
     parser.add_argument("--j-max", type=float, default=2000.0, metavar="MM_S3",
                         help="jerk limit [mm/s^3] (default 2000)")
     parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="control rate [Hz] (default 1000)")
+    parser.add_argument("--solve-budget", type=float, default=SOLVE_BUDGET, metavar="S",
+                        help=f"wall time [s] of the jerk stage's IPOPT solves per attempt before the fallback chain "
+                             f"(default {SOLVE_BUDGET:g}; 0: no budget, the same plan on any machine)")
     add_geometry_options(parser)
 
 
@@ -126,6 +130,8 @@ def check_manoeuvre_values(args) -> None:
             raise InputError(f"--{opt.replace('_', '-')} must be in [{lo:g}, {hi:g}] {unit}, got {v:g} {unit}")
     if not (math.isfinite(args.rate) and 1.0 <= args.rate <= 20000.0):
         raise InputError(f"--rate must be in [1, 20000] Hz, got {args.rate:g} Hz")
+    if not (math.isfinite(args.solve_budget) and 0.0 <= args.solve_budget <= 3600.0):
+        raise InputError(f"--solve-budget must be in [0, 3600] s (0: none), got {args.solve_budget:g} s")
     if args.cone is not None and not (0.0 < args.cone < 90.0):
         raise InputError(f"--cone must be a nutation in (0, 90) deg, got {args.cone:g} deg")
     if args.cone is not None and not (0.0 < sweep <= 3600.0):
@@ -160,7 +166,7 @@ def build_trajectory(args):
 def _plan(args):
     mech = Mechanism(geometry_from_args(args))
     limits = ActuatorLimits.from_mm(args.v_max, args.a_max, args.j_max)
-    planner = Planner(mech, limits, rate=args.rate)
+    planner = Planner(mech, limits, rate=args.rate, solve_budget=args.solve_budget or None)
     rad = math.radians
     if args.to is not None:
         start = args.start if args.start is not None else (0.0, 0.0)

@@ -17,7 +17,7 @@ __all__ = ["path_force_coefficients"]
 
 
 def path_force_coefficients(
-    mechanism, payload: Payload, load: PropellerLoad, u, du, ddu, dd, *, gravity=None
+    mechanism, payload: Payload, load: PropellerLoad, u, du, ddu, dd, *, gravity=None, reachable: bool = False
 ):
     """Coefficients of the actuator forces along a path: f = A s_ddot + B s_dot^2 + C s_dot + D.
 
@@ -40,6 +40,11 @@ def path_force_coefficients(
         Stroke derivatives d' [m/rad] (for the sign of the Coulomb friction).
     gravity : array_like [3], optional
         Gravity in the bulkhead frame [m/s^2]; default none.
+    reachable : bool
+        The caller vouches that every u is inside the workspace (the planner's samples of a
+        path it has checked): the inverse kinematics of that check is skipped (measured 45 % of
+        the call). Points outside the hemisphere and singular stroke Jacobians are still
+        refused. Default False.
 
     Returns
     -------
@@ -69,7 +74,12 @@ def path_force_coefficients(
     geom, mech = resolve_device(mechanism)
     n = u.shape[0]
     check_samples(4.0 * n, f"force coefficients at {n} path samples")
-    check_chart(mech, u)
+    if reachable:
+        r2 = np.sum(u * u, axis=1)
+        if np.any(r2 >= 1.0):
+            check_chart(mech, u)   # raises, naming the first point outside the hemisphere
+    else:
+        check_chart(mech, u)
     p = parameter_vector(Payload(**{**payload.as_dict(), "coulomb": 0.0}), load, gravity)
     zero = np.zeros_like(u)
     # one batch of four motions: at rest; s_dot = +1 and -1 (s_ddot = 0); s_ddot = 1 (s_dot = 0)

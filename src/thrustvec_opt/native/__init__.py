@@ -3,7 +3,8 @@
 CasADi-generated C of the kernels), the geometry-independent planner library (``kernels``: its
 kernels as CasADi Functions, its C sources and its loading) and what calls it (``jets``: the
 stroke jets; ``points``: single-point IK/FK; ``reachability``: the reachability passes;
-``jerk``: the jerk stage's node rows and interior point), the per-geometry batch kinematics
+``jerk``: the jerk stage's node rows and interior point; ``dense``: the dense re-sampling of a
+plan; ``witness``: the tick witness of the ruckig pass), the per-geometry batch kinematics
 (``batch``) and the C sources (``csrc/``).
 
 May import: ``errors``, ``util``, ``model``.

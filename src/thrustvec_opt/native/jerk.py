@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..errors import BackendError, InputError
-from .kernels import JERK_NODE_ROWS, jerk_node_functions, planner_library
+from .kernels import JERK_FORCE_ROWS, JERK_NODE_ROWS, jerk_node_functions, planner_library
 
 __all__ = ["jerk_nodes", "jerk_ipm", "JERK_IPM_STATUS", "MAX_JERK_IPM_ITER"]
 
@@ -27,9 +27,10 @@ JERK_IPM_STATUS = {0: "converged", 1: "iteration budget spent", 2: "no usable Ne
 
 
 @functools.lru_cache(maxsize=16)
-def _jerk_node_maps(n: int):
-    f = jerk_node_functions()
-    return f["tvn_jnode"].map(n), f["tvn_jnodeg"].map(n)
+def _jerk_node_maps(n: int, forces: bool = False):
+    f = jerk_node_functions(forces)
+    suffix = "f" if forces else ""
+    return f[f"tvn_jnode{suffix}"].map(n), f[f"tvn_jnode{suffix}g"].map(n)
 
 
 def jerk_nodes(z, q, y=None, *, native: bool | None = None):
@@ -39,9 +40,10 @@ def jerk_nodes(z, q, y=None, *, native: bool | None = None):
     ----------
     z : array_like [n, 6]
         Scaled variables of every node (see :func:`~thrustvec_opt.native.kernels.jerk_node_functions`).
-    q : array_like [n, 16]
-        Parameters of every node (see :func:`~thrustvec_opt.native.kernels.jerk_node_functions`).
-    y : array_like [n, 14], optional
+    q : array_like [n, 16] or [n, 26]
+        Parameters of every node (see :func:`~thrustvec_opt.native.kernels.jerk_node_functions`);
+        26 with the force rows (then always evaluated in the CasADi VM, 16 rows).
+    y : array_like [n, 14] or [n, 16], optional
         Multipliers of the rows, for the Hessian of y.g; without it only g is computed.
     native : bool, optional
         True: the compiled library (error without a compiler); False: the CasADi VM; None
@@ -66,9 +68,20 @@ def jerk_nodes(z, q, y=None, *, native: bool | None = None):
     z = np.ascontiguousarray(z, dtype=np.float64)
     q = np.ascontiguousarray(q, dtype=np.float64)
     n = z.shape[0]
-    if z.shape != (n, 6) or q.shape != (n, 16) or (y is not None and np.shape(y) != (n, JERK_NODE_ROWS)):
-        raise InputError(f"jerk_nodes needs z [n, 6], q [n, 16] and y [n, {JERK_NODE_ROWS}], got "
+    forces = q.ndim == 2 and q.shape[1] == 26
+    rows = JERK_FORCE_ROWS if forces else JERK_NODE_ROWS
+    if z.shape != (n, 6) or q.shape != (n, 26 if forces else 16) or (y is not None and np.shape(y) != (n, rows)):
+        raise InputError(f"jerk_nodes needs z [n, 6], q [n, 16] (or [n, 26] with the force rows) and y "
+                         f"[n, {JERK_NODE_ROWS}] (or [n, {JERK_FORCE_ROWS}]), got "
                          f"{z.shape}, {q.shape}" + ("" if y is None else f", {np.shape(y)}"))
+    if forces:
+        # the force variant is evaluated in the CasADi VM (once per solve, at its start)
+        full, value = _jerk_node_maps(n, True)
+        if y is None:
+            return np.asarray(value(z.T, q.T)).T
+        gg, jj, hh = full(z.T, q.T, np.asarray(y, dtype=float).T)
+        return (np.asarray(gg).T, np.asarray(jj).reshape(rows, n, 6).transpose(1, 0, 2),
+                np.asarray(hh).reshape(6, n, 6).transpose(1, 0, 2))
     lib = planner_library() if native is not False else None
     if native and not lib:
         raise BackendError("native=True needs a C compiler (see thrustvec_opt.native.toolchain)")
@@ -102,13 +115,14 @@ def jerk_ipm(n: int, q, x, lam, y, s, zl, zu, *, mu: float, tol: float, max_iter
     ----------
     n : int
         Number of time intervals N.
-    q : ndarray [N+1, 16]
-        Node parameters (see :func:`~thrustvec_opt.native.kernels.jerk_node_functions`).
+    q : ndarray [N+1, 16] or [N+1, 26]
+        Node parameters (see :func:`~thrustvec_opt.native.kernels.jerk_node_functions`); 26 with
+        the actuator-force rows (the C variant ``tvn_jerk_ipm_f``).
     x : ndarray [4N+4]
         Scaled variables (S, SD, SDD, SG, TT), in and out.
     lam : ndarray [N, 3]
         Multipliers of the path dynamics, in and out.
-    y, s, zl, zu : ndarray [N+1, 14]
+    y, s, zl, zu : ndarray [N+1, 14] (or [N+1, 16] with the force rows)
         Multipliers, slacks and bound multipliers of the limit rows, in and out.
     mu : float
         First barrier parameter (dimensionless).
@@ -157,8 +171,10 @@ def jerk_ipm(n: int, q, x, lam, y, s, zl, zu, *, mu: float, tol: float, max_iter
             # a barrier that cannot fall would loop inside C, where Ctrl-C cannot stop it
             raise InputError(f"jerk_ipm: {name}={val!r} is outside its range (tol > 0, 0 < mu_min <= mu, "
                              "0 < mu_factor < 1, mu_power >= 1)")
-    shapes = {"q": (n + 1, 16), "x": (4 * n + 4,), "lam": (n, 3), "y": (n + 1, JERK_NODE_ROWS),
-              "s": (n + 1, JERK_NODE_ROWS), "zl": (n + 1, JERK_NODE_ROWS), "zu": (n + 1, JERK_NODE_ROWS)}
+    forces = isinstance(q, np.ndarray) and q.ndim == 2 and q.shape[1] == 26
+    rows = JERK_FORCE_ROWS if forces else JERK_NODE_ROWS
+    shapes = {"q": (n + 1, 26 if forces else 16), "x": (4 * n + 4,), "lam": (n, 3), "y": (n + 1, rows),
+              "s": (n + 1, rows), "zl": (n + 1, rows), "zu": (n + 1, rows)}
     arrays = {"q": q, "x": x, "lam": lam, "y": y, "s": s, "zl": zl, "zu": zu}
     for name, a in arrays.items():
         if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous
@@ -167,6 +183,7 @@ def jerk_ipm(n: int, q, x, lam, y, s, zl, zu, *, mu: float, tol: float, max_iter
                              f"{shapes[name]}, got {getattr(a, 'shape', type(a))}")
     opt = np.array([mu, tol, max_iter, mu_min, mu_factor, mu_power, float(trace)], dtype=float)
     info = np.zeros(4)
-    code = lib.tvn_jerk_ipm(n, *(arrays[k].ctypes.data for k in ("q", "x", "lam", "y", "s", "zl", "zu")),
-                            opt.ctypes.data, info.ctypes.data)
+    entry = lib.tvn_jerk_ipm_f if forces else lib.tvn_jerk_ipm
+    code = entry(n, *(arrays[k].ctypes.data for k in ("q", "x", "lam", "y", "s", "zl", "zu")),
+                 opt.ctypes.data, info.ctypes.data)
     return int(code), int(info[0]), float(info[1]), float(info[2])

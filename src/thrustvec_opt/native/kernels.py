@@ -35,13 +35,15 @@ from ..model.symbolic import FK_HALVINGS, axis_expressions, chart_axis, euler_ax
 from .codegen import casadi_c_source  # the generator shared with thrustvec codegen
 from .toolchain import open_library
 
-__all__ = ["jet_function", "point_functions", "jerk_node_functions", "JET_ORDER", "JERK_NODE_ROWS",
+__all__ = ["jet_function", "point_functions", "jerk_node_functions", "JET_ORDER", "JERK_NODE_ROWS", "JERK_FORCE_ROWS",
            "REACH_MAX_ROWS", "config_header", "planner_sources", "planner_library", "native_available"]
 
 #: Highest stroke derivative delivered by :func:`~thrustvec_opt.native.jets.stroke_jets`.
 JET_ORDER = 3
 #: Limit rows of one node of the jerk stage (see :func:`jerk_node_functions`).
 JERK_NODE_ROWS = 14
+#: Rows per node of the jerk stage's NLP with the actuator-force rows (two more: f / f_max per axis).
+JERK_FORCE_ROWS = 16
 #: Most rows per step of the reachability passes (the fixed buffers of ``tvn_interval``).
 REACH_MAX_ROWS = 19
 
@@ -100,8 +102,7 @@ def point_functions() -> dict[str, ca.Function]:
             "tvn_jacc": ca.Function("tvn_jacc", [u, p], [ca.jacobian(ec["strokes"], u)], opts)}
 
 
-@functools.lru_cache(maxsize=1)
-def jerk_node_functions() -> dict[str, ca.Function]:
+def jerk_node_functions(forces: bool = False) -> dict[str, ca.Function]:
     """The limit rows of one node of the jerk stage's NLP and their derivatives (cached).
 
     The rows of :mod:`thrustvec_opt.planning.jerk` with midpoint limits, for one node k, in the
@@ -113,16 +114,30 @@ def jerk_node_functions() -> dict[str, ca.Function]:
     the node, each over its limit; then per axis v, a, j at the middle of the interval after
     the node (with node k's Taylor model of the stroke derivatives about s_bar).
 
+    Parameters
+    ----------
+    forces : bool
+        Also the actuator-force rows (default False): q gains the force coefficients at the
+        centre A, B, C, D (2 each: f = A s_ddot + B s_dot^2 + C s_dot + D [N]) and the node's
+        f_max (2) [N], 26 in all, and g two rows, f / f_max per axis (:data:`JERK_FORCE_ROWS`).
+
     Returns
     -------
     dict of str to casadi.Function
         ``tvn_jnode(z, q, y) -> (g, dg/dz, d2(y.g)/dz2)`` with g the 14 rows (dimensionless),
         the 14 x 6 Jacobian and the 6 x 6 Hessian of y.g (dense, column-major);
-        ``tvn_jnodeg(z, q) -> g``.
+        ``tvn_jnodeg(z, q) -> g``; with ``forces`` the same as ``tvn_jnodef`` / ``tvn_jnodefg``
+        with 16 rows.
     """
+    return _jerk_node_functions(bool(forces))
+
+
+@functools.lru_cache(maxsize=2)
+def _jerk_node_functions(forces: bool) -> dict[str, ca.Function]:
+    rows = JERK_FORCE_ROWS if forces else JERK_NODE_ROWS
     z = ca.SX.sym("z", 6)
-    q = ca.SX.sym("q", 16)
-    y = ca.SX.sym("y", JERK_NODE_ROWS)
+    q = ca.SX.sym("q", 26 if forces else 16)
+    y = ca.SX.sym("y", rows)
     S, SD, SDD, SGa, SGb, TT = (z[i] for i in range(6))
     SB = q[0]
     J1, J2, J3, KV, KA, KJ = ((q[1 + 2 * i], q[2 + 2 * i]) for i in range(6))
@@ -147,11 +162,18 @@ def jerk_node_functions() -> dict[str, ca.Function]:
         d1m = J1[j] + J2[j] * dm + d3 * dm**2 / 2
         mid += [d1m * sd_m / KV[j], (d1m * sdd_m + d2m * sd_m**2) / KA[j],
                 (d1m * sga + 3 * d2m * sd_m * sdd_m + d3 * sd_m**3) / KJ[j]]
-    g = ca.vertcat(*node, *mid)
+    force = []
+    if forces:
+        # the coefficients at the centre, as the IPOPT instance's force rows (exact at
+        # convergence, when the centres are the nodes)
+        FA, FB, FC, FD, KF = ((q[16 + 2 * i], q[17 + 2 * i]) for i in range(5))
+        force = [(FA[j] * sdd_ + FB[j] * sd_**2 + FC[j] * sd_ + FD[j]) / KF[j] for j in range(2)]
+    g = ca.vertcat(*node, *mid, *force)
     opts = {"cse": True}
-    full = ca.Function("tvn_jnode", [z, q, y],
+    suffix = "f" if forces else ""
+    full = ca.Function(f"tvn_jnode{suffix}", [z, q, y],
                        [g, ca.densify(ca.jacobian(g, z)), ca.densify(ca.hessian(ca.dot(y, g), z)[0])], opts)
-    return {"tvn_jnode": full, "tvn_jnodeg": ca.Function("tvn_jnodeg", [z, q], [g], opts)}
+    return {f"tvn_jnode{suffix}": full, f"tvn_jnode{suffix}g": ca.Function(f"tvn_jnode{suffix}g", [z, q], [g], opts)}
 
 
 def config_header() -> str:
@@ -180,13 +202,15 @@ def planner_sources() -> dict[str, str]:
     -------
     dict of str to str
         ``tvn_kin.c`` / ``tvn_kin.h`` (CasADi's C of the three kernel families), ``tvn_config.h``
-        (:func:`config_header`), ``tvn_glue.c`` and ``tvn_jerk.c`` (``csrc/`` of this package).
+        (:func:`config_header`), ``tvn_glue.c``, ``tvn_jerk.c`` and ``tvn_jerk_f.c`` (its variant with
+        the force rows) (``csrc/`` of this package).
     """
-    src, hdr = casadi_c_source({"tvn_jets": jet_function(), **point_functions(), **jerk_node_functions()},
-                               "tvn_kin")
+    src, hdr = casadi_c_source({"tvn_jets": jet_function(), **point_functions(), **jerk_node_functions(),
+                                **jerk_node_functions(forces=True)}, "tvn_kin")
     csrc = importlib.resources.files("thrustvec_opt.native") / "csrc"
     return {"tvn_kin.c": src, "tvn_kin.h": hdr, "tvn_config.h": config_header(),
-            "tvn_glue.c": (csrc / "tvn_glue.c").read_text(), "tvn_jerk.c": (csrc / "tvn_jerk.c").read_text()}
+            "tvn_glue.c": (csrc / "tvn_glue.c").read_text(), "tvn_jerk.c": (csrc / "tvn_jerk.c").read_text(),
+            "tvn_jerk_f.c": (csrc / "tvn_jerk_f.c").read_text()}
 
 
 def _declare(lib: ctypes.CDLL) -> None:
@@ -207,6 +231,14 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.tvn_batch_jnode_g.restype = None
     lib.tvn_jerk_ipm.argtypes = [i64, vp, vp, vp, vp, vp, vp, vp, vp, vp]
     lib.tvn_jerk_ipm.restype = ctypes.c_int
+    lib.tvn_jerk_ipm_f.argtypes = [i64, vp, vp, vp, vp, vp, vp, vp, vp, vp]
+    lib.tvn_jerk_ipm_f.restype = ctypes.c_int
+    lib.tvn_profile_sample.argtypes = [vp, vp, vp, vp, vp, i64, i64, i64, dbl, dbl, ctypes.c_int, vp, vp, vp, vp, vp]
+    lib.tvn_profile_sample.restype = None
+    lib.tvn_dense_ratios.argtypes = [vp, vp, vp, vp, vp, vp, vp, vp, vp, i64, i64, vp, vp]
+    lib.tvn_dense_ratios.restype = None
+    lib.tvn_witness.argtypes = [vp, vp, vp, i64, vp, vp, dbl, vp]
+    lib.tvn_witness.restype = None
 
 
 _lib = None
@@ -226,7 +258,8 @@ def planner_library() -> ctypes.CDLL | None:
     ctypes.CDLL or None
         The library with its ctypes signatures declared (``tvn_batch_jets``, ``tvn_reach``,
         ``tvn_ik_euler``, ``tvn_fk``, ``tvn_fk_halvings``, ``tvn_batch_jnode``,
-        ``tvn_batch_jnode_g``, ``tvn_jerk_ipm``; see ``csrc/tvn_glue.c`` and ``csrc/tvn_jerk.c``).
+        ``tvn_batch_jnode_g``, ``tvn_jerk_ipm``, ``tvn_jerk_ipm_f``, ``tvn_profile_sample``,
+        ``tvn_dense_ratios``, ``tvn_witness``; see ``csrc/tvn_glue.c`` and ``csrc/tvn_jerk.c``).
     """
     global _lib
     if _lib is not None:

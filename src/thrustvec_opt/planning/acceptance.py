@@ -17,17 +17,20 @@ caller, then refused with a :class:`~thrustvec_opt.planning.limits.PlanningError
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..model import attitude
+from ..native import dense as native_dense
 from ..util.interrupt import checkpoint
 from .deviation import path_deviation
 from .forces import ForceModel
 from .jerk import sample_time_profile
 from .limits import AXES, ActuatorLimits, PlanningError
-from .trajectory import Trajectory, Verification, axes_and_euler, forward_attitudes
+from .trajectory import Trajectory, Verification, axes_and_euler, forward_blocks
 from .workspace import WorkspaceModel
 
 __all__ = ["AcceptanceTest", "dense_ratios", "check_profile", "plan_ratios", "tick_ratios", "PATH_TOLERANCE_DEG",
@@ -56,6 +59,13 @@ CERTIFY_TOLERANCE = 5e-9
 #: block costs ~50 MB and ~0.2 s instead of the whole re-sampling at once (measured 2026-12-18:
 #: 1.47e6 samples of a 147 s plan at 1 kHz, 450 MB in one batch).
 DENSE_BLOCK = 100_000
+#: Threads of the compiled dense re-sampling's C loop (at most; one per
+#: :data:`DENSE_THREAD_SAMPLES` samples of a block): the machine's usable cores, up to 4.
+DENSE_THREADS = max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                           else (os.cpu_count() or 1)))
+#: Fewest samples of a block per thread of the compiled dense re-sampling (below, a thread's
+#: start costs more than its share: ~20000 samples take ~4 ms).
+DENSE_THREAD_SAMPLES = 20_000
 
 
 def check_profile(profile, describe=None) -> None:
@@ -134,6 +144,8 @@ def dense_ratios(bound, profile, limits: ActuatorLimits, dt: float, dense: int, 
     if with_forces:
         names.append("f_max")
     lims = {name: np.asarray(limits.field(name))[None, :] for name in names}
+    if not with_forces and native_dense.dense_available():
+        return _dense_ratios_native(bound, profile, limits, m, step, n, progress)
     out = {name: np.zeros((n, 2)) for name in names}
     prev = -1  # the interval of the last sample of the previous block
     for i0 in range(0, m, DENSE_BLOCK):
@@ -166,6 +178,56 @@ def dense_ratios(bound, profile, limits: ActuatorLimits, dt: float, dense: int, 
             progress(i1 - i0)
         checkpoint()
     return out
+
+
+def _dense_ratios_native(bound, profile, limits: ActuatorLimits, m: int, step: float, n: int, progress) -> dict:
+    """:func:`dense_ratios` without forces in the planner library's C (``native.dense``): per
+    block, the profile's cubics in C, the path's jet in numpy, then the stroke jets, the three
+    quantities and their per-interval maxima in one C loop (no temporaries per quantity). The
+    same samples, formulas and node rule as the numpy code below it (the tests compare them).
+
+    The C loop (~0.2 us per sample, the stroke jets' kernel) runs on :data:`DENSE_THREADS`
+    threads, each on a contiguous part of the block with its own maxima (ctypes releases the
+    GIL; the kernel keeps its work on the stack), merged by ``np.maximum``: a maximum does not
+    depend on the order, so the result is the one-thread result exactly (NaN kept). The path's
+    jet stays in the calling thread (a ChartPath may evaluate CasADi)."""
+    prof = profile
+    lim = np.concatenate([np.asarray(limits.field(q), float) for q in ("v_max", "a_max", "j_max")])
+    params = tuple(bound.mechanism.geometry.parameters)
+    workers = max(1, min(DENSE_THREADS, int(math.ceil(min(m, DENSE_BLOCK) / DENSE_THREAD_SAMPLES))))
+    outs = [np.zeros((n, 6)) for _ in range(workers)]
+    pool = ThreadPoolExecutor(workers) if workers > 1 else None
+    prev = -1
+    try:
+        for i0 in range(0, m, DENSE_BLOCK):
+            i1 = min(i0 + DENSE_BLOCK, m)
+            s, sd, sdd, sddd, k = native_dense.profile_sample(prof.t, prof.s, prof.sd, prof.sdd, prof.sigma, i0,
+                                                              i1 - i0, step, prof.duration, i1 == m)
+            jets = bound.jets(s)
+            del s
+            cuts = np.linspace(0, i1 - i0, workers + 1).astype(int)
+
+            def part(w, jets=jets, sd=sd, sdd=sdd, sddd=sddd, k=k, cuts=cuts, prev=prev):
+                a, b = cuts[w], cuts[w + 1]
+                if a < b:
+                    native_dense.dense_ratios_block(params, *(x[a:b] for x in jets), sd[a:b], sdd[a:b], sddd[a:b],
+                                                    k[a:b], int(k[a - 1]) if a else prev, lim, outs[w])
+            if pool is None:
+                part(0)
+            else:
+                for f in [pool.submit(part, w) for w in range(workers)]:
+                    f.result()
+            prev = int(k[-1])
+            if progress is not None:
+                progress(i1 - i0)
+            checkpoint()
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True)
+    out = outs[0]
+    for o in outs[1:]:
+        np.maximum(out, o, out=out)   # NaN-propagating, order-independent
+    return {"v_max": out[:, 0:2].copy(), "a_max": out[:, 2:4].copy(), "j_max": out[:, 4:6].copy()}
 
 
 def plan_ratios(per: dict, plan_limits: ActuatorLimits, limits: ActuatorLimits) -> tuple[bool, float, dict]:
@@ -227,12 +289,15 @@ def tick_ratios(emitted, limits: ActuatorLimits, dt: float, geometry) -> dict:
     """
     enforced = emitted
     ratios = {}
-    fd = {"v_max": np.diff(enforced.position, axis=0) / dt, "a_max": np.diff(enforced.velocity, axis=0) / dt,
-          "j_max": np.diff(enforced.acceleration, axis=0) / dt}
+    # one finite difference at a time (all three at once held 48 B per tick, and their absolute values as much)
+    fd = {"v_max": enforced.position, "a_max": enforced.velocity, "j_max": enforced.acceleration}
     direct = {"v_max": enforced.dense_velocity, "a_max": enforced.dense_acceleration, "j_max": None}
     for name in ("v_max", "a_max", "j_max"):
         lim = np.asarray(limits.field(name))
-        q = np.abs(fd[name]).max(axis=0, initial=0.0) / lim
+        diff = np.diff(fd[name], axis=0)
+        np.abs(diff, out=diff)
+        q = diff.max(axis=0, initial=0.0) / dt / lim
+        del diff
         if direct[name] is not None:
             q = np.maximum(q, np.abs(direct[name]).max(axis=0, initial=0.0) / lim)
         for k, ax in enumerate(AXES):
@@ -396,13 +461,25 @@ class AcceptanceTest:
         """
         enforced = emitted
         n = enforced.time.size
-        guess = np.vstack([u_plan, np.repeat(u_plan[-1:], max(n - u_plan.shape[0], 0), axis=0)])[:n]
-        u = forward_attitudes(self.mechanism, enforced.position, guess, enforced.time)
-        axis = attitude.chart_to_axis(u)
-        track = float(np.degrees(attitude.angle_between(axis, attitude.chart_to_axis(guess)).max()))
-        s_all = np.concatenate([s_plan, np.full(max(n - s_plan.size, 0), path.length)])[:n]
-        path_dev = float(np.degrees(path_deviation(path, axis, s_all).max()))
-        if max(track, path_dev) > PATH_TOLERANCE_DEG:
+        m, ms = u_plan.shape[0], s_plan.size
+        u = np.empty((n, 2))
+        track = path_dev = np.float64(0.0)
+
+        def guess(i0, i1):   # the planned chart points, the last one repeated past the plan's ticks
+            return u_plan[np.minimum(np.arange(i0, i1), m - 1)]
+
+        # a block at a time: the attitudes of every tick by forward kinematics, their angles to the
+        # plan and to the path (the path deviation's Newton on all ticks at once held ~250 B per
+        # tick of temporaries); np.maximum keeps a NaN, which the test below refuses
+        for i0, i1, ub in forward_blocks(self.mechanism, enforced.position, guess, enforced.time):
+            u[i0:i1] = ub
+            axis = attitude.chart_to_axis(ub)
+            track = np.maximum(track, attitude.angle_between(axis, attitude.chart_to_axis(guess(i0, i1))).max())
+            idx = np.arange(i0, i1)
+            sb = np.where(idx < ms, s_plan[np.minimum(idx, ms - 1)], path.length)
+            path_dev = np.maximum(path_dev, path_deviation(path, axis, sb).max())
+        track, path_dev = float(np.degrees(track)), float(np.degrees(path_dev))
+        if not (track <= PATH_TOLERANCE_DEG and path_dev <= PATH_TOLERANCE_DEG):   # NaN fails too
             raise PlanningError(f"{path.describe(0.0)}: the emitted attitude is {max(track, path_dev):.3g} deg off its "
                                 f"plan (tolerance {PATH_TOLERANCE_DEG:g} deg)", constraint="path deviation")
         return self.accept(enforced, u, route=route, notes=notes, planned_duration=planned_duration,

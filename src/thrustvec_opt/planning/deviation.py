@@ -11,7 +11,10 @@ import numpy as np
 from ..model import attitude
 from .path import ChartPath
 
-__all__ = ["path_deviation"]
+__all__ = ["path_deviation", "STOP_STEP"]
+
+#: A point of :func:`path_deviation` whose Newton step is at most this [rad] takes no more steps.
+STOP_STEP = 1e-12
 
 
 def path_deviation(path: ChartPath, axes: np.ndarray, s_guess: np.ndarray, window: float | None = None) -> np.ndarray:
@@ -35,13 +38,25 @@ def path_deviation(path: ChartPath, axes: np.ndarray, s_guess: np.ndarray, windo
     Returns
     -------
     ndarray [N]
-        Angle [rad] from each axis to its nearest path point in the window (four Newton steps).
+        Angle [rad] from each axis to its nearest path point in the window (at most four Newton
+        steps; a point stops once its step is at most :data:`STOP_STEP`: the angle to any path
+        point is an upper bound of the angle to the nearest, so stopping never underestimates).
     """
+    axes = np.asarray(axes, float)
     s = np.clip(np.asarray(s_guess, float), 0.0, path.length)
     lo = np.clip(s - (window if window is not None else 0.05 * path.length + 1e-3), 0.0, path.length)
     hi = np.clip(s + (window if window is not None else 0.05 * path.length + 1e-3), 0.0, path.length)
+    # Newton only on the points still moving: the angle to *any* path point bounds the angle to
+    # the nearest one from above, so a point stopped early is measured conservatively, never
+    # too small; a point whose step is below STOP_STEP is at its foot point to rounding (the
+    # steps converge quadratically: the next one would be ~1e-20 rad). From the planned s of a
+    # tick the first step is all there is, and the other three were ~60 % of the cost.
+    active = np.arange(s.size)
     for _ in range(4):
-        u, du, ddu, _ = path.jets(s)
+        if active.size == 0:
+            break
+        sa = s[active]
+        u, du, ddu, _ = path.jets(sa)
         n = attitude.chart_to_axis(u)
         # d/ds of the axis through the chart (n_z = sqrt(1 - |u|^2))
         nz = n[:, 2]
@@ -49,9 +64,10 @@ def path_deviation(path: ChartPath, axes: np.ndarray, s_guess: np.ndarray, windo
         dn = np.column_stack([du, dnz])
         ddnz = -(np.sum(du * du, axis=1) + np.sum(u * ddu, axis=1) + dnz**2) / nz
         ddn = np.column_stack([ddu, ddnz])
-        diff = n - axes
+        diff = n - axes[active]
         g = np.sum(diff * dn, axis=1)
         hss = np.sum(dn * dn, axis=1) + np.sum(diff * ddn, axis=1)
         step = np.where(hss > 0.0, -g / np.where(hss > 0.0, hss, 1.0), 0.0)
-        s = np.clip(s + step, lo, hi)
+        s[active] = np.clip(sa + step, lo[active], hi[active])
+        active = active[~(np.abs(step) <= STOP_STEP)]   # NaN keeps iterating (and stays NaN)
     return attitude.angle_between(axes, attitude.chart_to_axis(path.jets(s)[0]))

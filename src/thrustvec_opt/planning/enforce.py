@@ -8,7 +8,10 @@
   fixed-duration profiles sit next to "blocked" duration intervals when the time-optimal
   connection of a tick takes almost exactly one tick (generic for a smooth plan), and a
   1e-13 m rounding difference then tips open-loop tracking into a lag it never recovers
-  (measured: 0.027 m behind, 0.37 s late).
+  (measured: 0.027 m behind, 0.37 s late). Most transitions are proven instead of computed:
+  :func:`witness_ratios` gives an explicit profile within the limits (ruckig's own question,
+  answered without its ~10 us per call); ruckig computes the rest, a regular sample and the
+  ends (the argument and its test are in :func:`certify_ticks`).
 * :func:`enforce_limits` - that open-loop tracking (online ruckig fed the next planned tick),
   kept to show the above and for plans that are not the planner's.
 * :func:`ruckig_motion` - ruckig's own time-optimal, time-synchronised motion to a target state
@@ -27,12 +30,13 @@ from dataclasses import dataclass
 import numpy as np
 import ruckig
 
+from ..native import witness as native_witness
 from ..util.interrupt import checkpoint
 from .limits import AXES, ActuatorLimits, PlanningError
 
 __all__ = ["EnforcedSamples", "Certificate", "certify_ticks", "enforce_limits", "ruckig_motion", "ruckig_to_rest",
            "concatenate", "ruckig_message", "numerical_failure", "NUMERICAL_FAILURES", "RETRY_TIGHTENING",
-           "MAX_SAMPLES", "sample_ruckig"]
+           "MAX_SAMPLES", "sample_ruckig", "witness_ratios", "RUCKIG_EVERY", "NEAR_LIMIT"]
 
 #: Largest number of control ticks a trajectory may have (refused up front beyond).
 MAX_SAMPLES = 1_000_000
@@ -357,6 +361,9 @@ class Certificate:
         reproduced with limits tightened by one of :data:`RETRY_TIGHTENING` (default none).
     retry_reason : str
         ruckig's first such failure as a sentence (default empty).
+    ruckig_ticks : int
+        Transitions ruckig itself computed (default 0); :func:`certify_ticks` proved the others
+        by :func:`witness_ratios`.
     """
 
     position: float
@@ -367,6 +374,7 @@ class Certificate:
     refused_reason: str = ""
     retried: tuple = ()
     retry_reason: str = ""
+    ruckig_ticks: int = 0
 
     def ok(self, position_tol: float, limits: ActuatorLimits, dt: float) -> bool:
         """Every transition reproduced within ``position_tol`` [m], and velocity and acceleration
@@ -394,9 +402,154 @@ class Certificate:
                 and self.acceleration <= 1e-3 * min(limits.a_max) + position_tol / dt**2)
 
 
-#: Ticks of :func:`certify_ticks` per chunk: made into ruckig's Python lists at a time, and
-#: between two calls of its ``progress`` callback.
+#: Ticks of :func:`certify_ticks` per chunk: the witness is evaluated a chunk at a time (memory
+#: bounded by the chunk, not the plan), and its ``progress`` callback and the signal checkpoint
+#: run between chunks.
 PROGRESS_TICKS = 10_000
+#: Every transition into a tick whose index is a multiple of this is computed by ruckig even where
+#: the witness proves it (:func:`certify_ticks`): ruckig stays the authority on a regular sample of
+#: the bulk, and any disagreement is ruckig's verdict (a refusal, or a landing off the plan).
+#: 100 costs ~0.1 us per tick (ruckig takes ~10 us per call from Python).
+RUCKIG_EVERY = 100
+#: A transition is proven by the witness only when every |v|, |a|, |j| of it, with its rounding
+#: bound, is at most (1 - this) of the limit; above that ruckig computes it. 1e-6 is
+#: ``PLAN_TOLERANCE``: a plan holds its planning limits (ruckig's margins below the actuators',
+#: 1e-4..1e-3 of them at 1 kHz) to that, so only a tick beyond its own plan's limits, or a plan
+#: whose margin is below 1e-6 (low j_max at high rates), reaches ruckig on this count. It is also
+#: well above :data:`RETRY_TIGHTENING`: a proven transition stays feasible under the tightest
+#: limits ruckig is retried with.
+NEAR_LIMIT = 1e-6
+
+#: The witness's three equal phases: (Delta a / h, Delta v / h^2, 6 Delta p / h^3) = M (j1, j2, j3)
+#: for jerks j1..j3 on [0, h], [h, 2h], [2h, 3h] (the moments of (T - t)^k / k! over each third);
+#: its inverse (exact rationals; det M = -6).
+_WITNESS_INV = np.array([[1.0 / 3.0, -1.0, 1.0 / 6.0],
+                         [-7.0 / 6.0, 3.0, -1.0 / 3.0],
+                         [11.0 / 6.0, -2.0, 1.0 / 6.0]])
+_UNIT = 2.0 ** -53
+
+
+def witness_ratios(position, velocity, acceleration, limits: ActuatorLimits, dt: float, *,
+                   native: bool = True) -> np.ndarray:
+    """The largest |v|, |a|, |j| / limit of an explicit jerk profile joining consecutive tick states.
+
+    For each transition k-1 -> k and each axis, the *witness* is the profile of three constant
+    jerks on the equal thirds of the tick (h = ``dt`` / 3) that starts at the state (p, v, a)
+    of tick k-1 and ends exactly at that of tick k: the three end conditions are linear in the
+    jerks, M j = (Delta a / h, Delta v / h^2, 6 Delta p / h^3) with Delta a = a1 - a0,
+    Delta v = v1 - v0 - a0 dt, Delta p = p1 - p0 - v0 dt - a0 dt^2 / 2, and M is constant and
+    invertible. Its acceleration is piecewise linear (largest at the phase ends) and its
+    velocity piecewise quadratic (largest at the phase ends or where the acceleration crosses
+    zero inside a phase), so its largest |v|, |a|, |j| are found exactly, not sampled. Each is
+    increased by a bound of its floating-point error (unit roundoff propagated through every
+    operation, from the given tick states, which are exact; p1 - p0 is exact by Sterbenz's lemma
+    when the strokes are within a factor two of each other, else its rounding is counted), so the
+    ratio bounds that of the exact witness.
+
+    Why it certifies what ruckig certifies: ruckig's pass asks for a profile within v_max, a_max,
+    j_max that reaches the next tick state in exactly one tick (``minimum_duration`` = dt).
+    ruckig's step 2 is complete for that question (it finds a profile of a given duration
+    whenever one exists within the limits, the duration being outside its blocked intervals
+    exactly when one exists), so a witness within the limits is a proof that ruckig's answer is
+    "reachable" and that its profile lands on the target (to its rounding). The witness proves
+    nothing when it is over a limit (a profile of another shape may still exist): those
+    transitions go to ruckig. It is not the motion that is emitted (that is the plan's tick
+    states themselves), only the proof that one within the limits exists.
+
+    Parameters
+    ----------
+    position, velocity, acceleration : array_like [N, 2]
+        Tick states: strokes (d2, d3) [m], velocities [m/s], accelerations [m/s^2].
+    limits : ActuatorLimits
+        Per-axis v_max [m/s], a_max [m/s^2], j_max [m/s^3].
+    dt : float
+        Control tick [s].
+    native : bool
+        Use the compiled loop (``native.witness``, the same operations) when the planner library
+        is available (default True); False runs the numpy code.
+
+    Returns
+    -------
+    ndarray [N - 1]
+        Per transition (into tick 1 .. N-1), the largest of |v| / v_max, |a| / a_max and
+        |j| / j_max over both axes and the whole witness, its rounding bound included
+        (dimensionless; NaN or inf where a state is not finite). At most 1 proves that a
+        profile within the limits joins the two states in exactly ``dt``.
+    """
+    if native:
+        lim = np.concatenate([np.asarray(limits.field(q), float) for q in ("v_max", "a_max", "j_max")])
+        got = native_witness.witness(position, velocity, acceleration, _WITNESS_INV, lim, float(dt))
+        if got is not None:
+            return got
+    # a non-finite state gives NaN ratios (never proven), not warnings
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        return _witness(np.asarray(position, float), np.asarray(velocity, float), np.asarray(acceleration, float),
+                        limits, float(dt))
+
+
+def _inexact(x0, x1, diff):
+    """A bound of the rounding of ``diff`` = fl(x1 - x0): 0 where Sterbenz's lemma makes it exact
+    (x1 and x0 of one sign and within a factor two), else one unit roundoff of it."""
+    exact = ((x0 >= 0.0) & (x1 >= 0.5 * x0) & (x1 <= 2.0 * x0)) | ((x0 <= 0.0) & (x1 <= 0.5 * x0) & (x1 >= 2.0 * x0))
+    return np.where(exact, 0.0, _UNIT * np.abs(diff))
+
+
+def _witness(p, v, a, limits: ActuatorLimits, dt: float) -> np.ndarray:
+    u = _UNIT
+    T = float(dt)
+    h = T / 3.0
+    p0, v0, a0, p1, v1, a1 = p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:]
+    # ratios by the limits' reciprocals (a division per quantity was most of the C loop's time),
+    # raised by 4 units of roundoff so that x * (1 / L) and its own rounding never fall below x / L
+    vlim, alim, jlim = ((1.0 / np.asarray(limits.field(q), float)[None, :]) * (1.0 + 4.0 * u)
+                        for q in ("v_max", "a_max", "j_max"))
+    # the residuals of the end conditions after the start state's own motion, and their rounding
+    dp = p1 - p0
+    dv = v1 - v0
+    ra = a1 - a0
+    rv = dv - a0 * T
+    rp = (dp - v0 * T) - a0 * (T * T * 0.5)
+    e_ra = u * np.abs(ra)
+    # a difference of two floats within a factor two of each other is exact (Sterbenz), else it
+    # is rounded once; then each product and difference once more
+    e_rv = _inexact(v0, v1, dv) + 2.0 * u * (np.abs(dv) + np.abs(a0) * T)
+    e_rp = _inexact(p0, p1, dp) + 4.0 * u * (np.abs(dp) + np.abs(v0) * T + np.abs(a0) * T * T)
+    rhs = (ra / h, rv / (h * h), rp * (6.0 / (h * h * h)))
+    e_rhs = (e_ra / h + 2.0 * u * np.abs(rhs[0]), e_rv / (h * h) + 3.0 * u * np.abs(rhs[1]),
+             e_rp * (6.0 / (h * h * h)) + 4.0 * u * np.abs(rhs[2]))
+    W = _WITNESS_INV
+    jerks, e_j = [], []
+    for i in range(3):
+        jerks.append(W[i, 0] * rhs[0] + W[i, 1] * rhs[1] + W[i, 2] * rhs[2])
+        size = abs(W[i, 0]) * np.abs(rhs[0]) + abs(W[i, 1]) * np.abs(rhs[1]) + abs(W[i, 2]) * np.abs(rhs[2])
+        e_j.append(abs(W[i, 0]) * e_rhs[0] + abs(W[i, 1]) * e_rhs[1] + abs(W[i, 2]) * e_rhs[2] + 6.0 * u * size)
+    # the ends of the phases: accelerations (piecewise linear) and velocities, with error bounds;
+    # the tick states themselves are exact, and checked like the rest
+    worst = np.maximum(np.abs(v0) * vlim, np.abs(a0) * alim)
+    worst = np.maximum(worst, np.maximum(np.abs(v1) * vlim, np.abs(a1) * alim))
+    ak, vk, e_a, e_v = a0, v0, np.zeros_like(a0), np.zeros_like(v0)
+    for i in range(3):
+        j, ej = jerks[i], e_j[i]
+        worst = np.maximum(worst, (np.abs(j) + ej) * jlim)
+        an = ak + j * h
+        vn = vk + ak * h + j * (h * h * 0.5)
+        e_an = e_a + h * ej + 3.0 * u * (np.abs(an) + np.abs(j) * h)
+        e_vn = e_v + h * e_a + 0.5 * h * h * ej + 4.0 * u * (np.abs(vn) + np.abs(ak) * h + np.abs(j) * h * h)
+        # the velocity's extremum inside the phase, where the acceleration crosses zero: v - a^2 / (2 j)
+        # (a crossing the rounding hides is within h e_a of an end, and counted in the bound)
+        cross = (ak * an < 0.0)
+        safe_j = np.where(cross, j, 1.0)
+        v_ext = np.where(cross, vk - ak * ak / (2.0 * safe_j), 0.0)
+        e_ext = np.maximum(e_v, e_vn) + h * (e_a + e_an) + h * h * ej + 4.0 * u * (np.abs(vk) + np.abs(v_ext))
+        if i < 2:   # the last phase ends at tick k's own state (exact, checked above)
+            worst = np.maximum(worst, (np.abs(an) + e_an) * alim)
+            worst = np.maximum(worst, (np.abs(vn) + e_vn) * vlim)
+        worst = np.maximum(worst, np.where(cross, (np.abs(v_ext) + e_ext) * vlim, 0.0))
+        # the last phase's computed end differs from tick k's by rounding only; its bound widens
+        # the check of the interior extremum above, nothing else is taken from it
+        ak, vk, e_a, e_v = an, vn, e_an, e_vn
+    # NaN propagates through np.maximum: a non-finite state is never proven
+    return worst.max(axis=1)
 
 
 def _make_otg(limits: ActuatorLimits, dt: float):
@@ -408,19 +561,33 @@ def _make_otg(limits: ActuatorLimits, dt: float):
 
 
 def certify_ticks(position, velocity, acceleration, limits: ActuatorLimits, dt: float, *,
-                  progress=None) -> Certificate:
-    """ruckig's verdict on every transition of a planned tick sequence ([N, 2] each, SI).
+                  progress=None, ruckig_every: int = RUCKIG_EVERY) -> Certificate:
+    """The verdict on every transition of a planned tick sequence ([N, 2] each, SI): ruckig's
+    question, answered by ruckig or by a proof.
 
-    For each tick k, ruckig (``Synchronization.Time``, ``minimum_duration`` = one tick) starts
-    from the planned state of tick k-1 and targets the planned state of tick k (the last one at
-    rest); the result records how far its state after one tick is from the plan. A plan that
-    respects v/a/j between its ticks is reached to ~1e-11 m. The planner emits the plan's own
-    states once ruckig has certified every transition: emitting ruckig's outputs instead would
-    inject that 1e-11 m rounding, which a third finite difference at 1 kHz (the export's check)
-    amplifies into a jerk excursion of several per cent (measured). Where ruckig's own
-    calculation fails (:func:`numerical_failure`: its step 1 or 2, on rare near-degenerate
-    inputs), the transition is tried again with all limits tightened by :data:`RETRY_TIGHTENING`;
-    only a transition that fails every time is refused.
+    The question, for each tick k: does a profile within v_max, a_max, j_max lead from the
+    planned state of tick k-1 to the planned state of tick k in exactly one tick (the last one
+    at rest)? ruckig (``Synchronization.Time``, ``minimum_duration`` = one tick) answers it by
+    computing such a profile and landing on the target; a plan that respects v/a/j between its
+    ticks is reached to ~1e-11 m. Calling it from Python costs ~10 us per tick, so the bulk of
+    the ticks is answered by :func:`witness_ratios` instead: an explicit three-phase profile
+    between the two states whose largest |v|, |a|, |j| (with a bound of its rounding) are at
+    most (1 - :data:`NEAR_LIMIT`) of the limits proves that ruckig's answer is "reachable"
+    (ruckig's fixed-duration step is complete: it finds a profile whenever one exists). ruckig
+    computes every other transition: those the witness does not prove (near or over a limit,
+    a jump, a non-finite state), the first and the last (the approach to rest, where ruckig has
+    no duration to keep), and every ``ruckig_every``-th tick; on those its verdict is the
+    verdict, as before, and a refusal is never overruled by the witness.
+    ``tests/test_planning_enforce.py`` compares the two on adversarial transitions (states at
+    and beyond each limit, jumps, ruckig's own failures): no transition the witness proves is
+    refused by ruckig or reached off the plan.
+
+    The planner emits the plan's own states once every transition is certified: emitting
+    ruckig's outputs instead would inject its 1e-11 m rounding, which a third finite difference
+    at 1 kHz (the export's check) amplifies into a jerk excursion of several per cent
+    (measured). Where ruckig's own calculation fails (:func:`numerical_failure`: its step 1 or
+    2, on rare near-degenerate inputs), the transition is tried again with all limits tightened
+    by :data:`RETRY_TIGHTENING`; only a transition that fails every time is refused.
 
     Parameters
     ----------
@@ -434,44 +601,58 @@ def certify_ticks(position, velocity, acceleration, limits: ActuatorLimits, dt: 
     progress : callable, optional
         ``progress(ticks)``: called with the number of ticks done since its last call, every
         :data:`PROGRESS_TICKS` ticks (a progress bar's ``update``).
+    ruckig_every : int
+        Every transition into a tick index divisible by this is computed by ruckig too (default
+        :data:`RUCKIG_EVERY`); 1 computes every transition by ruckig (the reference pass, no
+        witness).
 
     Returns
     -------
     Certificate
-        The largest deviations and the refused tick, if any (a refusal is recorded, not raised:
-        the planner re-plans on it), and the ticks certified under tightened limits.
+        The largest deviations of ruckig's landings from the plan (a proven transition lands on
+        it: deviation 0), the refused tick, if any (a refusal is recorded, not raised: the
+        planner re-plans on it), the ticks certified under tightened limits, and how many
+        transitions ruckig computed.
     """
     position = np.asarray(position, float)
+    velocity = np.asarray(velocity, float)
+    acceleration = np.asarray(acceleration, float)
     n = position.shape[0]
+    every = max(int(ruckig_every), 1)
     otg, inp = _make_otg(limits, dt)
     out = ruckig.OutputParameter(2)
-    vel = np.array(velocity, float)
-    acc = np.array(acceleration, float)
-    vel[-1] = 0.0
-    acc[-1] = 0.0
-    plan = (position, vel, acc)
-    # ruckig's states after each tick, compared with the plan in numpy afterwards: the loop does
-    # only what ruckig needs (the Python per tick was ~40 % of the pass); ruckig takes and gives
-    # Python lists, made and collected a chunk of ticks at a time (a list per tick and state was
-    # ~0.8 kB per tick held for the whole pass: 240 MB of a 2 kHz plan of 293352 ticks)
-    got = np.empty((3, n, 2))
-    got[:, 0] = position[0], vel[0], acc[0]
     update = otg.update
     working, finished = ruckig.Result.Working, ruckig.Result.Finished
     refused = None
     retried, retry_reason = [], ""
-    m = n
+    ep = ev = ea = 0.0
+    worst = 0
+    computed = 0
     for c0 in range(1, n, PROGRESS_TICKS):
         c1 = min(c0 + PROGRESS_TICKS, n)
-        tp, tv, ta = (q[c0 - 1:c1].tolist() for q in plan)
-        gp, gv, ga = [], [], []
-        for k in range(c0, c1):
-            i = k - c0 + 1   # tick k in the chunk's lists (tick k - 1 at i - 1)
-            inp.current_position, inp.current_velocity, inp.current_acceleration = tp[i - 1], tv[i - 1], ta[i - 1]
-            inp.target_position, inp.target_velocity, inp.target_acceleration = tp[i], tv[i], ta[i]
+        # the chunk's states, ticks c0 - 1 .. c1 - 1 (copies of a chunk only: the last is at rest)
+        P = position[c0 - 1:c1]
+        V = velocity[c0 - 1:c1].copy()
+        A = acceleration[c0 - 1:c1].copy()
+        if c1 == n:
+            V[-1] = 0.0
+            A[-1] = 0.0
+        ticks = np.arange(c0, c1)
+        if every > 1:
+            proven = witness_ratios(P, V, A, limits, dt) <= 1.0 - NEAR_LIMIT
+            proven &= (ticks % every != 0) & (ticks != 1) & (ticks != n - 1)
+            todo = ticks[~proven]
+        else:
+            todo = ticks
+        for k in todo.tolist():
+            i = k - c0 + 1   # tick k in the chunk's arrays (tick k - 1 at i - 1)
+            cur = (P[i - 1].tolist(), V[i - 1].tolist(), A[i - 1].tolist())
+            tgt = (P[i].tolist(), V[i].tolist(), A[i].tolist())
+            inp.current_position, inp.current_velocity, inp.current_acceleration = cur
+            inp.target_position, inp.target_velocity, inp.target_acceleration = tgt
             last = k == n - 1
-            if last:
-                inp.minimum_duration = None
+            inp.minimum_duration = None if last else dt
+            computed += 1
             why = None
             try:
                 res = update(inp, out)
@@ -486,29 +667,22 @@ def certify_ticks(position, velocity, acceleration, limits: ActuatorLimits, dt: 
                 else:
                     res, why = None, first
             if res not in (working, finished):
-                if last and _tiny_remainder(tp[i - 1], tv[i - 1], ta[i - 1], tp[i], limits, dt):
+                if last and _tiny_remainder(*cur, tgt[0], limits, dt):
                     # ruckig's synchronisation fails on a sub-nanometre approach to rest
-                    gp.append(tp[i])
-                    gv.append(tv[i])
-                    ga.append(ta[i])
                     continue
                 refused = (k, ruckig_message(why if res is None else int(res)))
                 break
-            gp.append(out.new_position)
-            gv.append(out.new_velocity)
-            ga.append(out.new_acceleration)
-        if gp:
-            got[0, c0:c0 + len(gp)], got[1, c0:c0 + len(gp)], got[2, c0:c0 + len(gp)] = gp, gv, ga
+            dpos = max(abs(x - y) for x, y in zip(out.new_position, tgt[0]))
+            ev = max(ev, max(abs(x - y) for x, y in zip(out.new_velocity, tgt[1])))
+            ea = max(ea, max(abs(x - y) for x, y in zip(out.new_acceleration, tgt[2])))
+            if dpos > ep:
+                ep, worst = dpos, k
         if refused is not None:
-            m = refused[0]
             break
         if progress is not None:
             progress(c1 - c0)
         checkpoint()
-    dev = [np.abs(got[q, :m] - plan[q][:m]).max(axis=1) for q in range(3)]
-    worst = int(np.argmax(dev[0]))
-    ep, ev, ea = (float(d.max()) for d in dev)
-    extra = {"retried": tuple(retried), "retry_reason": retry_reason}
+    extra = {"retried": tuple(retried), "retry_reason": retry_reason, "ruckig_ticks": computed}
     if refused is not None:
         return Certificate(ep, ev, ea, worst, *refused, **extra)
     return Certificate(ep, ev, ea, worst, **extra)

@@ -57,7 +57,8 @@ class ForceModel:
         ----------
         samples : PathSamples
             A bound path sampled at M parameters (:meth:`~thrustvec_opt.planning.path.BoundPath.sample`):
-            its ``u``, ``du``, ``ddu`` and ``dd`` are used.
+            its ``u``, ``du``, ``ddu`` and ``dd`` are used; a path whose workspace the planner
+            has checked (its points are not checked again).
 
         Returns
         -------
@@ -66,8 +67,9 @@ class ForceModel:
             :func:`thrustvec_opt.dynamics.path_force_coefficients`).
         """
         P = samples
+        # the samples of a bound path whose workspace the planner has checked (check_path)
         return path_force_coefficients(self.mechanism, self.payload, self.load, P.u, P.du, P.ddu, P.dd,
-                                       gravity=self.gravity)
+                                       gravity=self.gravity, reachable=True)
 
     def actuator_forces(self, chart, velocity, acceleration) -> np.ndarray:
         """Actuator forces at sampled states of the mechanism.

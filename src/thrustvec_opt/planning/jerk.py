@@ -153,6 +153,39 @@ _WARM = {**_IPOPT, "ipopt.mu_init": 1e-7, "ipopt.warm_start_slack_bound_push": 1
          "ipopt.warm_start_slack_bound_frac": 1e-9, "ipopt.warm_start_bound_frac": 1e-9}
 
 
+class _Deadline(ca.Callback):
+    """IPOPT's iteration callback: stops the solve (``User_Requested_Stop``) once
+    ``time.monotonic()`` has passed ``deadline`` (set before each solve; default never)."""
+
+    def __init__(self, name: str, nx: int, ng: int, np_: int):
+        ca.Callback.__init__(self)
+        self.sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": np_, "f": 1}
+        self.deadline = math.inf
+        self.construct(name, {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self.sizes.get(ca.nlpsol_out(i), 0), 1)
+
+    def eval(self, arg):
+        return [1 if time.monotonic() > self.deadline else 0]
+
+
+#: IPOPT's status of a solve stopped by its time budget (:class:`_Deadline`).
+OUT_OF_TIME = "User_Requested_Stop"
+
+
 @functools.lru_cache(maxsize=16)
 def _nlp(n: int, warm: bool = False, midpoints: bool = False, forces: bool = False):
     """The parametric NLP and its solver for n intervals (see the module doc), cached.
@@ -212,7 +245,13 @@ def _nlp(n: int, warm: bool = False, midpoints: bool = False, forces: bool = Fal
     x = ca.vertcat(S, SD, SDD, SG, TT)
     p = ca.vertcat(SB, ca.vec(J1), ca.vec(J2), ca.vec(J3), ca.vec(KV), ca.vec(KA), ca.vec(KJ), SC, *extra_p)
     G = ca.vertcat(*g)
-    solver = ca.nlpsol(f"jerk_{n}", "ipopt", {"x": x, "p": p, "f": TT, "g": G}, _WARM if warm else _IPOPT)
+    # the time budget of the planner's solves (Planner(solve_budget=...)): checked once per
+    # IPOPT iteration, whose cost varies 40x between paths of one size (measured 36-185 ms at
+    # N = 400), so that no iteration count bounds the time
+    deadline = _Deadline(f"jerk_{n}_deadline", x.numel(), G.numel(), p.numel())
+    solver = ca.nlpsol(f"jerk_{n}", "ipopt", {"x": x, "p": p, "f": TT, "g": G},
+                       {**(_WARM if warm else _IPOPT), "iteration_callback": deadline})
+    solver.deadline = deadline
     ng = G.numel()
     lbg = np.concatenate([np.zeros(3 * n), -np.ones(ng - 3 * n)])
     ubg = np.concatenate([np.zeros(3 * n), np.ones(ng - 3 * n)])
@@ -227,8 +266,8 @@ def _nlp(n: int, warm: bool = False, midpoints: bool = False, forces: bool = Fal
 
 #: How the message of the PlanningError of a solve that found no feasible profile begins.
 INFEASIBLE = "no feasible jerk-limited profile"
-#: Use the structured interior-point solver (:mod:`.structured`) for the kinematic rows with
-#: midpoints; IPOPT when it does not converge, and for force rows.
+#: Use the structured interior-point solver (:mod:`.structured`) for the rows with midpoints
+#: (and the force rows, in its variant with them); IPOPT when it does not converge.
 STRUCTURED = True
 #: First barrier parameter of the structured solver from a coarser jerk-limited solution.
 NEAR_MU = 1e-4
@@ -272,19 +311,23 @@ def _profile(x, n: int, L: float, T1: float, solve_time: float, status: str, ite
 
 
 def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start, scales, previous, recentre,
-                           near=False):
-    """:func:`solve_jerk` by :func:`.structured.solve_structured`; None when it does not converge,
-    or a profile with status :data:`STALLED` (IPOPT's start) when it stalled."""
+                           near=False, force_model=None):
+    """:func:`solve_jerk` by :func:`.structured.solve_structured` (with ``force_model`` its
+    variant with the force rows); None when it does not converge, or a profile with status
+    :data:`STALLED` (IPOPT's start) when it stalled."""
     L = float(length)
     T1 = float(warm.duration if previous is None else previous.duration)
     ones = np.ones((n + 1, 2))
     kv, ka, kj = scales[:3] if scales is not None else (ones, ones, ones)
+    kf = scales[3] if scales is not None and len(scales) > 3 else ones
     vmax, amax, jmax = (np.asarray(limits.field(f))[None, :] for f in ("v_max", "a_max", "j_max"))
+    forces = force_model is not None
+    rows = 26 if forces else 16
     x0 = _start_point(warm, previous, n, L, T1)
     for idx, val in _end_conditions(n, L, T1, sd_start, sdd_start):
         x0[idx] = val
     state = previous.structured if previous is not None else None
-    if state is not None and state.x.size != x0.size:
+    if state is not None and (state.x.size != x0.size or state.y.shape[1] != (16 if forces else 14)):
         state = None
     if previous is not None and state is None:
         return None
@@ -294,11 +337,15 @@ def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start
     x = x0
     for _ in range(max(1, recentre if state is None else 1)):
         d1, d2, d3 = jets(centres)
-        q = np.empty((16, n + 1))
+        q = np.empty((rows, n + 1))
         q[0] = centres
         q[1:3], q[3:5], q[5:7] = d1.T, d2.T, d3.T
         q[7:9], q[9:11], q[11:13] = (vmax * kv).T, (amax * ka).T, (jmax * kj).T
         q[13], q[14], q[15] = L, T1, n
+        if forces:
+            fa, fb, fc, fd = force_model(centres)
+            q[16:18], q[18:20], q[20:22], q[22:24] = fa.T, fb.T, fc.T, fd.T
+            q[24:26] = (np.asarray(limits.f_max)[None, :] * kf).T
         x_in = x
         x, new_state, ok, its = solve_structured(n, q, x_in, warm=state,
                                                  mu_init=NEAR_MU if (near and state is None) else None)
@@ -359,7 +406,8 @@ def intervals_for(duration: float, limits: ActuatorLimits, lo: int = 60, hi: int
 
 def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: int, sd_start: float = 0.0,
                sdd_start: float = 0.0, scales=None, previous=None, recentre: int = 3,
-               describe=None, near: bool = False, midpoints: bool = False, force_model=None) -> TimeProfile:
+               describe=None, near: bool = False, midpoints: bool = False, force_model=None,
+               deadline: float = math.inf) -> TimeProfile:
     """Minimum-time jerk-limited s(t) along a path (see the module doc).
 
     Parameters
@@ -400,6 +448,9 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         ``force_model(s [M]) -> (A, B, C, D)`` each [M, 2]: actuator forces along the path,
         f = A s_ddot + B s_dot^2 + C s_dot + D [N]; with it ``limits.f_max`` is imposed at the
         nodes and ``scales`` may carry a fourth per-node scale for it.
+    deadline : float
+        ``time.monotonic()`` [s] after which an IPOPT solve stops (default never): a solve that
+        runs out of it raises ``PlanningError`` with ``constraint="time budget"``.
 
     Returns
     -------
@@ -422,10 +473,10 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
     forces = force_model is not None
     if forces and limits.f_max is None:
         raise PlanningError("a force model needs ActuatorLimits.f_max", constraint="f_max")
-    if STRUCTURED and midpoints and not forces and native_available():
+    if STRUCTURED and midpoints and native_available():
         prof = _solve_jerk_structured(jets, limits, warm, length=length, n=n, sd_start=sd_start,
                                       sdd_start=sdd_start, scales=scales, previous=previous, recentre=recentre,
-                                      near=near)
+                                      near=near, force_model=force_model)
         if prof is not None and prof.status != STALLED:
             return prof
         if prof is not None:
@@ -470,9 +521,18 @@ def solve_jerk(jets, limits: ActuatorLimits, warm, *, length: float, intervals: 
         kw = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if lam_x is not None:
             kw.update(lam_x0=lam_x, lam_g0=lam_g)
-        sol = call_solver(solver, **kw)
+        solver.deadline.deadline = deadline
+        try:
+            sol = call_solver(solver, **kw)
+        finally:
+            solver.deadline.deadline = math.inf
         stats = solver.stats()
         status = stats["return_status"]
+        if status == OUT_OF_TIME and time.monotonic() > deadline:
+            where = describe(0.0) if describe else "s=0 rad"
+            raise PlanningError(f"the jerk stage's solves spent their time budget on {where} (IPOPT stopped after "
+                                f"{int(stats.get('iter_count', 0))} iterations at N = {n}): no plan yet, which is no "
+                                "proof of infeasibility", constraint="time budget", s=0.0)
         total_iter += int(stats.get("iter_count", 0))
         if stats["success"] and not (T1 > 0.0 and _physical(np.asarray(sol["x"]).ravel())):
             # IPOPT's success on non-finite values or a duration <= 0 is not a profile (never a

@@ -222,6 +222,23 @@ class BoundPath:
             self._function = ca.Function(f"{_fn_name(path.name)}_strokes", [s], [u, du, ddu, d, d1, d2, d3])
         return self._function
 
+    def jets(self, s):
+        """The path's own jet at parameters s (its :meth:`ChartPath.jets`): what the compiled
+        dense re-sampling (:func:`~thrustvec_opt.planning.acceptance.dense_ratios`) takes from the
+        path; the stroke jets it computes itself.
+
+        Parameters
+        ----------
+        s : array_like, shape (N,)
+            Path parameters [rad]; not clipped to [0, length].
+
+        Returns
+        -------
+        u, du, ddu, dddu : numpy.ndarray, shape (N, 2)
+            Chart points (dimensionless) and their s-derivatives [per rad^k].
+        """
+        return self.path.jets(np.atleast_1d(np.asarray(s, dtype=float)))
+
     def sample(self, s) -> PathSamples:
         """Evaluate the path and its stroke derivatives at parameters s.
 
@@ -473,7 +490,16 @@ class ConingPath(ChartPath):
         s = np.atleast_1d(np.asarray(s, dtype=float))
         sb, w = self._sb, self._sign / self._sb
         ph = self.alpha0 + w * s
-        c, sn = np.cos(ph), np.sin(ph)
-        cs = np.stack([c, sn], axis=1)
-        ms = np.stack([-sn, c], axis=1)
-        return sb * cs, sb * w * ms, -sb * w * w * cs, -sb * w**3 * ms
+        # written into the four result arrays directly (the dense re-sampling calls this on 1e5
+        # points per block: stacked temporaries made it 0.19 us per point, twice the trigonometry)
+        cs = np.empty((s.size, 2))
+        ms = np.empty((s.size, 2))
+        np.cos(ph, out=cs[:, 0])
+        np.sin(ph, out=cs[:, 1])
+        np.negative(cs[:, 1], out=ms[:, 0])
+        ms[:, 1] = cs[:, 0]
+        ddu = cs * (-sb * w * w)
+        dddu = ms * (-sb * w**3)
+        cs *= sb
+        ms *= sb * w
+        return cs, ms, ddu, dddu

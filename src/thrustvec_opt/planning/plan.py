@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..native import va as va_check
 from ..util.resources import check_memory
 from .acceptance import DENSE_BLOCK, LIMIT_TOLERANCE, PLAN_TOLERANCE, dense_ratios, plan_ratios
 from .forces import ForceModel
@@ -27,7 +29,7 @@ from .jerk import TimeProfile, intervals_for, sample_time_profile, solve_jerk
 from .limits import AXES, ActuatorLimits, PlanningError
 from .reachability import solve_force_limited
 from .start import StartState, start_rates
-from .topp import ToppResult, solve_topp
+from .topp import ToppResult, topp_solver
 from .warm_start import profile_guess, va_guess
 
 __all__ = ["Plan", "force_limited_va", "va_plan", "jerk_plan", "check_ticks", "QUICK_SAMPLES", "BYTES_PER_TICK",
@@ -42,6 +44,8 @@ QUICK_SAMPLES = 16
 #: manoeuvre of 293352 ticks at 2 kHz: ``follow`` 0.7 kB per tick above the imports, ``thrustvec
 #: export`` (its JSON) 0.9 kB; with slack.
 BYTES_PER_TICK = 2000
+#: Ticks of :meth:`Plan.ticks` sampled at a time (memory bounded by the block, ~30 MB).
+TICK_BLOCK = 100_000
 #: Peak memory per sample of the dense re-sampling [bytes], of which one block
 #: (:data:`~thrustvec_opt.planning.acceptance.DENSE_BLOCK`) is held at a time (measured ~550 B).
 BYTES_PER_DENSE_SAMPLE = 700
@@ -177,11 +181,20 @@ class Plan:
         prof = self.profile
         n = int(math.ceil(prof.duration / dt - 1e-9)) + 1
         t = np.arange(n) * dt
-        s, sd, sdd, _ = sample_time_profile(prof, t)
-        P = self.bound.sample(s)
-        vel = P.dd * sd[:, None]
-        acc = P.dd * sdd[:, None] + P.ddd * (sd**2)[:, None]
-        return t, s, P.d, vel, acc, P.u
+        s = np.empty(n)
+        strokes, vel, acc, chart = (np.empty((n, 2)) for _ in range(4))
+        # TICK_BLOCK ticks at a time: the path's jets and the stroke jets of all ticks at once
+        # were ~300 B per tick at the peak (300 MB at 10^6 ticks) for 80 B of results
+        for i0 in range(0, n, TICK_BLOCK):
+            i1 = min(i0 + TICK_BLOCK, n)
+            sb, sd, sdd, _ = sample_time_profile(prof, t[i0:i1])
+            P = self.bound.sample(sb)
+            s[i0:i1] = sb
+            strokes[i0:i1] = P.d
+            vel[i0:i1] = P.dd * sd[:, None]
+            acc[i0:i1] = P.dd * sdd[:, None] + P.ddd * (sd**2)[:, None]
+            chart[i0:i1] = P.u
+        return t, s, strokes, vel, acc, chart
 
 
 def force_limited_va(samples, va: ToppResult, state: StartState, limits: ActuatorLimits, forces: ForceModel, *,
@@ -232,7 +245,10 @@ def va_plan(bound, samples, va: ToppResult, state: StartState, limits: ActuatorL
 
     The v/a profile is checked at ``sub`` points per segment; where it exceeds v_max or a_max,
     both nodes of the segment get their limit scaled by 1 / (ratio (1 + 1e-6)) and the v/a stage
-    is solved again, up to ``rounds`` times.
+    is solved again, up to ``rounds`` times. The check points' stroke derivatives are computed
+    once (compiled second-order stroke jets, kept per path object: :func:`_check_points`), each
+    round's ratios are one C loop (:func:`thrustvec_opt.native.va.ratios`) and the re-solves share
+    the grid's checks and rows (:func:`~thrustvec_opt.planning.topp.topp_solver`).
 
     Parameters
     ----------
@@ -274,16 +290,12 @@ def va_plan(bound, samples, va: ToppResult, state: StartState, limits: ActuatorL
     ka = np.ones(n + 1)
     lim_v = np.asarray(limits.v_max)
     lim_a = np.asarray(limits.a_max)
-    frac = np.arange(sub + 1) / sub
+    # the check points are the same in every round: their stroke derivatives are computed once
+    # (and kept per path, see _check_points)
+    ds, dd, ddd = _check_points(bound, samples, sub)
+    resolve = None  # the re-solves share the grid's checks and rows (topp_solver)
     for it in range(rounds + 1):
-        seg = np.repeat(np.arange(n), sub + 1)
-        s = samples.s[seg] + np.tile(frac, n) * np.diff(samples.s)[seg]
-        P = bound.sample(s)
-        b = np.maximum(va.b[seg] + 2.0 * va.a[seg] * (s - samples.s[seg]), 0.0)
-        vel = np.abs(P.dd) * np.sqrt(b)[:, None] / lim_v
-        acc = np.abs(P.dd * va.a[seg][:, None] + P.ddd * b[:, None]) / lim_a
-        rv = np.max(vel.reshape(n, sub + 1, 2), axis=(1, 2))
-        ra = np.max(acc.reshape(n, sub + 1, 2), axis=(1, 2))
+        rv, ra = va_check.ratios(va.b, va.a, ds, dd, ddd, lim_v, lim_a)
         worst = max(float(rv.max()), float(ra.max()))
         ratios = {"v_max": float(rv.max()), "a_max": float(ra.max())}
         if worst <= 1.0 + LIMIT_TOLERANCE or it == rounds:
@@ -291,19 +303,92 @@ def va_plan(bound, samples, va: ToppResult, state: StartState, limits: ActuatorL
         for r, scale in ((rv, kv), (ra, ka)):
             over = np.flatnonzero(r > 1.0 + LIMIT_TOLERANCE)
             f = 1.0 / (r[over] * (1.0 + 1e-6))
-            np.minimum.at(scale, over, scale[over] * f)
-            np.minimum.at(scale, over + 1, scale[over + 1] * f)
-        va = solve_topp(samples, limits, b_start=state.speed**2, scheme=scheme, describe=path.describe,
-                        v_scale=kv, a_scale=ka)
+            # each index once per line (flatnonzero): np.minimum.at's result, without its slow loop
+            scale[over] = np.minimum(scale[over], scale[over] * f)
+            scale[over + 1] = np.minimum(scale[over + 1], scale[over + 1] * f)
+        if resolve is None:
+            resolve = topp_solver(samples, scheme=scheme, describe=path.describe)
+        va = resolve(limits, b_start=state.speed**2, v_scale=kv, a_scale=ka)
     if worst > 1.0 + LIMIT_TOLERANCE:
         raise PlanningError(f"{path.describe(0.0)}: the v/a profile exceeds its limits between the nodes by "
                             f"{worst - 1:.3g} after {rounds} refinements (raise grid)", constraint="between nodes")
     return va, ratios, it
 
 
+#: path -> {(geometry parameters, nodes, sub): (nodes s, ds, d', d'')} of :func:`va_plan`'s check points
+_CHECK_JETS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _check_points(bound, samples, sub: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`va_plan`'s check points: ``sub + 1`` per segment of ``samples``, s_k + (i / sub) h_k.
+
+    Returns their offsets s - s_k [rad] (n x (sub + 1)) and d' [m/rad], d'' [m/rad^2] there
+    (n (sub + 1) x 2, segment by segment; :func:`_check_jets`). Kept per path object for the
+    package's own paths (whose points are fixed when made; a user's path class may hold state),
+    up to 10^6 check points and for the last 4 (geometry, grid) pairs: a path planned again (new
+    limits, another start) on the same grid has the same check points, and the kept grid must
+    equal ``samples.s`` exactly.
+    """
+    path = bound.path
+    n = samples.s.size - 1
+    own = type(path).__module__ == "thrustvec_opt.planning.path" and n * (sub + 1) <= 10**6
+    key = (tuple(bound.mechanism.geometry.parameters), n, int(sub))
+    if own:
+        hit = _CHECK_JETS.get(path, {}).get(key)
+        if hit is not None and np.array_equal(hit[0], samples.s):
+            return hit[1:]
+    frac = np.arange(sub + 1) / sub
+    # s_k + (i / sub) h_k, segment by segment (the same operations per element as gathering
+    # the nodes and steps point by point, without the gathers)
+    s = samples.s[:-1, None] + frac[None, :] * np.diff(samples.s)[:, None]
+    ds = s - samples.s[:-1, None]
+    dd, ddd = _check_jets(bound, samples, s.ravel())
+    if own:
+        for a in (ds, dd, ddd):
+            a.flags.writeable = False  # shared between calls
+        kept = _CHECK_JETS.setdefault(path, {})
+        if len(kept) >= 4:  # a sweep of many geometries along one path keeps only the last few
+            del kept[next(iter(kept))]
+        kept[key] = (samples.s.copy(), ds, dd, ddd)
+    return ds, dd, ddd
+
+
+def _check_jets(bound, samples, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """d' [m/rad] and d'' [m/rad^2] at the check points s [rad] of :func:`va_plan` (m per segment, in order).
+
+    Compiled: a check point that is a node of ``samples`` (s_k + 0 h_k is s_k, and s_k + h_k is
+    s_{k+1} in floating point wherever the subtraction h_k = s_{k+1} - s_k is exact) takes the
+    node's derivatives, the others the second-order stroke jets
+    (:func:`thrustvec_opt.native.va.jets2`, the same numbers as ``bound.sample``'s); without a
+    compiler every point goes through ``bound.sample`` (the CasADi VM).
+    """
+    if va_check.va_library() is None:
+        P = bound.sample(s)
+        return P.dd, P.ddd
+    n = samples.s.size - 1
+    m = s.size // n
+    grid = s.reshape(n, m)
+    params = bound.mechanism.geometry.parameters
+    dd, ddd = np.empty((n, m, 2)), np.empty((n, m, 2))
+    # column 0 is s_k + 0 h_k = s_k; the last column is s_k + h_k, s_{k+1} where that rounds to it
+    dd[:, 0], ddd[:, 0] = samples.dd[:-1], samples.ddd[:-1]
+    dd[:, -1], ddd[:, -1] = samples.dd[1:], samples.ddd[1:]
+    inner = grid[:, 1:-1].ravel()
+    u, u1, u2, _ = bound.path.jets(inner)
+    d1, d2 = va_check.jets2(params, u, u1, u2)
+    dd[:, 1:-1], ddd[:, 1:-1] = d1.reshape(n, m - 2, 2), d2.reshape(n, m - 2, 2)
+    for col, nodes in ((0, samples.s[:-1]), (m - 1, samples.s[1:])):
+        off = np.flatnonzero(grid[:, col] != nodes)
+        if off.size:
+            u, u1, u2, _ = bound.path.jets(grid[off, col])
+            dd[off, col], ddd[off, col] = va_check.jets2(params, u, u1, u2)
+    return dd.reshape(-1, 2), ddd.reshape(-1, 2)
+
+
 def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, plan_limits: ActuatorLimits, *,
               rate: float, dense: int, intervals: int | None = None, forces: ForceModel | None = None,
-              max_rounds: int = 16, max_samples: int | None = None, progress=None) -> Plan:
+              max_rounds: int = 16, max_samples: int | None = None, progress=None, warm=None,
+              deadline: float = math.inf) -> Plan:
     """The jerk-limited plan of a path, refined until it holds its limits between its nodes.
 
     The jerk stage (:func:`~thrustvec_opt.planning.jerk.solve_jerk`, limits at every node and
@@ -343,6 +428,12 @@ def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, 
     progress : object, optional
         Told what is being done: ``progress.stage(what, total, unit)`` and
         ``progress.update(count)`` (the planner's progress bar; default none).
+    warm : TimeProfile, optional
+        A feasible profile to start from instead of the v/a optimum (the slow plan of
+        :mod:`.fallback`); the coarse solve is then skipped.
+    deadline : float
+        ``time.monotonic()`` [s] after which no IPOPT solve goes on (default never; see
+        :func:`~thrustvec_opt.planning.jerk.solve_jerk`).
 
     Returns
     -------
@@ -369,7 +460,8 @@ def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, 
     dt = 1.0 / rate
     n = intervals or intervals_for(va.duration, limits)
     phase = min(a / j for a, j in zip(plan_limits.a_max, plan_limits.j_max))
-    warm = va_guess(va, path.length, phase, st)
+    start = warm
+    warm = va_guess(va, path.length, phase, st) if start is None else profile_guess(start)
 
     def jets(s):
         P = bound.sample(np.clip(s, 0.0, path.length))
@@ -416,20 +508,21 @@ def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, 
     # They cost ~1.5x the solve time.
     if progress is not None:
         progress.stage("jerk stage", max_rounds + 2 + (n >= 120), "solves")
-    if n >= 120:
+    if n >= 120 and start is None:
         # coarse to fine: a solve on a quarter of the intervals is cheap and a much better
         # start for the fine one than the v/a profile (measured: about half the total time)
         nc = max(40, int(math.ceil(n / 80)) * 20)
         coarse = solve_jerk(jets, plim, warm, length=path.length, intervals=nc, sd_start=st.speed,
                             sdd_start=st.acceleration, describe=path.describe, midpoints=True,
-                            force_model=force_model, recentre=1, scales=scales_for(nc))
+                            force_model=force_model, recentre=1, scales=scales_for(nc), deadline=deadline)
         solve_time += coarse.solve_time
         warm = profile_guess(coarse)
         if progress is not None:
             progress.update(1)
     prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
                       sdd_start=st.acceleration, describe=path.describe, midpoints=True,
-                      force_model=force_model, near=n >= 120, scales=scales)
+                      force_model=force_model, near=n >= 120 or start is not None, scales=scales,
+                      deadline=deadline)
     solve_time += prof.solve_time
     if max_samples is not None:
         # the optimum of the first solve: the refinement only lowers limits, so the plan is never
@@ -479,7 +572,7 @@ def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, 
         scales[1][0] = np.maximum(scales[1][0], need_a)
         prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
                           sdd_start=st.acceleration, scales=scales, previous=prof, describe=path.describe,
-                          midpoints=True, force_model=force_model)
+                          midpoints=True, force_model=force_model, deadline=deadline)
         solve_time += prof.solve_time
     name = max(per, key=lambda q: per[q].max())
     k = int(np.unravel_index(np.argmax(per[name]), per[name].shape)[0])

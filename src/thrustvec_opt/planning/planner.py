@@ -6,7 +6,7 @@ and the workspace. :meth:`Planner.follow`, :meth:`Planner.point_to_point` and
 verified (on its path to ``PATH_TOLERANCE_DEG``, within every limit on a dense re-sampling) or
 raise :class:`~thrustvec_opt.planning.limits.PlanningError` naming the waypoint / path point and
 the constraint. Nothing in between: a trajectory that cannot be verified is re-planned, then
-refused.
+refused; a solver that finds no plan is followed by the fallback chain (6 below).
 
 Pipeline of :meth:`Planner.follow` (``docs/planning.md``):
 
@@ -22,7 +22,12 @@ Pipeline of :meth:`Planner.follow` (``docs/planning.md``):
 5. ruckig certifies every tick transition of the plan at the control rate
    (:func:`.enforce.certify_ticks`); the plan's own tick states are emitted, and must lie within
    ``PATH_TOLERANCE_DEG`` of the path (forward kinematics) and pass the acceptance test
-   (:mod:`.acceptance`); else re-plan with finer intervals, then ``PlanningError``.
+   (:mod:`.acceptance`); else re-plan with finer intervals;
+6. the fallback chain, when 3-5 end without a plan (which proves nothing: from rest every
+   kinematic request is feasible at a low enough speed): the slow plan, feasible by
+   construction (:mod:`.fallback`), the jerk stage started from it, and the slow plan itself;
+   a refusal after that names a cause the planner has checked (a force the path needs even at
+   vanishing speed, refused up front; a moving start; the tick budget).
 
 Point to point is ruckig's direct motion, or a detour where it leaves the workspace
 (:mod:`.point_to_point`); a re-target splices a new plan onto a running trajectory.
@@ -42,6 +47,7 @@ from ..util.interrupt import interruptible
 from ..util.resources import SHOW_AFTER, progress_bar
 from .acceptance import CERTIFY_TOLERANCE, AcceptanceTest
 from .enforce import MAX_SAMPLES, RETRY_TIGHTENING, EnforcedSamples, certify_ticks, ruckig_motion
+from .fallback import SLOW, refuse_static_force, slow_plan, slowed
 from .forces import ForceModel
 from .jerk import INFEASIBLE, intervals_for
 from .limits import ActuatorLimits, PlanningError
@@ -54,11 +60,16 @@ from .topp import solve_topp
 from .trajectory import Trajectory
 from .workspace import WorkspaceModel
 
+#: Default ``Planner(solve_budget=...)`` [s]: the wall time of one attempt's IPOPT solves. Hard
+#: slow paths were measured to spend 13-75 s in IPOPT before this budget existed
+#: (``docs/planning.md``, "The fallback chain").
+SOLVE_BUDGET = 5.0
+
 #: Strokes [m] closer than this (a picometre) are one attitude: a move between them at rest is
 #: zero-length and refused (``constraint="zero-length"``).
 ZERO_MOVE = 1e-12
 
-__all__ = ["Planner", "plan_path", "plan_point_to_point", "ZERO_MOVE"]
+__all__ = ["Planner", "plan_path", "plan_point_to_point", "ZERO_MOVE", "SOLVE_BUDGET"]
 
 
 class _Progress:
@@ -129,6 +140,13 @@ class Planner:
         against it (point-to-point motions are verified only, and refused when they exceed it).
     gravity : array_like [3], optional
         Gravity in the bulkhead frame [m/s^2] for the force model (default none).
+    solve_budget : float or None
+        Wall time [s] the jerk stage's IPOPT solves of one attempt may take (default
+        :data:`SOLVE_BUDGET`; the first attempt and the fallback's solve have one each): a solve
+        that spends it goes to the fallback chain (``docs/planning.md``), whose plan is
+        verified like any other. The outcome then depends on the machine's speed; ``None``
+        (no budget) makes it reproducible everywhere, at the price of solves measured to take
+        up to ~75 s on hard slow paths.
 
     Raises
     ------
@@ -140,7 +158,7 @@ class Planner:
     def __init__(self, mechanism, limits: ActuatorLimits, *, constraints=None, rate: float = 1000.0,
                  grid: int = 400, intervals: int | None = None, dense: int = 10, scheme: str = "collocation",
                  max_samples: int = MAX_SAMPLES, progress: bool | None = None, payload=None, load=None,
-                 gravity=None):
+                 gravity=None, solve_budget: float | None = SOLVE_BUDGET):
         if not _is_mechanism(mechanism):
             raise PlanningError(f"mechanism must be a thrustvec_opt.Mechanism, got {type(mechanism).__name__}",
                                 constraint="mechanism")
@@ -157,6 +175,10 @@ class Planner:
                                       or not 10 <= intervals <= 4000):
             raise PlanningError(f"intervals must be an integer in [10, 4000], got {intervals!r}",
                                 constraint="intervals")
+        if solve_budget is not None and (isinstance(solve_budget, bool) or not isinstance(solve_budget, (int, float))
+                                         or not 0.0 < solve_budget <= 3600.0):
+            raise PlanningError(f"solve_budget must be None or a time in (0, 3600] s, got {solve_budget!r}",
+                                constraint="solve_budget")
         if scheme not in ("collocation", "interpolation"):
             raise PlanningError(f"scheme must be 'collocation' or 'interpolation', got {scheme!r}", constraint="scheme")
         self.mechanism = mechanism
@@ -171,6 +193,7 @@ class Planner:
         self.scheme = scheme
         self.max_samples = int(max_samples)
         self.progress = progress
+        self.solve_budget = None if solve_budget is None else float(solve_budget)
         self.force_model = self.payload = self.load = self.gravity = None
         if limits.f_max is not None:
             fm = self.force_model = ForceModel(mechanism, payload, load, gravity)
@@ -244,14 +267,27 @@ class Planner:
                                 f"got {type(path).__name__}", constraint="path")
         wps = getattr(path, "waypoints", None)
         if wps is not None:
-            for i, (a, b) in enumerate(np.asarray(wps)):
-                self.check_attitude(float(a), float(b), f"waypoint {i} of path {path.name!r}", i)
-        s = np.linspace(0.0, path.length, self.grid * self.dense + 1)
-        u = path.jets(s)[0]
+            # one batch for every waypoint; one by one (check_attitude's checks and messages)
+            # only when the batch finds one that is not a finite, reachable attitude
+            try:
+                w = np.asarray(wps, dtype=float)
+                fine = (w.ndim == 2 and w.shape[1] == 2 and bool(np.all(np.isfinite(w)))
+                        and bool(np.all(np.abs(w[:, 1]) < np.pi / 2)) and self.workspace.attitudes_feasible(path, w))
+            except (TypeError, ValueError):
+                fine = False
+            if not fine:
+                for i, (a, b) in enumerate(np.asarray(wps)):
+                    self.check_attitude(float(a), float(b), f"waypoint {i} of path {path.name!r}", i)
+        n = self.grid * self.dense + 1
         # the strided scan of the emitted ticks (every 10th point, then every point where a margin
-        # comes near zero): a tenth of the workspace evaluations of checking every point
-        # (on a failure, every point: the error names the first crossing)
-        bad = self.workspace.first_violation(u) if self.workspace.scan(u, s)[0] < 0.0 else None
+        # comes near zero): a tenth of the workspace evaluations of checking every point, and of
+        # the path's chart points; kept per path object (on a failure, every point: the error
+        # names the first crossing)
+        bad = None
+        if self.workspace.scan_path(path, n)[0] < 0.0:
+            s = np.linspace(0.0, path.length, n)
+            u = path.jets(s)[0]
+            bad = self.workspace.first_violation(u)
         if bad is not None:
             i, name, val = bad
             a, b = attitude.chart_to_euler(u[i])
@@ -316,16 +352,32 @@ class Planner:
             if not jerk:
                 raise PlanningError("parameterise(jerk=False) does not plan force limits (f_max): the "
                                     "between-node refinement of the v/a profile has no force rows", constraint="f_max")
-            va = force_limited_va(samples, va, st, self.limits, self.force_model, describe=path.describe)
+            # a limit below the path's static need, refused before any solve for that true cause
+            refuse_static_force(bound, self.force_model, self.plan_limits.f_max,
+                                moving=bool(st.speed or st.acceleration))
         if not jerk:
             safe, ratios, refinements = va_plan(bound, samples, va, st, self.limits, scheme=self.scheme)
             return Plan(bound, va, safe, ratios, refinements, 0, safe.solve_time)
+        try:
+            return self._solved_plan(bound, samples, va, st, progress)
+        except PlanningError as first:
+            if first.constraint == "samples":
+                raise   # a true bound on the plan's length, checked on a lower bound of its duration
+            return self._fallback(bound, va, st, first, progress)
+
+    def _solved_plan(self, bound, samples, va, st: StartState, progress) -> Plan:
+        """The plan by the solvers: the force-limited v/a optimum (with ``f_max``), then the jerk
+        stage, on a second and a third time grid from a moving start."""
+        path = bound.path
+        if self.limits.f_max is not None:
+            va = force_limited_va(samples, va, st, self.limits, self.force_model, describe=path.describe)
         # the jerk-limited plan's own ticks are checked after its first solve (jerk_plan): the v/a
         # optimum plus two acceleration ramps, checked here before, is no lower bound (a motion too
         # short to reach a_max ramps for less), and refused a 30 deg cone at j_max = 1 mm/s^3 and
         # 20 kHz "taking about 408 s" that takes 38 s
+        deadline = self._deadline()
         try:
-            return self._jerk_plan(bound, va, st, progress=progress)
+            return self._jerk_plan(bound, va, st, progress=progress, deadline=deadline)
         except PlanningError as first:
             if not (st.speed or st.acceleration) or self.intervals or not str(first).startswith(INFEASIBLE):
                 raise
@@ -336,16 +388,59 @@ class Planner:
             n0 = intervals_for(va.duration, self.limits)
             for n in [m for m in (n0 + 20, n0 + 40, n0 - 20, n0 - 40) if 60 <= m <= 400][:2]:
                 try:
-                    plan = self._jerk_plan(bound, va, st, intervals=n, progress=progress)
+                    plan = self._jerk_plan(bound, va, st, intervals=n, progress=progress, deadline=deadline)
                 except PlanningError:
                     continue
                 return dataclasses.replace(plan, notes=(*plan.notes, f"re-planned on {n} intervals: on {n0}, {first}"))
             raise
 
-    def _jerk_plan(self, bound, va, st: StartState, intervals: int | None = None, progress=None) -> Plan:
+    def _fallback(self, bound, va, st: StartState, first: PlanningError, progress) -> Plan:
+        """The fallback chain after the solvers found no plan (``first``, no proof of
+        infeasibility): the slow plan (feasible by construction, :mod:`.fallback`), one more
+        jerk-stage solve started from it, and the slow plan itself when that fails too."""
+        path = bound.path
+        if progress is not None:
+            progress.stage("slow plan (fallback)", 1, "plans")
+        def slow(verify):
+            try:
+                return slow_plan(bound, st, self.limits, self.plan_limits, rate=self.rate, dense=self.dense,
+                                 forces=self.force_model, verify=verify)
+            except PlanningError as exc:
+                if str(exc.constraint).startswith("f_max"):
+                    raise   # a true cause, checked: the static need exceeds f_max
+                raise PlanningError(f"{first}; the slow fallback plan fails too: {exc}", constraint=first.constraint,
+                                    s=first.s) from exc
+
+        # its quick look first: a start for the jerk stage; the full dense re-sampling only for a
+        # slow plan that is to be returned
+        prof, _, t_slow = slow(False)
+        check_ticks(prof.duration, self.rate, self.max_samples, f"{path.describe(0.0)}: the slow fallback plan")
+        note = (f"the solvers found no plan ({first}); a slow plan feasible by construction ({prof.duration:.6g} s, "
+                f"{prof.duration / va.duration:.3g} x the v/a lower bound {va.duration:.6g} s) was built")
+        if progress is not None:
+            progress.update(1)
+        try:
+            plan = self._jerk_plan(bound, va, st, progress=progress, warm=prof)
+            if plan.duration <= prof.duration:
+                return dataclasses.replace(plan, notes=(*plan.notes, note, "the jerk stage started from it "
+                                                        f"planned {plan.duration:.6g} s"))
+            why = f"the jerk stage started from it ended slower ({plan.duration:.6g} s)"
+        except PlanningError as second:
+            why = f"the jerk stage started from it found no plan either ({second})"
+        prof, ratios, t_verify = slow(True)
+        return Plan(bound, va, prof, ratios, 0, 0, va.solve_time + t_slow + t_verify, notes=(
+            note, f"{why}: the slow plan is returned, feasible and verified but not time-optimal"))
+
+    def _jerk_plan(self, bound, va, st: StartState, intervals: int | None = None, progress=None,
+                   warm=None, deadline: float | None = None) -> Plan:
         return jerk_plan(bound, va, st, self.limits, self.plan_limits, rate=self.rate, dense=self.dense,
                          intervals=intervals or self.intervals, forces=self.force_model,
-                         max_samples=self.max_samples, progress=progress)
+                         max_samples=self.max_samples, progress=progress, warm=warm,
+                         deadline=self._deadline() if deadline is None else deadline)
+
+    def _deadline(self) -> float:
+        """``time.monotonic()`` [s] at which the solves of an attempt begun now stop (``solve_budget``)."""
+        return math.inf if self.solve_budget is None else time.monotonic() + self.solve_budget
 
     @staticmethod
     def _check_extent(path: ChartPath, samples) -> None:
@@ -425,7 +520,7 @@ class Planner:
         if plan.refinements:
             notes.append(f"limits lowered between plan nodes in {plan.refinements} re-solve(s) so that the plan "
                          "holds them on the dense re-sampling")
-        for attempt in range(3):
+        for attempt in range(4):
             t, s, pos, vel, acc, u_plan = plan.ticks(self.dt)
             if progress is not None:
                 progress.stage("ruckig pass", t.size - 1, "ticks")
@@ -457,11 +552,26 @@ class Planner:
                        if cert.refused_tick is not None
                        else f"ruckig's tick {k} (t={t[k]:.6g} s) is {cert.position:.3g} m off the plan")
             where = path.describe(float(s[min(k, s.size - 1)]))
-            if attempt == 2:
+            if attempt == 3:
                 break
-            n2 = min(plan.intervals * 2, 4000)
-            notes.append(f"re-planned with {n2} intervals: {failure}")
-            plan = self._jerk_plan(plan.bound, plan.va, st, intervals=n2, progress=progress)
+            if plan.profile.status == SLOW:
+                if st.speed or st.acceleration:
+                    break
+                # ruckig's tick rounding near an active limit: the same plan 0.1 % slower (exact
+                # scaling from rest) moves every tick off that limit
+                notes.append(f"the slow plan slowed by 0.1 %: {failure}")
+                plan = dataclasses.replace(plan, profile=slowed(plan.profile, 1.001))
+            elif attempt < 2:
+                n2 = min(plan.intervals * 2, 4000)
+                notes.append(f"re-planned with {n2} intervals: {failure}")
+                plan = self._jerk_plan(plan.bound, plan.va, st, intervals=n2, progress=progress)
+            else:
+                # the fallback chain: twice re-planned on finer grids, ruckig still does not
+                # reproduce the plan; the slow plan (feasible by construction) is the last try
+                first = PlanningError(f"ruckig does not reproduce the jerk-limited plan near {where}: {failure}",
+                                      constraint="ruckig tracking", s=float(s[min(k, s.size - 1)]))
+                plan = self._fallback(plan.bound, plan.va, st, first, progress)
+                notes.extend(plan.notes)
         raise PlanningError(f"ruckig does not reproduce the jerk-limited plan near {where}: {failure}",
                             constraint="ruckig tracking", s=float(s[min(k, s.size - 1)]))
 

@@ -34,7 +34,8 @@ import numpy as np
 from .. import native
 from .limits import ActuatorLimits, PlanningError
 
-__all__ = ["SCHEMES", "rows", "velocity_bound", "solve_reachability", "force_rows", "solve_force_limited"]
+__all__ = ["SCHEMES", "rows", "velocity_bound", "solve_reachability", "prepare_reachability", "force_rows",
+           "solve_force_limited"]
 
 SCHEMES = ("collocation", "interpolation")
 
@@ -90,17 +91,31 @@ def rows(dd: np.ndarray, ddd: np.ndarray, h: np.ndarray, a_max, scheme: str = "c
     if scheme not in SCHEMES:
         raise PlanningError(f"unknown discretisation scheme {scheme!r}; use one of {SCHEMES}",
                             constraint="scheme")
-    amax = np.broadcast_to(np.asarray(a_max, dtype=float), dd.shape)
+    A, B = _rows_ab(dd, ddd, h, scheme)
+    return A, B, _rows_c(a_max, dd.shape, h.size, scheme)
+
+
+def _rows_ab(dd, ddd, h, scheme):
+    """The left-hand sides (a, b) of :func:`rows` (they do not depend on a_max)."""
     n = h.size
     A = [dd[:n], -dd[:n]]
     B = [ddd[:n], -ddd[:n]]
-    C = [amax[:n], amax[:n]]
     if scheme == "interpolation":
         a1 = dd[1:] + 2.0 * h[:, None] * ddd[1:]
         A += [a1, -a1]
         B += [ddd[1:], -ddd[1:]]
+    return np.concatenate(A, axis=1), np.concatenate(B, axis=1)
+
+
+def _rows_c(a_max, shape, n, scheme):
+    """The right-hand side c of :func:`rows`."""
+    amax = np.asarray(a_max, dtype=float)
+    if amax.shape != shape:
+        amax = np.broadcast_to(amax, shape)
+    C = [amax[:n], amax[:n]]
+    if scheme == "interpolation":
         C += [amax[1:], amax[1:]]
-    return np.hstack(A), np.hstack(B), np.hstack(C)
+    return np.concatenate(C, axis=1)
 
 
 def solve_reachability(s, dd, ddd, limits: ActuatorLimits, *, b_start: float = 0.0, b_end: float = 0.0,
@@ -148,47 +163,89 @@ def solve_reachability(s, dd, ddd, limits: ActuatorLimits, *, b_start: float = 0
         limit, or no admissible profile exists (names the node where the controllable set became
         empty and the path point).
     """
+    return prepare_reachability(s, dd, ddd, scheme)(limits, b_start=b_start, b_end=b_end, v_scale=v_scale,
+                                                    a_scale=a_scale, describe=describe, native_kernel=native_kernel,
+                                                    extra_rows=extra_rows, x_cap=x_cap)
+
+
+def prepare_reachability(s, dd, ddd, scheme: str = "collocation"):
+    """:func:`solve_reachability` of one grid, for several solves with other limits.
+
+    What does not depend on the limits (the steps, the left-hand sides of the rows) is made
+    once: the between-node refinement of the v/a plan re-solves the same grid with lowered
+    limits several times (:func:`thrustvec_opt.planning.plan.va_plan`).
+
+    Parameters
+    ----------
+    s : array_like, shape (N+1,)
+        Path nodes [rad], strictly increasing.
+    dd, ddd : numpy.ndarray, shape (N+1, 2)
+        Stroke derivatives d' [m/rad] and d'' [m/rad^2] at the nodes.
+    scheme : {"collocation", "interpolation"}, optional
+        Discretisation scheme (see the module docstring).
+
+    Returns
+    -------
+    callable
+        ``solve(limits, *, b_start=0.0, b_end=0.0, v_scale=None, a_scale=None, describe=None,
+        native_kernel=None, extra_rows=None, x_cap=None) -> (x, lo, hi)``: the arguments and
+        result of :func:`solve_reachability`.
+
+    Raises
+    ------
+    PlanningError
+        The nodes are not strictly increasing, or ``scheme`` is unknown.
+    """
+    if scheme not in SCHEMES:
+        raise PlanningError(f"unknown discretisation scheme {scheme!r}; use one of {SCHEMES}",
+                            constraint="scheme")
     s = np.asarray(s, dtype=float)
-    h = np.diff(s)
-    if np.any(~(h > 0.0)):
+    h = s[1:] - s[:-1]
+    if not np.all(h > 0.0):
         raise PlanningError("path nodes must be strictly increasing", constraint="grid")
-    vmax = np.asarray(limits.v_max, dtype=float)[None, :]
-    amax = np.asarray(limits.a_max, dtype=float)[None, :]
-    if v_scale is not None:
-        vmax = vmax * np.reshape(v_scale, (-1, 1) if np.ndim(v_scale) == 1 else (-1, 2))
-    if a_scale is not None:
-        amax = amax * np.reshape(a_scale, (-1, 1) if np.ndim(a_scale) == 1 else (-1, 2))
-    vb = velocity_bound(dd, vmax)
-    finite = vb[np.isfinite(vb)]
-    scale = float(finite.max()) if finite.size else 1.0
-    vb = np.minimum(vb, 1e12 * scale)
-    A, B, C = rows(dd, ddd, h, amax, scheme)
-    if extra_rows is not None:
-        A, B, C = (np.hstack([m, e]) for m, e in zip((A, B, C), extra_rows))
-    if x_cap is not None:
-        vb = np.minimum(vb, x_cap)
-    tol = 1e-12 * scale
-    where = (lambda k: describe(float(s[k]))) if describe else (lambda k: f"s={s[k]:.6g} rad")
-    for which, bval, node in (("start", b_start, 0), ("end", b_end, s.size - 1)):
-        if not (np.isfinite(bval) and bval >= 0.0) or bval > vb[node] * (1 + 1e-9):
-            ratio = np.abs(dd[node]) * np.sqrt(max(bval, 0.0)) / np.broadcast_to(vmax, dd.shape)[node]
-            k = int(np.argmax(ratio))
-            raise PlanningError(
-                f"the {which} speed along the path gives |v[d{k + 2}]| = "
-                f"{abs(dd[node, k]) * np.sqrt(max(bval, 0.0)):.6g} m/s > v_max[d{k + 2}] = "
-                f"{np.broadcast_to(vmax, dd.shape)[node, k]:.6g} m/s at {where(node)}",
-                constraint=f"v_max[d{k + 2}]", s=float(s[node]))
-    status, x, lo, hi = native.reach(A, B, C, vb, h, min(b_start, vb[0]), min(b_end, vb[-1]), tol,
-                                     native=native_kernel)
-    if status == -2:
-        raise PlanningError(f"the start speed s_dot^2 = {b_start:.6g} rad^2/s^2 cannot be braked to the end "
-                            f"within a_max (largest feasible {hi[0]:.6g}) at {where(0)}", constraint="a_max",
-                            s=float(s[0]))
-    if status >= 0:
-        raise PlanningError(f"no admissible speed profile: the acceleration limits cannot be met at {where(status)} "
-                            "(even at rest the path curvature needs more than a_max)", constraint="a_max",
-                            s=float(s[status]))
-    return x, lo, hi
+    A0, B0 = _rows_ab(dd, ddd, h, scheme)
+
+    def solve(limits: ActuatorLimits, *, b_start: float = 0.0, b_end: float = 0.0, v_scale=None, a_scale=None,
+              describe=None, native_kernel: bool | None = None, extra_rows=None, x_cap=None):
+        vmax = np.asarray(limits.v_max, dtype=float)[None, :]
+        amax = np.asarray(limits.a_max, dtype=float)[None, :]
+        if v_scale is not None:
+            vmax = vmax * np.reshape(v_scale, (-1, 1) if np.ndim(v_scale) == 1 else (-1, 2))
+        if a_scale is not None:
+            amax = amax * np.reshape(a_scale, (-1, 1) if np.ndim(a_scale) == 1 else (-1, 2))
+        vb = velocity_bound(dd, vmax)
+        scale = float(np.max(vb, where=np.isfinite(vb), initial=-np.inf))
+        scale = scale if scale > -np.inf else 1.0
+        vb = np.minimum(vb, 1e12 * scale)
+        A, B, C = A0, B0, _rows_c(amax, dd.shape, h.size, scheme)
+        if extra_rows is not None:
+            A, B, C = (np.hstack([m, e]) for m, e in zip((A, B, C), extra_rows))
+        if x_cap is not None:
+            vb = np.minimum(vb, x_cap)
+        tol = 1e-12 * scale
+        where = (lambda k: describe(float(s[k]))) if describe else (lambda k: f"s={s[k]:.6g} rad")
+        for which, bval, node in (("start", b_start, 0), ("end", b_end, s.size - 1)):
+            if not (np.isfinite(bval) and bval >= 0.0) or bval > vb[node] * (1 + 1e-9):
+                ratio = np.abs(dd[node]) * np.sqrt(max(bval, 0.0)) / np.broadcast_to(vmax, dd.shape)[node]
+                k = int(np.argmax(ratio))
+                raise PlanningError(
+                    f"the {which} speed along the path gives |v[d{k + 2}]| = "
+                    f"{abs(dd[node, k]) * np.sqrt(max(bval, 0.0)):.6g} m/s > v_max[d{k + 2}] = "
+                    f"{np.broadcast_to(vmax, dd.shape)[node, k]:.6g} m/s at {where(node)}",
+                    constraint=f"v_max[d{k + 2}]", s=float(s[node]))
+        status, x, lo, hi = native.reach(A, B, C, vb, h, min(b_start, vb[0]), min(b_end, vb[-1]), tol,
+                                         native=native_kernel)
+        if status == -2:
+            raise PlanningError(f"the start speed s_dot^2 = {b_start:.6g} rad^2/s^2 cannot be braked to the end "
+                                f"within a_max (largest feasible {hi[0]:.6g}) at {where(0)}", constraint="a_max",
+                                s=float(s[0]))
+        if status >= 0:
+            raise PlanningError(f"no admissible speed profile: the acceleration limits cannot be met at "
+                                f"{where(status)} (even at rest the path curvature needs more than a_max)",
+                                constraint="a_max", s=float(s[status]))
+        return x, lo, hi
+
+    return solve
 
 
 def force_rows(coeffs, f_max, x_ref, f_scale=None):

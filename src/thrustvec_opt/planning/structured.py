@@ -36,10 +36,11 @@ import numpy as np
 
 from ..errors import InputError
 from ..native.jerk import jerk_ipm, jerk_nodes
+from ..native.kernels import JERK_FORCE_ROWS as FORCE_ROWS
 from ..native.kernels import JERK_NODE_ROWS as NODE_ROWS
 from ..util.interrupt import checkpoint
 
-__all__ = ["StructuredState", "solve_structured", "start_iterate", "active_rows", "NODE_ROWS"]
+__all__ = ["StructuredState", "solve_structured", "start_iterate", "active_rows", "NODE_ROWS", "FORCE_ROWS"]
 
 #: First barrier parameter of a cold solve (from the v/a profile).
 MU_COLD = 1e-3
@@ -79,7 +80,7 @@ class StructuredState:
         S, SD, SDD (N+1 each), SG (N), TT, in :func:`~.jerk.solve_jerk`'s order.
     lam : ndarray [N, 3]
         Multipliers of the path-dynamics rows of every interval.
-    y : ndarray [N+1, 14]
+    y : ndarray [N+1, 14] (or [N+1, 16] with the force rows)
         Multipliers of the limit rows.
     s : ndarray [N+1, 14]
         Slacks of the limit rows (in (-1, 1)).
@@ -102,24 +103,27 @@ class StructuredState:
 
 
 @functools.lru_cache(maxsize=16)
-def active_rows(n: int) -> np.ndarray:
-    """Which of the 14 limit rows of every node exist, for n intervals (cached per n).
+def active_rows(n: int, rows: int = NODE_ROWS) -> np.ndarray:
+    """Which of the limit rows of every node exist, for n intervals (cached per n).
 
     Node n has no interval after it (no midpoint rows; its "jerk after" row is its "jerk
     before" row, as in the IPOPT formulation, and is kept once); node 0 has no interval before.
+    The force rows (14 and 15, with ``rows`` = :data:`FORCE_ROWS`) exist at every node.
 
     Parameters
     ----------
     n : int
         Number of time intervals N.
+    rows : int
+        Rows per node: :data:`NODE_ROWS` (14, default) or :data:`FORCE_ROWS` (16).
 
     Returns
     -------
-    ndarray of bool [N+1, 14]
+    ndarray of bool [N+1, rows]
         True where the row is part of the NLP (read-only).
     """
-    active = np.ones((n + 1, NODE_ROWS), dtype=bool)
-    active[n, 8:] = False
+    active = np.ones((n + 1, rows), dtype=bool)
+    active[n, 8:NODE_ROWS] = False
     active[n, [2, 6]] = False
     active[0, [3, 7]] = False
     active.flags.writeable = False
@@ -156,7 +160,7 @@ def start_iterate(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredStat
     ----------
     n : int
         Number of time intervals N.
-    q : ndarray [16, N+1]
+    q : ndarray [16, N+1] or [26, N+1]
         Node parameters, as in :func:`solve_structured`.
     x0 : ndarray [4N+4]
         The primal start (scaled variables).
@@ -179,7 +183,7 @@ def start_iterate(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredStat
     mu : float
         The first barrier parameter.
     """
-    active = active_rows(n)
+    active = active_rows(n, FORCE_ROWS if q.shape[0] == 26 else NODE_ROWS)
     x = np.array(x0, dtype=float)
     g = jerk_nodes(node_variables(x, n), np.ascontiguousarray(q.T))
     if warm is not None:
@@ -213,10 +217,13 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
     ----------
     n : int
         Number of time intervals N.
-    q : ndarray [16, N+1]
+    q : ndarray [16, N+1] or [26, N+1]
         Node parameters: Taylor centre [rad], stroke jets d', d'', d''' per axis at the
         centre (m/rad, m/rad^2, m/rad^3), the per-node limits v_max [m/s], a_max [m/s^2],
-        j_max [m/s^3] per axis, the length L [rad], the time scale T1 [s] and N.
+        j_max [m/s^3] per axis, the length L [rad], the time scale T1 [s] and N; with 26 rows
+        also the actuator-force coefficients A, B, C, D per axis at the centre (N s^2/rad,
+        N s^2/rad^2, N s/rad, N) and the per-node f_max per axis [N]: the force rows
+        |A s_ddot + B s_dot^2 + C s_dot + D| <= f_max (:data:`FORCE_ROWS` rows per node).
     x0 : ndarray [4N+4]
         Start (scaled S, SD, SDD, SG, TT); its fixed entries (the ends' S, SD, SDD) are the
         end conditions and stay as given.
@@ -248,7 +255,9 @@ def solve_structured(n: int, q: np.ndarray, x0: np.ndarray, *, warm: StructuredS
     BackendError
         Without a C compiler (the planner then solves the same NLP with IPOPT).
     KeyboardInterrupt
-        On SIGINT / SIGTERM, after the C call returns (a solve takes milliseconds).
+        On SIGINT after the C call returns (a solve takes milliseconds), or on a SIGTERM whose
+        handler raises it (the CLI's ends the command with status 143; Python's default handler
+        ends the process at once).
     """
     if int(n) < 3:
         # with T as the border, n = 2 leaves fewer free unknowns than dynamics rows (singular)

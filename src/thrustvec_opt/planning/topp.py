@@ -42,9 +42,10 @@ import numpy as np
 from .jerk import TimeProfile
 from .limits import ActuatorLimits, PlanningError
 from .path import PathSamples
-from .reachability import solve_reachability
+from .reachability import prepare_reachability
 
-__all__ = ["ToppResult", "TimeProfile", "solve_topp", "velocity_bound", "node_times", "sample_parameterisation"]
+__all__ = ["ToppResult", "TimeProfile", "solve_topp", "topp_solver", "velocity_bound", "node_times",
+           "sample_parameterisation"]
 
 @dataclass(frozen=True)
 class ToppResult:
@@ -155,19 +156,58 @@ def solve_topp(samples: PathSamples, limits: ActuatorLimits, *, b_start: float =
         Unreachable path points, start/end speed over v_max, or no admissible profile (names
         the constraint and the path point).
     """
+    return topp_solver(samples, scheme=scheme, describe=describe)(limits, b_start=b_start, b_end=b_end,
+                                                                   v_scale=v_scale, a_scale=a_scale)
+
+
+def topp_solver(samples: PathSamples, *, scheme: str = "collocation", describe=None):
+    """:func:`solve_topp` of one sampled path, for several solves with other limits or scales.
+
+    The checks of the samples and what the reachability passes need of the grid alone are done
+    once (:func:`.reachability.prepare_reachability`); the between-node refinement of the v/a
+    plan re-solves the same grid with lowered limits (:func:`~thrustvec_opt.planning.plan.va_plan`).
+
+    Parameters
+    ----------
+    samples : PathSamples
+        Path nodes [rad] and exact stroke derivatives (``BoundPath.sample``).
+    scheme : ``"collocation"`` or ``"interpolation"``
+        Where the acceleration rows of a segment apply (:mod:`.reachability`).
+    describe : callable, optional
+        ``describe(s) -> str`` naming a path point in error messages.
+
+    Returns
+    -------
+    callable
+        ``solve(limits, *, b_start=0.0, b_end=0.0, v_scale=None, a_scale=None) -> ToppResult``,
+        the arguments and result of :func:`solve_topp` (``solve_time`` [s]: the solve alone).
+
+    Raises
+    ------
+    PlanningError
+        Fewer than 3 samples, unreachable path points (names the first), nodes not strictly
+        increasing, or an unknown ``scheme``.
+    """
     s = np.asarray(samples.s, dtype=float)
     if s.size < 3:
         raise PlanningError(f"a path needs at least 3 samples, got {s.size}", constraint="grid")
     _check_reachable(samples, describe)
-    t0 = time.perf_counter()
-    x, _, _ = solve_reachability(s, samples.dd, samples.ddd, limits, b_start=b_start, b_end=b_end, scheme=scheme,
-                                 v_scale=v_scale, a_scale=a_scale, describe=describe)
+    reach = prepare_reachability(s, samples.dd, samples.ddd, scheme)
     h = np.diff(s)
-    return ToppResult(s, x, (x[1:] - x[:-1]) / (2 * h), node_times(s, x), False, time.perf_counter() - t0,
-                      f"reachability ({scheme})")
+
+    def solve(limits: ActuatorLimits, *, b_start: float = 0.0, b_end: float = 0.0, v_scale=None,
+              a_scale=None) -> ToppResult:
+        t0 = time.perf_counter()
+        x, _, _ = reach(limits, b_start=b_start, b_end=b_end, v_scale=v_scale, a_scale=a_scale, describe=describe)
+        return ToppResult(s, x, (x[1:] - x[:-1]) / (2 * h), node_times(s, x), False, time.perf_counter() - t0,
+                          f"reachability ({scheme})")
+
+    return solve
 
 
 def _check_reachable(samples, describe) -> None:
+    if np.isfinite(samples.dd).all() and np.isfinite(samples.ddd).all() and np.isfinite(samples.dddd).all():
+        return
     d = np.hstack([samples.dd, samples.ddd, samples.dddd])
     ok = np.all(np.isfinite(d), axis=1)
     if not np.all(ok):

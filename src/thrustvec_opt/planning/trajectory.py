@@ -12,7 +12,7 @@ from ..model import attitude
 from ..util.interrupt import checkpoint
 from .limits import AXES, ActuatorLimits, PlanningError
 
-__all__ = ["Trajectory", "Verification", "forward_attitudes"]
+__all__ = ["Trajectory", "Verification", "forward_attitudes", "forward_blocks"]
 
 
 @dataclass(frozen=True)
@@ -122,6 +122,41 @@ def forward_attitudes(mechanism, strokes, guess, times=None):
         out[i0:i1] = _forward(mechanism, strokes[i0:i1], guesses[i0:i1], times, i0)
         checkpoint()
     return out
+
+
+def forward_blocks(mechanism, strokes, guess, times=None):
+    """:func:`forward_attitudes` a block at a time, for a caller that checks each block and keeps
+    only what it needs (memory bounded by the block; a signal is acted on between blocks).
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+        The mechanism (:meth:`~thrustvec_opt.kinematics.mechanism.Mechanism.forward` is used).
+    strokes : array_like [N, 2]
+        (d2, d3) [m].
+    guess : callable
+        ``guess(i0, i1) -> ndarray [i1 - i0, 2]``: the chart points (n_x, n_y) to start Newton's
+        method from for strokes i0 .. i1 - 1.
+    times : array_like [N], optional
+        Sample times [s], only to name the failing sample in the message.
+
+    Yields
+    ------
+    (int, int, ndarray [i1 - i0, 2])
+        i0, i1 and the chart points u = (n_x, n_y) of strokes i0 .. i1 - 1, :data:`FORWARD_BLOCK`
+        strokes at a time (the same numbers as one call: each point is its own Newton solve).
+
+    Raises
+    ------
+    PlanningError
+        As :func:`forward_attitudes` (the index and time are the trajectory's, not the block's).
+    """
+    strokes = np.asarray(strokes, dtype=float)
+    n = strokes.shape[0]
+    for i0 in range(0, n, FORWARD_BLOCK):
+        i1 = min(i0 + FORWARD_BLOCK, n)
+        yield i0, i1, _forward(mechanism, strokes[i0:i1], np.asarray(guess(i0, i1), float), times, i0)
+        checkpoint()
 
 
 def _forward(mechanism, strokes, guess, times, offset: int):

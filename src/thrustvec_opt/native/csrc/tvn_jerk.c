@@ -8,17 +8,37 @@
 #include "tvn_config.h"
 #include "tvn_kin.h"
 
-#define TVN_CALL(F, ARGS, RESS) do { \
+#define TVN_CALL_(F, ARGS, RESS) do { \
     const double *arg_[F##_SZ_ARG + 1]; double *res_[F##_SZ_RES + 1]; \
     int iw_[F##_SZ_IW + 1]; double w_[F##_SZ_W + 1]; \
     ARGS; RESS; F(arg_, res_, iw_, w_, 0); } while (0)
+/* one level more, so that F (TVJ_NODE, a macro) is expanded before the ## above */
+#define TVN_CALL(F, ARGS, RESS) TVN_CALL_(F, ARGS, RESS)
+
+/* The kinematic variant by default (14 limit rows per node, 16 node parameters, entry point
+ * tvn_jerk_ipm); tvn_jerk_f.c includes this file with the force rows (16 rows: two more, the
+ * actuator forces per axis; 26 parameters; tvn_jerk_ipm_f). Row r of a node: 0-7 the node's
+ * v, a, jerk after, jerk before per axis, 8-13 the interval middle's v, a, j per axis, 14-15
+ * the forces. */
+#ifndef TVJ_NR
+#define TVJ_NR TVN_JERK_NODE_ROWS
+#define TVJ_NQ 16
+#define TVJ_NODE tvn_jnode
+#define TVJ_NODEG tvn_jnodeg
+#define TVJ_ENTRY tvn_jerk_ipm
+#if TVN_JERK_NODE_ROWS != 14
+#error "the kinematic variant of tvn_jerk.c has 14 limit rows per node"
+#endif
+#endif
+/* a node's Jacobian: TVJ_NR rows x 6 */
+#define TVJ_JN (6 * TVJ_NR)
 
 /* ---- the Newton system of thrustvec_opt.planning.structured (banded, T as a border) ----
  * Unknowns of the band, node by node: S_k, SD_k, SDD_k, SG_k (k < n), then the three
  * multipliers of interval k's dynamics; node n: S_n, SD_n, SDD_n; nb = 7 n + 3; T is the
  * border (index nb of rhs and sol). Band half-width 7; storage of the LU: column-major,
  * ld = 3 * 7 + 1 rows, A(i, j) at ab[(14 + i - j) + j * ld].
- * Jn: (n+1) x 14 x 6 row-major, Hn: (n+1) x 6 x 6, sig: (n+1) x 14 (zero on inactive rows),
+ * Jn: (n+1) x TVJ_NR x 6 row-major, Hn: (n+1) x 6 x 6, sig: (n+1) x TVJ_NR (zero on inactive rows),
  * Jw: n x 3 x 8, cross: n x 3, tt2: n. Writes sol (nb + 1) and curv[0] = d'Md (with delta_w),
  * curv[1] = |d|^2 over the free unknowns. Returns 0, or 1 when the matrix is singular. */
 #define TVJ_B 7
@@ -104,12 +124,12 @@ static int tvn_jerk_newton(int64_t n, const double *Jn, const double *Hn, const 
     memset(erow, 0, sizeof(double) * (size_t)nb);
     /* node blocks B = H + J' diag(sig) J */
     for (k = 0; k <= n; ++k) {
-        const double *J = Jn + 84 * k, *H = Hn + 36 * k, *s = sig + 14 * k;
+        const double *J = Jn + TVJ_JN * k, *H = Hn + 36 * k, *s = sig + TVJ_NR * k;
         double *Bk = B + 36 * k;
         for (a = 0; a < 6; ++a)
             for (b = 0; b < 6; ++b) {
                 double v = H[6 * a + b];
-                for (r = 0; r < 14; ++r) v += J[6 * r + a] * s[r] * J[6 * r + b];
+                for (r = 0; r < TVJ_NR; ++r) v += J[6 * r + a] * s[r] * J[6 * r + b];
                 Bk[6 * a + b] = v;
             }
         tvj_zidx(k, n, z);
@@ -192,7 +212,7 @@ static int tvn_jerk_newton(int64_t n, const double *Jn, const double *Hn, const 
 /* ---- the whole interior-point iteration of thrustvec_opt.planning.structured ----
  * Primal-dual barrier method on the jerk stage's NLP (see structured.py for the algorithm and
  * the meaning of every quantity). x: 4n+4 scaled variables (S, SD, SDD, SG, TT), lam: n x 3,
- * y, s, zl, zu: (n+1) x 14 (zero on inactive rows), all in/out; q: (n+1) x 16 node
+ * y, s, zl, zu: (n+1) x TVJ_NR (zero on inactive rows), all in/out; q: (n+1) x TVJ_NQ node
  * parameters. opt: [mu, tol, max_iter, mu_min, mu_factor, mu_power, trace]. info (out):
  * [iterations, mu, error, T].
  * Returns 0 converged, 1 iteration budget spent, 2 no usable Newton step, 3 line search
@@ -202,15 +222,11 @@ static int tvn_jerk_newton(int64_t n, const double *Jn, const double *Hn, const 
 /* curvature test d'Md >= TVJ_CURV |d|^2 (Chiang and Zavala's inertia-free test) */
 #define TVJ_CURV 1e-12
 #define TVJ_LS_RETRIES 4
-#define TVJ_NR TVN_JERK_NODE_ROWS
-#if TVN_JERK_NODE_ROWS != 14
-/* the offsets 84 = 6 x 14 (a node's Jacobian) below are written for 14 rows */
-#error "tvn_jerk.c is laid out for 14 limit rows per node"
-#endif
+
 
 static int tvj_act(int64_t n, int64_t k, int r)
 {
-    if (k == n && (r >= 8 || r == 2 || r == 6)) return 0;
+    if (k == n && ((r >= 8 && r < 14) || r == 2 || r == 6)) return 0;
     if (k == 0 && (r == 3 || r == 7)) return 0;
     return 1;
 }
@@ -228,7 +244,7 @@ static void tvj_g(const double *x, const double *q, int64_t n, double *g)
     double z[6];
     for (k = 0; k <= n; ++k) {
         tvj_z(x, n, k, z);
-        TVN_CALL(tvn_jnodeg, (arg_[0] = z, arg_[1] = q + 16 * k), (res_[0] = g + TVJ_NR * k));
+        TVN_CALL(TVJ_NODEG, (arg_[0] = z, arg_[1] = q + TVJ_NQ * k), (res_[0] = g + TVJ_NR * k));
     }
 }
 
@@ -306,7 +322,7 @@ static void tvj_rhs(int64_t n, const double *Jn, const double *Jw, const double 
             double v = 0.0;
             for (r = 0; r < TVJ_NR; ++r) {
                 int64_t j = TVJ_NR * k + r;
-                if (act[j] != 0.0) v += Jn[84 * k + 6 * r + a] * (cl[j] - cu[j] - sig[j] * (g[j] - s[j]));
+                if (act[j] != 0.0) v += Jn[TVJ_JN * k + 6 * r + a] * (cl[j] - cu[j] - sig[j] * (g[j] - s[j]));
             }
             rhs[z6[a] < 0 ? nb : z6[a]] += v;
         }
@@ -334,7 +350,7 @@ static void tvj_steps(int64_t n, const double *Jn, const double *sol, const doub
             int64_t j = TVJ_NR * k + r;
             double jd = 0.0, gl, gu;
             if (act[j] == 0.0) { ds[j] = dzl[j] = dzu[j] = 0.0; continue; }
-            for (a = 0; a < 6; ++a) jd += Jn[84 * k + 6 * r + a] * dz[a];
+            for (a = 0; a < 6; ++a) jd += Jn[TVJ_JN * k + 6 * r + a] * dz[a];
             gl = s[j] + 1.0; gu = 1.0 - s[j];
             ds[j] = jd + (g[j] - s[j]);
             dzl[j] = cl[j] - zl[j] - sigl[j] * ds[j];
@@ -355,7 +371,7 @@ static double *tvj_take(double **p, int64_t count)
     return r;
 }
 
-int tvn_jerk_ipm(int64_t n, const double *q, double *x, double *lam, double *y, double *s, double *zl,
+int TVJ_ENTRY(int64_t n, const double *q, double *x, double *lam, double *y, double *s, double *zl,
                  double *zu, const double *opt, double *info)
 {
     const int64_t m = TVJ_NR * (n + 1), nx = 4 * n + 4, nb = 7 * n + 3;
@@ -365,7 +381,7 @@ int tvn_jerk_ipm(int64_t n, const double *q, double *x, double *lam, double *y, 
     int64_t it = 0, nf = 0, stall_it = 0, k, i, a, r, c, z6[6], w8[8];
     double stall_mu = -1.0, stall_err = INFINITY;
     int code = 1;
-    const int64_t total = 14 * m + 2 * 84 * (n + 1) + 2 * 36 * (n + 1) + 37 * n + 3 * (nb + 1) + 2 * nx
+    const int64_t total = 14 * m + 2 * TVJ_JN * (n + 1) + 2 * 36 * (n + 1) + 37 * n + 3 * (nb + 1) + 2 * nx
                           + TVJ_LD * nb + 3 * nb + 2 + 2 * (max_iter + 1);
     double *mem = (double *)calloc((size_t)total, sizeof(double)), *p = mem;
     int64_t *ipiv = (int64_t *)calloc((size_t)nb, sizeof(int64_t));
@@ -376,7 +392,7 @@ int tvn_jerk_ipm(int64_t n, const double *q, double *x, double *lam, double *y, 
     sig = tvj_take(&p, m); sigl = tvj_take(&p, m); sigu = tvj_take(&p, m);
     ds = tvj_take(&p, m); dzl = tvj_take(&p, m); dzu = tvj_take(&p, m); st = tvj_take(&p, m);
     cl = tvj_take(&p, m); cu = tvj_take(&p, m);
-    Jraw = tvj_take(&p, 84 * (n + 1)); Jn = tvj_take(&p, 84 * (n + 1));
+    Jraw = tvj_take(&p, TVJ_JN * (n + 1)); Jn = tvj_take(&p, TVJ_JN * (n + 1));
     Hn = tvj_take(&p, 36 * (n + 1)); B = tvj_take(&p, 36 * (n + 1));
     R = tvj_take(&p, 3 * n); Rt = tvj_take(&p, 3 * n); Jw = tvj_take(&p, 24 * n); cross = tvj_take(&p, 3 * n);
     tt2 = tvj_take(&p, n); dlam = tvj_take(&p, 3 * n);
@@ -397,11 +413,11 @@ int tvn_jerk_ipm(int64_t n, const double *q, double *x, double *lam, double *y, 
         for (k = 0; k <= n; ++k) {
             double z[6];
             tvj_z(x, n, k, z);
-            TVN_CALL(tvn_jnode, (arg_[0] = z, arg_[1] = q + 16 * k, arg_[2] = ya + TVJ_NR * k),
-                     (res_[0] = g + TVJ_NR * k, res_[1] = Jraw + 84 * k, res_[2] = Hn + 36 * k));
-            /* CasADi's 14 x 6 Jacobian is column-major; the Newton step reads it row-major */
+            TVN_CALL(TVJ_NODE, (arg_[0] = z, arg_[1] = q + TVJ_NQ * k, arg_[2] = ya + TVJ_NR * k),
+                     (res_[0] = g + TVJ_NR * k, res_[1] = Jraw + TVJ_JN * k, res_[2] = Hn + 36 * k));
+            /* CasADi's TVJ_NR x 6 Jacobian is column-major; the Newton step reads it row-major */
             for (r = 0; r < TVJ_NR; ++r)
-                for (a = 0; a < 6; ++a) Jn[84 * k + 6 * r + a] = Jraw[84 * k + r + TVJ_NR * a];
+                for (a = 0; a < 6; ++a) Jn[TVJ_JN * k + 6 * r + a] = Jraw[TVJ_JN * k + r + TVJ_NR * a];
         }
         tvj_dyn(x, n, R, Jw);
         for (k = 0; k < n; ++k) {
@@ -419,7 +435,7 @@ int tvn_jerk_ipm(int64_t n, const double *q, double *x, double *lam, double *y, 
             tvj_zidx(k, n, z6);
             for (a = 0; a < 6; ++a) {
                 double v = 0.0;
-                for (r = 0; r < TVJ_NR; ++r) v += Jn[84 * k + 6 * r + a] * ya[TVJ_NR * k + r];
+                for (r = 0; r < TVJ_NR; ++r) v += Jn[TVJ_JN * k + 6 * r + a] * ya[TVJ_NR * k + r];
                 grad[z6[a] < 0 ? nb : z6[a]] += v;
             }
         }
