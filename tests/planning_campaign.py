@@ -1,6 +1,6 @@
 """The seeded random planning campaign of issue 26: paths of every kind, two geometries, three
 speed regimes. One definition, used by ``tests/test_planning_campaign.py`` (every request
-planned and verified, or refused for a cause the test re-checks) and by the benchmark
+planned and verified independently; none refused) and by the benchmark
 (``benchmarks/bench_planner.py``: p50 / p90 / max of follow() per kind and regime).
 
 Each case is a plain tuple; :func:`cases` draws them reproducibly from a seed.

@@ -78,13 +78,12 @@ def _check(case, traj, mech, loop):
 @pytest.mark.parametrize("regime", list(REGIMES))
 def test_every_request_of_the_campaign_is_planned_and_verified(models, geometry, regime):
     mech, loop = models[geometry]
-    refused, fallbacks = [], 0
+    refused = []
     for case in (c for c in CASES if c.geometry == geometry and c.regime == regime):
         try:
             traj = Planner(mech, case.limits, progress=False).follow(case.path)
         except PlanningError as exc:
             refused.append(f"{case.label} {case.path.name}: {exc}")
             continue
-        fallbacks += any("solvers found no plan" in n for n in traj.notes)
         _check(case, traj, mech, loop)
     assert not refused, refused

@@ -282,3 +282,35 @@ def test_a_plan_ruckig_does_not_reproduce_goes_through_the_fallback_chain(monkey
     assert len(calls) == 4
     assert any("ruckig does not reproduce" in n for n in traj.notes)
     assert any("slow plan" in n for n in traj.notes)
+
+
+@pytest.mark.parametrize("frac", [0.38, 0.45, 0.6])
+def test_a_moving_start_on_a_short_path_never_runs_past_its_end(frac):
+    """A review found a "verified" plan from a moving start on a 2 deg cone that ran 0.08-1.4 x
+    the path's length past its end and back (the structured solver has no s <= L, s_dot >= 0
+    bounds; sampling clips s, so the dense check saw nothing), and a refusal blaming ruckig.
+    Now: a plan whose path speed, sampled densely from its cubics, never goes negative and whose
+    path parameter stays in [0, L]; or a refusal naming the solvers and the start state."""
+    mech = Mechanism(Geometry.table1())
+    lim = ActuatorLimits.from_mm(20.0, 200.0, 2000.0)
+    path = ConingPath(r(25.0), alpha0=0.0, sweep=r(2.0))
+    d1 = path.bind(mech).sample(np.array([0.0])).dd[0]
+    speed = frac * float(np.min(np.asarray(lim.v_max) / np.abs(d1)))
+    pl = Planner(mech, lim)
+    try:
+        plan = pl.parameterise(path, start_state=(speed, 0.0))
+    except PlanningError as exc:
+        assert exc.constraint != "ruckig tracking", str(exc)
+        assert "cannot brake to rest within the path" in str(exc), str(exc)
+        with pytest.raises(PlanningError):
+            pl.follow(path, start_state=(speed, 0.0))
+        return
+    prof = plan.profile
+    t = np.linspace(0.0, prof.duration, 20001)
+    # s(t) by the profile's own cubics without the clipping of sample_time_profile
+    k = np.clip(np.searchsorted(prof.t, t, side="right") - 1, 0, prof.t.size - 2)
+    tau = t - prof.t[k]
+    s = prof.s[k] + prof.sd[k] * tau + prof.sdd[k] * tau**2 / 2 + prof.sigma[k] * tau**3 / 6
+    assert np.all(np.diff(s) >= -1e-12 * path.length) and s.max() <= path.length * (1 + 1e-9)
+    traj = pl.follow(path, start_state=(speed, 0.0))
+    _check_trajectory(traj, lim)

@@ -68,8 +68,14 @@ DENSE_THREADS = max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched
 DENSE_THREAD_SAMPLES = 20_000
 
 
+#: Largest backward path speed [relative to the profile's largest s_dot] a profile may have
+#: between its nodes (a solver meets its s_dot >= 0 bound only at the nodes, to its tolerance).
+BACKWARD_TOLERANCE = 1e-6
+
+
 def check_profile(profile, describe=None) -> None:
-    """Refuse a jerk-stage profile that is not one: non-finite values or a duration <= 0.
+    """Refuse a jerk-stage profile that is not one: non-finite values, a duration <= 0, or a
+    motion that leaves [0, L] or runs backwards along the path.
 
     Parameters
     ----------
@@ -82,12 +88,31 @@ def check_profile(profile, describe=None) -> None:
     ------
     PlanningError
         ``constraint="solver"``: the solver returned non-finite node values or a non-positive
-        duration (a failed solve, never a plan to sample).
+        duration, or a profile whose path speed is negative somewhere (the smallest s_dot of
+        every interval's quadratic, below -:data:`BACKWARD_TOLERANCE` x its largest) or whose
+        nodes leave [0, L]: a motion past the path's end and back, which sampling (s clipped
+        to [0, L]) would otherwise hide (a failed solve, never a plan to sample).
     """
     parts = (profile.t, profile.s, profile.sd, profile.sdd, profile.sigma)
-    if all(np.all(np.isfinite(p)) for p in parts) and profile.duration > 0.0:
-        return
     where = describe(0.0) if describe else "the path"
+    if all(np.all(np.isfinite(p)) for p in parts) and profile.duration > 0.0:
+        # s_dot(tau) = sd + sdd tau + sigma tau^2 / 2 on each interval: its minimum at an end or
+        # at tau* = -sdd / sigma (sigma > 0)
+        h = np.diff(profile.t)
+        sd0, sdd0, sg = profile.sd[:-1], profile.sdd[:-1], profile.sigma
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tau = np.where(sg > 0.0, np.clip(-sdd0 / sg, 0.0, h), 0.0)
+        inner = sd0 + sdd0 * tau + sg * tau**2 / 2
+        lowest = float(min(np.min(inner), np.min(profile.sd)))
+        scale = float(np.max(np.abs(profile.sd))) or 1.0
+        length = float(profile.s[-1])
+        if lowest >= -BACKWARD_TOLERANCE * scale and float(np.min(profile.s)) >= -1e-9 * length \
+                and float(np.max(profile.s)) <= length * (1.0 + 1e-9):
+            return
+        raise PlanningError(f"{where}: the jerk stage's solver ({profile.status}) returned a profile that runs "
+                            f"backwards along the path (s_dot down to {lowest:.3g} rad/s) or leaves it (s in "
+                            f"[{float(np.min(profile.s)):.6g}, {float(np.max(profile.s)):.6g}] of [0, "
+                            f"{length:.6g}] rad): no plan", constraint="solver", s=0.0)
     raise PlanningError(f"{where}: the jerk stage's solver ({profile.status}) returned a profile with "
                         f"non-finite values or a duration of {profile.duration!r} s: the solve failed",
                         constraint="solver", s=0.0)

@@ -160,6 +160,14 @@ def s_curve(length: float, V: float, A: float, J: float, speed: float = 0.0, acc
     return TimeProfile(t, np.asarray(s), np.asarray(sd), np.asarray(sdd), np.asarray(jerks, dtype=float), 0.0, SLOW)
 
 
+def _forward(profile: TimeProfile) -> bool:
+    """Whether a profile's nodes stay on [0, L] and never move backwards (between the nodes
+    :func:`~.acceptance.check_profile`, in every dense re-sampling, checks the same)."""
+    L = float(profile.s[-1])
+    return bool(np.min(profile.sd) >= 0.0 and np.max(profile.s) <= L * (1.0 + 1e-12)
+                and np.min(profile.s) >= 0.0)
+
+
 def slowed(profile: TimeProfile, k: float) -> TimeProfile:
     """``profile`` run ``k`` times slower (t -> k t): s_dot / k, s_ddot / k^2, s_dddot / k^3.
 
@@ -328,8 +336,10 @@ def slow_plan(bound, state, limits: ActuatorLimits, plan_limits: ActuatorLimits,
     ------
     PlanningError
         A force limit the path needs even at vanishing speed (``constraint="f_max[dN]"``,
-        naming the path point: a true cause, :func:`static_force_need`), or a moving start from
-        which the slow motion does not hold the limits (``constraint="start state"``).
+        naming the path point: a true cause, :func:`static_force_need`), a moving start from
+        which the slow motion does not hold the limits or cannot stop within the path
+        (``constraint="start state"``), or a slow plan that still exceeds a limit after its
+        scaling (``constraint="slow plan"``: a force peak between the static need's samples).
     """
     t0 = time.perf_counter()
     path = bound.path
@@ -341,21 +351,30 @@ def slow_plan(bound, state, limits: ActuatorLimits, plan_limits: ActuatorLimits,
     P = bound.sample(np.linspace(0.0, path.length, PATH_SAMPLES))
     V, A, J = path_limits(P, plan_limits)
     prof = s_curve(path.length, V, A, J, state.speed, state.acceleration)
+    if moving and not _forward(prof):
+        # ruckig's motion brakes past the end and comes back: under these limits the start
+        # cannot stop within the path (not a proof: the path-space limits are conservative)
+        raise PlanningError(
+            f"{path.describe(0.0)}: from the start state (s_dot={state.speed:.6g} rad/s, s_ddot="
+            f"{state.acceleration:.6g} rad/s^2) the slow plan cannot brake to rest within the path (its motion "
+            f"would run {float(np.max(prof.s)) - path.length:.3g} rad past the end and back)",
+            constraint="start state", s=0.0)
     quick = ESTIMATE_SAMPLES // max(prof.t.size - 1, 1)
     ratios: dict = {}
     for rnd in range(6):
         # the time factor from a quick look (ESTIMATE_SAMPLES in all), then the full dense
-        # re-sampling decides (and, where it finds a peak the quick look missed, sets the factor)
-        full = rnd >= 2
+        # re-sampling decides (and, where it finds a peak the quick look missed, sets the factor);
+        # from a moving start nothing can be scaled: one look, the full one when verifying
+        full = rnd >= 2 or (moving and verify)
         if full and not verify:
             return prof, ratios, time.perf_counter() - t0
         per = dense_ratios(bound, prof, plan_limits, dt, dense, forces=forces if with_forces else None,
                            per_interval=None if full else quick)
         ok, worst, ratios = plan_ratios(per, plan_limits, limits)
         if moving:
-            if full and ok:
+            if ok or not verify:
                 return prof, ratios, time.perf_counter() - t0
-            continue
+            break
         # from rest the ratios scale exactly with the time factor: the factor that puts the
         # worst of them at 1 (below 1 a faster plan: the first guess keeps a margin)
         rv, ra, rj = (float(per[n].max()) for n in ("v_max", "a_max", "j_max"))
@@ -372,4 +391,4 @@ def slow_plan(bound, state, limits: ActuatorLimits, plan_limits: ActuatorLimits,
     name = max(per, key=lambda q: per[q].max())
     raise PlanningError(f"{path.describe(0.0)}: the slow plan from the start state (s_dot={state.speed:.6g} rad/s, "
                         f"s_ddot={state.acceleration:.6g} rad/s^2) still exceeds {name} by {worst - 1:.3g} "
-                        f"(beyond {LIMIT_TOLERANCE:g})", constraint="start state" if moving else name)
+                        f"(beyond {LIMIT_TOLERANCE:g})", constraint="start state" if moving else "slow plan")

@@ -296,9 +296,18 @@ def _end_conditions(n: int, L: float, T1: float, sd_start: float, sdd_start: flo
             (2 * n + 2, sdd_start / (L / T1**2)), (3 * n + 2, 0.0))
 
 
-def _physical(x) -> bool:
-    """Whether a scaled iterate is a profile at all: finite, and a positive duration (TT > 0)."""
-    return bool(np.all(np.isfinite(x)) and x[-1] > 0.0)
+def _physical(x, n: int | None = None) -> bool:
+    """Whether a scaled iterate is a profile at all: finite, and a positive duration (TT > 0);
+    with ``n``, also its nodes within the path (0 <= S <= 1) and not moving backwards (SD >= 0),
+    the bounds the structured solver does not have (IPOPT's instance does): a "converged"
+    iterate outside them ran past the path's end and back (measured from a moving start)."""
+    if not (np.all(np.isfinite(x)) and x[-1] > 0.0):
+        return False
+    if n is None:
+        return True
+    S, SD = x[:n + 1], x[n + 1:2 * n + 2]
+    tol = 1e-9
+    return bool(S.min() >= -tol and S.max() <= 1.0 + tol and SD.min() >= -tol * max(float(SD.max()), 1.0))
 
 
 def _profile(x, n: int, L: float, T1: float, solve_time: float, status: str, iterations: int,
@@ -356,8 +365,8 @@ def _solve_jerk_structured(jets, limits, warm, *, length, n, sd_start, sdd_start
             # from the same point without the old multipliers, as from a coarser solution
             x, new_state, ok, its = solve_structured(n, q, x_in, mu_init=NEAR_MU)
             total += its
-        if ok and not _physical(x):
-            ok = False  # "converged" to a point without a time axis: a failure, never a profile
+        if ok and not _physical(x, n):
+            ok = False  # "converged" to a point without a time axis or off the path: a failure
         if not ok:
             if new_state.status == 6 and _physical(x):
                 # stalled (see STALLED): IPOPT starts from this iterate (the structured solver has

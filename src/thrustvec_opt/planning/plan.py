@@ -570,6 +570,11 @@ def jerk_plan(bound, va: ToppResult, state: StartState, limits: ActuatorLimits, 
         # the start state is given: lowering node 0's limits below it makes the NLP infeasible
         scales[0][0] = np.maximum(scales[0][0], need_v)
         scales[1][0] = np.maximum(scales[1][0], need_a)
+        if force_model is not None:
+            # at rest at the end the force row is the constant D(L): lowered below it, the NLP
+            # has no solution (the static need itself was checked before any solve)
+            rest = np.abs(force_model(np.array([path.length]))[3][0]) / np.asarray(plim.f_max)
+            scales[3][-1] = np.maximum(scales[3][-1], rest * (1.0 + 1e-9))
         prof = solve_jerk(jets, plim, warm, length=path.length, intervals=n, sd_start=st.speed,
                           sdd_start=st.acceleration, scales=scales, previous=prof, describe=path.describe,
                           midpoints=True, force_model=force_model, deadline=deadline)

@@ -45,7 +45,7 @@ from ..kinematics.mechanism import Mechanism
 from ..model import attitude
 from ..util.interrupt import interruptible
 from ..util.resources import SHOW_AFTER, progress_bar
-from .acceptance import CERTIFY_TOLERANCE, AcceptanceTest
+from .acceptance import CERTIFY_TOLERANCE, AcceptanceTest, dense_ratios, plan_ratios
 from .enforce import MAX_SAMPLES, RETRY_TIGHTENING, EnforcedSamples, certify_ticks, ruckig_motion
 from .fallback import SLOW, refuse_static_force, slow_plan, slowed
 from .forces import ForceModel
@@ -394,10 +394,12 @@ class Planner:
                 return dataclasses.replace(plan, notes=(*plan.notes, f"re-planned on {n} intervals: on {n0}, {first}"))
             raise
 
-    def _fallback(self, bound, va, st: StartState, first: PlanningError, progress) -> Plan:
+    def _fallback(self, bound, va, st: StartState, first: PlanningError, progress, improve: bool = True) -> Plan:
         """The fallback chain after the solvers found no plan (``first``, no proof of
         infeasibility): the slow plan (feasible by construction, :mod:`.fallback`), one more
-        jerk-stage solve started from it, and the slow plan itself when that fails too."""
+        jerk-stage solve started from it (with ``improve``), and the slow plan itself when that
+        fails too (or at once without ``improve``: after ruckig did not reproduce jerk-stage
+        plans, another one would meet the same)."""
         path = bound.path
         if progress is not None:
             progress.stage("slow plan (fallback)", 1, "plans")
@@ -420,6 +422,9 @@ class Planner:
         if progress is not None:
             progress.update(1)
         try:
+            if not improve:
+                raise PlanningError("not tried: ruckig did not reproduce the jerk stage's plans",
+                                    constraint="ruckig tracking")
             plan = self._jerk_plan(bound, va, st, progress=progress, warm=prof)
             if plan.duration <= prof.duration:
                 return dataclasses.replace(plan, notes=(*plan.notes, note, "the jerk stage started from it "
@@ -428,6 +433,7 @@ class Planner:
         except PlanningError as second:
             why = f"the jerk stage started from it found no plan either ({second})"
         prof, ratios, t_verify = slow(True)
+        check_ticks(prof.duration, self.rate, self.max_samples, f"{path.describe(0.0)}: the slow fallback plan")
         return Plan(bound, va, prof, ratios, 0, 0, va.solve_time + t_slow + t_verify, notes=(
             note, f"{why}: the slow plan is returned, feasible and verified but not time-optimal"))
 
@@ -560,7 +566,14 @@ class Planner:
                 # ruckig's tick rounding near an active limit: the same plan 0.1 % slower (exact
                 # scaling from rest) moves every tick off that limit
                 notes.append(f"the slow plan slowed by 0.1 %: {failure}")
-                plan = dataclasses.replace(plan, profile=slowed(plan.profile, 1.001))
+                prof = slowed(plan.profile, 1.001)
+                # kinematic ratios only fall under slowing, forces need not: the dense
+                # re-sampling again, which alone accepts a plan
+                ok, _, ratios = plan_ratios(dense_ratios(plan.bound, prof, self.plan_limits, self.dt, self.dense,
+                                                         forces=self.force_model), self.plan_limits, self.limits)
+                if not ok:
+                    break
+                plan = dataclasses.replace(plan, profile=prof, ratios=ratios)
             elif attempt < 2:
                 n2 = min(plan.intervals * 2, 4000)
                 notes.append(f"re-planned with {n2} intervals: {failure}")
@@ -570,7 +583,7 @@ class Planner:
                 # reproduce the plan; the slow plan (feasible by construction) is the last try
                 first = PlanningError(f"ruckig does not reproduce the jerk-limited plan near {where}: {failure}",
                                       constraint="ruckig tracking", s=float(s[min(k, s.size - 1)]))
-                plan = self._fallback(plan.bound, plan.va, st, first, progress)
+                plan = self._fallback(plan.bound, plan.va, st, first, progress, improve=False)
                 notes.extend(plan.notes)
         raise PlanningError(f"ruckig does not reproduce the jerk-limited plan near {where}: {failure}",
                             constraint="ruckig tracking", s=float(s[min(k, s.size - 1)]))
