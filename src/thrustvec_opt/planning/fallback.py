@@ -187,7 +187,8 @@ def slowed(profile: TimeProfile, k: float) -> TimeProfile:
                        profile.solve_time, profile.status, profile.iterations)
 
 
-def static_force_need(bound, forces, f_max, *, samples: int = PATH_SAMPLES, at_rest_ends=(True, True)):
+def static_force_need(bound, forces, f_max, *, samples: int = PATH_SAMPLES, at_rest_ends=(True, True),
+                      path_samples=None, coefficients=None):
     """The force the path needs at vanishing speed, and where it exceeds ``f_max``.
 
     Moving slowly, an actuator supplies the static load along the path and the Coulomb
@@ -209,6 +210,12 @@ def static_force_need(bound, forces, f_max, *, samples: int = PATH_SAMPLES, at_r
         Points along the path (default :data:`PATH_SAMPLES`).
     at_rest_ends : (bool, bool)
         Whether the start and the end are at rest (default both).
+    path_samples : PathSamples, optional
+        The path already sampled from s = 0 to its length (the planner's v/a grid), instead of
+        ``samples`` new points.
+    coefficients : (A, B, C, D), optional
+        The force coefficients at ``path_samples`` (:meth:`~.forces.ForceModel.coefficients`),
+        when the caller has them.
 
     Returns
     -------
@@ -217,9 +224,9 @@ def static_force_need(bound, forces, f_max, *, samples: int = PATH_SAMPLES, at_r
     where : (float, int, str)
         s [rad], axis index and ``"moving"`` or ``"at rest"`` of that largest need.
     """
-    s = np.linspace(0.0, bound.path.length, samples)
-    P = bound.sample(s)
-    D = forces.coefficients(P)[3]
+    P = bound.sample(np.linspace(0.0, bound.path.length, samples)) if path_samples is None else path_samples
+    s = P.s
+    D = (forces.coefficients(P) if coefficients is None else coefficients)[3]
     fm = np.asarray(f_max, dtype=float)[None, :]
     r = np.abs(D) / fm
     k = np.unravel_index(int(np.argmax(r)), r.shape)
@@ -235,7 +242,8 @@ def static_force_need(bound, forces, f_max, *, samples: int = PATH_SAMPLES, at_r
     return best
 
 
-def refuse_static_force(bound, forces, f_max, *, moving: bool = False) -> None:
+def refuse_static_force(bound, forces, f_max, *, moving: bool = False, path_samples=None,
+                        coefficients=None) -> None:
     """Refuse a force limit below the static need of the path (:func:`static_force_need`):
     no motion along it, however slow, holds the limit there.
 
@@ -249,6 +257,8 @@ def refuse_static_force(bound, forces, f_max, *, moving: bool = False) -> None:
         Per-axis force limit the plan is made with [N] (the actuators' less the planning margin).
     moving : bool
         The start is moving (then only the end is a rest end; default False).
+    path_samples, coefficients : optional
+        As :func:`static_force_need`.
 
     Raises
     ------
@@ -256,7 +266,8 @@ def refuse_static_force(bound, forces, f_max, *, moving: bool = False) -> None:
         ``constraint="f_max[dN]"``, naming the path point, the actuator, the ratio and whether
         the need is at rest or at vanishing speed.
     """
-    ratio, (s_at, axis, how) = static_force_need(bound, forces, f_max, at_rest_ends=(not moving, True))
+    ratio, (s_at, axis, how) = static_force_need(bound, forces, f_max, at_rest_ends=(not moving, True),
+                                                 path_samples=path_samples, coefficients=coefficients)
     if ratio >= 1.0:
         what = ("at rest (the static load; friction carries none at rest)" if how == "at rest"
                 else "at vanishing speed (the static load and the Coulomb friction against the motion)")

@@ -198,7 +198,7 @@ class Plan:
 
 
 def force_limited_va(samples, va: ToppResult, state: StartState, limits: ActuatorLimits, forces: ForceModel, *,
-                     describe=None) -> ToppResult:
+                     describe=None, coefficients=None) -> ToppResult:
     """The v/a optimum with the force rows (:func:`~thrustvec_opt.planning.reachability.solve_force_limited`).
 
     Parameters
@@ -215,6 +215,8 @@ def force_limited_va(samples, va: ToppResult, state: StartState, limits: Actuato
         The force model.
     describe : callable, optional
         ``describe(s [rad]) -> str``: names a path point in an error message.
+    coefficients : (A, B, C, D), optional
+        ``forces.coefficients(samples)``, when the caller has them.
 
     Returns
     -------
@@ -228,7 +230,7 @@ def force_limited_va(samples, va: ToppResult, state: StartState, limits: Actuato
         No force-feasible profile (as :func:`~thrustvec_opt.planning.reachability.solve_force_limited`).
     """
     t0 = time.perf_counter()
-    coeffs = forces.coefficients(samples)
+    coeffs = forces.coefficients(samples) if coefficients is None else coefficients
     x, passes = solve_force_limited(samples.s, samples.dd, samples.ddd, limits, coeffs, va.b,
                                     b_start=state.speed**2, describe=describe)
     h = np.diff(samples.s)

@@ -353,24 +353,29 @@ class Planner:
                 raise PlanningError("parameterise(jerk=False) does not plan force limits (f_max): the "
                                     "between-node refinement of the v/a profile has no force rows", constraint="f_max")
             # a limit below the path's static need, refused before any solve for that true cause
+            # (on the v/a grid, whose force coefficients the v/a stage uses too)
+            coefficients = self.force_model.coefficients(samples)
             refuse_static_force(bound, self.force_model, self.plan_limits.f_max,
-                                moving=bool(st.speed or st.acceleration))
+                                moving=bool(st.speed or st.acceleration), path_samples=samples,
+                                coefficients=coefficients)
         if not jerk:
             safe, ratios, refinements = va_plan(bound, samples, va, st, self.limits, scheme=self.scheme)
             return Plan(bound, va, safe, ratios, refinements, 0, safe.solve_time)
         try:
-            return self._solved_plan(bound, samples, va, st, progress)
+            return self._solved_plan(bound, samples, va, st, progress,
+                                     coefficients if self.limits.f_max is not None else None)
         except PlanningError as first:
             if first.constraint == "samples":
                 raise   # a true bound on the plan's length, checked on a lower bound of its duration
             return self._fallback(bound, va, st, first, progress)
 
-    def _solved_plan(self, bound, samples, va, st: StartState, progress) -> Plan:
+    def _solved_plan(self, bound, samples, va, st: StartState, progress, coefficients=None) -> Plan:
         """The plan by the solvers: the force-limited v/a optimum (with ``f_max``), then the jerk
         stage, on a second and a third time grid from a moving start."""
         path = bound.path
         if self.limits.f_max is not None:
-            va = force_limited_va(samples, va, st, self.limits, self.force_model, describe=path.describe)
+            va = force_limited_va(samples, va, st, self.limits, self.force_model, describe=path.describe,
+                                  coefficients=coefficients)
         # the jerk-limited plan's own ticks are checked after its first solve (jerk_plan): the v/a
         # optimum plus two acceleration ramps, checked here before, is no lower bound (a motion too
         # short to reach a_max ramps for less), and refused a 30 deg cone at j_max = 1 mm/s^3 and
