@@ -307,8 +307,28 @@ def _force_factor(bound, profile: TimeProfile, forces, f_plan, dt: float, dense:
     return 1.0 / x_min if x_min > 0.0 else math.inf   # x_min = inf: no dynamic force at all, k = 0
 
 
+def _first_slow_profile(bound, state, plan_limits: ActuatorLimits, forces) -> TimeProfile:
+    """The slow plan before its scaling: the static force need refused (with ``forces``), ruckig's
+    motion of s under :func:`path_limits`, refused from a moving start it cannot stop within the path."""
+    path = bound.path
+    moving = bool(state.speed or state.acceleration)
+    if forces is not None:
+        refuse_static_force(bound, forces, plan_limits.f_max, moving=moving)
+    V, A, J = path_limits(bound.sample(np.linspace(0.0, path.length, PATH_SAMPLES)), plan_limits)
+    prof = s_curve(path.length, V, A, J, state.speed, state.acceleration)
+    if moving and not _forward(prof):
+        # ruckig's motion brakes past the end and comes back: under these limits the start
+        # cannot stop within the path (not a proof: the path-space limits are conservative)
+        raise PlanningError(
+            f"{path.describe(0.0)}: from the start state (s_dot={state.speed:.6g} rad/s, s_ddot="
+            f"{state.acceleration:.6g} rad/s^2) the slow plan cannot brake to rest within the path (its motion "
+            f"would run {float(np.max(prof.s)) - path.length:.3g} rad past the end and back)",
+            constraint="start state", s=0.0)
+    return prof
+
+
 def slow_plan(bound, state, limits: ActuatorLimits, plan_limits: ActuatorLimits, *, rate: float, dense: int,
-              forces=None, verify: bool = True):
+              forces=None, verify: bool = True, start: TimeProfile | None = None):
     """A jerk-limited profile of ``bound`` that holds every limit on the dense re-sampling.
 
     See the module doc for the construction.
@@ -332,6 +352,10 @@ def slow_plan(bound, state, limits: ActuatorLimits, plan_limits: ActuatorLimits,
     verify : bool
         Decide on the full dense re-sampling (default True); False: only the quick look of
         :data:`ESTIMATE_SAMPLES` samples (a start point for a solve, not a plan to emit).
+    start : TimeProfile, optional
+        The profile an earlier call with ``verify=False`` returned for the same request: its
+        construction and quick look are not repeated, only the full re-sampling (and the
+        scaling it calls for) remains.
 
     Returns
     -------
@@ -357,22 +381,13 @@ def slow_plan(bound, state, limits: ActuatorLimits, plan_limits: ActuatorLimits,
     dt = 1.0 / rate
     moving = bool(state.speed or state.acceleration)
     with_forces = forces is not None and limits.f_max is not None
-    if with_forces:
-        refuse_static_force(bound, forces, plan_limits.f_max, moving=moving)
-    P = bound.sample(np.linspace(0.0, path.length, PATH_SAMPLES))
-    V, A, J = path_limits(P, plan_limits)
-    prof = s_curve(path.length, V, A, J, state.speed, state.acceleration)
-    if moving and not _forward(prof):
-        # ruckig's motion brakes past the end and comes back: under these limits the start
-        # cannot stop within the path (not a proof: the path-space limits are conservative)
-        raise PlanningError(
-            f"{path.describe(0.0)}: from the start state (s_dot={state.speed:.6g} rad/s, s_ddot="
-            f"{state.acceleration:.6g} rad/s^2) the slow plan cannot brake to rest within the path (its motion "
-            f"would run {float(np.max(prof.s)) - path.length:.3g} rad past the end and back)",
-            constraint="start state", s=0.0)
+    if start is not None:
+        prof = start
+    else:
+        prof = _first_slow_profile(bound, state, plan_limits, forces if with_forces else None)
     quick = ESTIMATE_SAMPLES // max(prof.t.size - 1, 1)
     ratios: dict = {}
-    for rnd in range(6):
+    for rnd in range(2 if start is not None else 0, 6):
         # the time factor from a quick look (ESTIMATE_SAMPLES in all), then the full dense
         # re-sampling decides (and, where it finds a peak the quick look missed, sets the factor);
         # from a moving start nothing can be scaled: one look, the full one when verifying

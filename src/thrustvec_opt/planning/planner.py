@@ -408,10 +408,10 @@ class Planner:
         path = bound.path
         if progress is not None:
             progress.stage("slow plan (fallback)", 1, "plans")
-        def slow(verify):
+        def slow(verify, start=None):
             try:
                 return slow_plan(bound, st, self.limits, self.plan_limits, rate=self.rate, dense=self.dense,
-                                 forces=self.force_model, verify=verify)
+                                 forces=self.force_model, verify=verify, start=start)
             except PlanningError as exc:
                 if str(exc.constraint).startswith("f_max"):
                     raise   # a true cause, checked: the static need exceeds f_max
@@ -426,18 +426,19 @@ class Planner:
                 f"{prof.duration / va.duration:.3g} x the v/a lower bound {va.duration:.6g} s) was built")
         if progress is not None:
             progress.update(1)
-        try:
-            if not improve:
-                raise PlanningError("not tried: ruckig did not reproduce the jerk stage's plans",
-                                    constraint="ruckig tracking")
-            plan = self._jerk_plan(bound, va, st, progress=progress, warm=prof)
-            if plan.duration <= prof.duration:
-                return dataclasses.replace(plan, notes=(*plan.notes, note, "the jerk stage started from it "
-                                                        f"planned {plan.duration:.6g} s"))
-            why = f"the jerk stage started from it ended slower ({plan.duration:.6g} s)"
-        except PlanningError as second:
-            why = f"the jerk stage started from it found no plan either ({second})"
-        prof, ratios, t_verify = slow(True)
+        why = "the jerk stage was not started from it (ruckig did not reproduce the jerk stage's plans)"
+        if improve:
+            try:
+                plan = self._jerk_plan(bound, va, st, progress=progress, warm=prof)
+            except PlanningError as second:
+                why = f"the jerk stage started from it found no plan either ({second})"
+            else:
+                if plan.duration <= prof.duration:
+                    return dataclasses.replace(plan, notes=(*plan.notes, note, "the jerk stage started from it "
+                                                            f"planned {plan.duration:.6g} s"))
+                why = f"the jerk stage started from it ended slower ({plan.duration:.6g} s)"
+        # the quick look's profile, now decided on the full dense re-sampling
+        prof, ratios, t_verify = slow(True, start=prof)
         check_ticks(prof.duration, self.rate, self.max_samples, f"{path.describe(0.0)}: the slow fallback plan")
         return Plan(bound, va, prof, ratios, 0, 0, va.solve_time + t_slow + t_verify, notes=(
             note, f"{why}: the slow plan is returned, feasible and verified but not time-optimal"))
